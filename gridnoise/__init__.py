@@ -1,0 +1,18 @@
+"""gridnoise: stochastic power-grid dynamics swept into labelled datasets.
+
+Subpackages (imported on demand, so that ``gridnoise grids`` answers fast):
+
+- :mod:`gridnoise.grids` — shipped cases, MATPOWER files, synthetic graphs;
+- :mod:`gridnoise.operating_point` — lossless power flow (paper ``eq:powerflow``);
+- :mod:`gridnoise.network` — Laplacians, Kron reduction, network metrics;
+- :mod:`gridnoise.inertia` — named inertia profiles;
+- :mod:`gridnoise.noise` — feed-in noise processes;
+- :mod:`gridnoise.dynamics` — the ensemble integrator;
+- :mod:`gridnoise.statistics` — streaming cumulants with error bars;
+- :mod:`gridnoise.theory` — Green's functions and exact cumulant predictions;
+- :mod:`gridnoise.analysis` — distance decay, Berry–Esseen, agreement.
+"""
+
+__version__ = "0.1.0"
+
+__all__ = ["__version__"]

@@ -1,0 +1,196 @@
+"""Read cases through pandapower into a raw :class:`Grid` (MATPOWER's DC model data)."""
+
+from __future__ import annotations
+
+import json
+import logging
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ._model import Grid, GridError
+
+__all__ = ["net_from_case", "net_from_matpower_file", "grid_from_net", "aggregate_edges"]
+
+log = logging.getLogger(__name__)
+
+# MATPOWER column indices (0-based) of bus, branch and gen tables.
+_BUS_I, _PD, _GS = 0, 2, 4
+_F_BUS, _T_BUS, _BR_X, _TAP, _SHIFT, _BR_STATUS = 0, 1, 3, 8, 9, 10
+_GEN_BUS, _PG, _GEN_STATUS, _PMAX = 0, 1, 7, 8
+
+
+def net_from_case(loader: str):
+    """Load a pandapower case shipped with pandapower (offline).
+
+    Parameters
+    ----------
+    loader : str
+        Name of the function in ``pandapower.networks``.
+    """
+    import pandapower.networks as pn
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        logging.getLogger("pandapower").setLevel(logging.ERROR)
+        return getattr(pn, loader)()
+
+
+def net_from_matpower_file(path: Path):
+    """Read a user's MATPOWER ``.m`` case file with pandapower's converter.
+
+    pandapower reads the file with ``matpowercaseframes``.
+
+    Raises
+    ------
+    GridError
+        Naming the file and the problem when it is missing or cannot be parsed.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise GridError(f"case file {str(path)!r} does not exist")
+    if path.suffix.lower() != ".m":
+        raise GridError(f"case file {str(path)!r}: expected a MATPOWER .m file")
+    from pandapower.converter import from_mpc
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            logging.getLogger("pandapower").setLevel(logging.ERROR)
+            net = from_mpc(str(path))
+    except Exception as exc:  # any parser failure is a user's data problem here
+        raise GridError(f"case file {str(path)!r} is not a readable MATPOWER case: "
+                        f"{type(exc).__name__}: {exc}") from None
+    if len(net.bus) == 0:
+        raise GridError(f"case file {str(path)!r} has no buses")
+    return net
+
+
+def aggregate_edges(f: np.ndarray, t: np.ndarray, b: np.ndarray):
+    """Sum parallel branches: returns ``edges (E, 2)`` with ``i < j`` and summed ``b``.
+
+    Self-loops (``f == t``) are dropped.
+    """
+    f, t, b = np.asarray(f), np.asarray(t), np.asarray(b, dtype=float)
+    keep = f != t
+    lo, hi, b = np.minimum(f, t)[keep], np.maximum(f, t)[keep], b[keep]
+    if len(lo) == 0:
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
+    pairs, inverse = np.unique(np.stack([lo, hi], axis=1), axis=0, return_inverse=True)
+    summed = np.bincount(inverse.ravel(), weights=b, minlength=len(pairs))
+    return pairs.astype(np.int64), summed
+
+
+def _bus_numbers(net) -> np.ndarray:
+    names = net.bus["name"]
+    try:
+        numbers = np.asarray([int(x) for x in names], dtype=np.int64)
+        if len(np.unique(numbers)) == len(numbers):
+            return numbers
+    except (TypeError, ValueError):
+        pass
+    return np.asarray(net.bus.index, dtype=np.int64)
+
+
+def _coordinates(net) -> np.ndarray | None:
+    if "geo" not in net.bus:
+        return None
+    out = np.full((len(net.bus), 2), np.nan)
+    for k, g in enumerate(net.bus["geo"].values):
+        try:
+            out[k] = json.loads(g)["coordinates"][:2]
+        except (TypeError, ValueError, KeyError, IndexError):
+            return None
+    return out
+
+
+def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
+    """The raw grid of a pandapower net: MATPOWER's DC model (``makeBdc``) data.
+
+    Branch susceptance ``b = 1/(x·tap)`` (tap 0 means 1), parallel branches summed,
+    out-of-service branches dropped; injections ``P = (PG − PD − GS)/baseMVA − Pbusinj`` with
+    phase shifters as equivalent injections ``Pbusinj = Cftᵀ(−b·shift)`` exactly as MATPOWER's
+    DC model does. Not yet balanced: ``metadata['mismatch_pu']`` records ``sum(P)``.
+
+    Returns
+    -------
+    grid : Grid
+        The raw grid (unbalanced, unreduced).
+    branches : dict
+        Per-branch data before aggregation: ``f``, ``t`` (bus indices), ``x`` (pu), ``b``
+        (pu), and ``generation`` (N,) the dispatched active power per bus (pu).
+    """
+    from pandapower.converter.pypower.to_ppc import to_ppc
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ppc = to_ppc(net, init="flat", calculate_voltage_angles=True)
+    bus, branch, gen = (np.real(ppc[k]) for k in ("bus", "branch", "gen"))
+    base = float(ppc["baseMVA"])
+    lookup = net._pd2ppc_lookups["bus"]
+    ppc_of_bus = lookup[net.bus.index.values]
+    if not np.array_equal(np.sort(ppc_of_bus), np.arange(len(net.bus))) or len(bus) != len(net.bus):
+        raise GridError(f"grid {name!r}: pandapower's internal model does not map one-to-one "
+                        "onto the case's buses (auxiliary buses); not supported")
+    pos_of_ppc = np.empty(len(ppc_of_bus), dtype=np.int64)
+    pos_of_ppc[ppc_of_bus] = np.arange(len(ppc_of_bus))
+    n = len(bus)
+
+    br = branch[branch[:, _BR_STATUS] > 0]
+    x = br[:, _BR_X]
+    if np.any(x == 0):
+        raise GridError(f"grid {name!r}: {(x == 0).sum()} in-service branches have zero reactance")
+    tap = np.where(br[:, _TAP] == 0, 1.0, br[:, _TAP])
+    b = 1.0 / (x * tap)
+    f = pos_of_ppc[br[:, _F_BUS].astype(np.int64)]
+    t = pos_of_ppc[br[:, _T_BUS].astype(np.int64)]
+    shift = np.deg2rad(br[:, _SHIFT])
+    pfinj = -b * shift
+    pbusinj = np.bincount(f, weights=pfinj, minlength=n) - np.bincount(t, weights=pfinj, minlength=n)
+
+    g_on = gen[gen[:, _GEN_STATUS] > 0]
+    g_bus = pos_of_ppc[g_on[:, _GEN_BUS].astype(np.int64)]
+    pg = np.bincount(g_bus, weights=g_on[:, _PG], minlength=n)
+    bus_pos = pos_of_ppc[bus[:, _BUS_I].astype(np.int64)]
+    pd = np.zeros(n)
+    gs = np.zeros(n)
+    pd[bus_pos] = bus[:, _PD]
+    gs[bus_pos] = bus[:, _GS]
+    power = (pg - pd - gs) / base - pbusinj
+
+    rating = np.abs(g_on[:, _PMAX])
+    rating = np.where(rating > 0, rating, np.abs(g_on[:, _PG]))
+    gen_rating = np.bincount(g_bus, weights=rating, minlength=n)
+    is_gen = np.bincount(g_bus, minlength=n) > 0
+    is_inv = np.zeros(n, dtype=bool)
+    if len(net.sgen):
+        sg = net.sgen[net.sgen.in_service.astype(bool)]
+        is_inv[pos_of_ppc[lookup[sg.bus.values]]] = True
+    is_inv &= ~is_gen
+    load = np.zeros(n)
+    if len(net.load):
+        ld = net.load[net.load.in_service.astype(bool)]
+        np.add.at(load, pos_of_ppc[lookup[ld.bus.values]], ld.p_mw.values * ld.scaling.values)
+
+    slack_rows = np.flatnonzero(bus[:, 1] == 3)
+    slack = int(pos_of_ppc[int(bus[slack_rows[0], _BUS_I])]) if len(slack_rows) else 0
+    isolated = np.flatnonzero(bus[:, 1] == 4)
+    edges, bsum = aggregate_edges(f, t, b)
+    meta = dict(metadata)
+    meta.update(
+        slack_index=slack,
+        mismatch_pu=float(power.sum()),
+        total_load_pu=float(pd.sum() / base),
+        n_negative_reactance=int((x < 0).sum()),
+        n_phase_shifters=int((shift != 0).sum()),
+        isolated_buses=[int(i) for i in pos_of_ppc[isolated.astype(np.int64)]],
+        raw_reactance_min_abs=float(np.abs(x).min()) if len(x) else float("nan"),
+    )
+    numbers = _bus_numbers(net)
+    coords = _coordinates(net)
+    return Grid(
+        name=name, bus_numbers=numbers, edges=edges, susceptance=bsum, power=power,
+        is_generator=is_gen, gen_rating_mva=gen_rating, is_inverter=is_inv, load_mw=load,
+        base_mva=base, frequency_hz=float(net.f_hz), coordinates=coords, metadata=meta,
+    ), dict(f=f, t=t, x=x, b=b, generation=pg / base)

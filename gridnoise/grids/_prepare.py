@@ -1,0 +1,244 @@
+"""Preparation of a raw case: islands, balancing, bus merging, Kron reduction, checks."""
+
+from __future__ import annotations
+
+import enum
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ._model import Grid, GridError
+from ._pandapower import aggregate_edges
+
+__all__ = ["KronMode", "Preparation", "prepare", "check_islands", "check_definite",
+           "merge_buses", "kron_reduce_grid", "balance"]
+
+log = logging.getLogger(__name__)
+
+_ZERO = 1e-12  # |P| below this (pu) counts as a zero-injection bus
+
+
+class KronMode(enum.Enum):
+    """Which buses a Kron reduction eliminates."""
+
+    NONE = "none"
+    NEGATIVE = "negative"  # zero-injection buses at the ends of negative-reactance branches
+    ZERO_INJECTION = "zero_injection"  # every zero-injection bus
+    GENERATORS = "generators"  # keep generator buses only (injections redistributed)
+
+
+@dataclass(frozen=True)
+class Preparation:
+    """How a raw case is prepared for the swing equations.
+
+    Parameters
+    ----------
+    kron : KronMode
+        Kron reduction applied (default: the minimal one that removes the negative-reactance
+        branches' zero-injection end buses, which makes every shipped case's Laplacian
+        positive semi-definite).
+    merge_below : float or None
+        Merge buses joined by branches with ``|x| <`` this reactance (pu) before anything
+        else (tames stiffness: GB has 70 branches with ``|x| < 1e-4``).
+    """
+
+    kron: KronMode = KronMode.NEGATIVE
+    merge_below: float | None = None
+
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "kron", KronMode(self.kron))
+        except ValueError:
+            raise GridError(f"kron: {self.kron!r} is not one of "
+                            f"{', '.join(m.value for m in KronMode)}") from None
+        if self.merge_below is not None and not self.merge_below > 0:
+            raise GridError(f"merge_below: must be a positive reactance (pu), got {self.merge_below}")
+
+
+def _components(n: int, edges: np.ndarray) -> np.ndarray:
+    from scipy.sparse.csgraph import connected_components
+
+    a = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    return connected_components(a, directed=False)[1]
+
+
+def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray, **meta) -> Grid:
+    """Grid restricted to the buses ``keep`` (sorted indices) with new edges (old indices)."""
+    new_index = np.full(grid.n_buses, -1, dtype=np.int64)
+    new_index[keep] = np.arange(len(keep))
+    e = new_index[edges]
+    ok = (e >= 0).all(axis=1)
+    e, b = aggregate_edges(e[ok, 0], e[ok, 1], b[ok])
+    return grid.replace(
+        bus_numbers=grid.bus_numbers[keep], edges=e, susceptance=b,
+        power=meta.pop("power", grid.power[keep]), is_generator=grid.is_generator[keep],
+        gen_rating_mva=grid.gen_rating_mva[keep], is_inverter=grid.is_inverter[keep],
+        load_mw=grid.load_mw[keep],
+        coordinates=None if grid.coordinates is None else grid.coordinates[keep],
+        metadata=meta,
+    )
+
+
+def check_islands(grid: Grid) -> Grid:
+    """Keep the largest synchronous island; record the buses dropped (islands, isolated)."""
+    labels = _components(grid.n_buses, grid.edges)
+    sizes = np.bincount(labels)
+    if len(sizes) == 1:
+        return grid
+    main = np.argmax(sizes)
+    keep = np.flatnonzero(labels == main)
+    dropped = grid.bus_numbers[labels != main]
+    log.info("%s: dropping %d buses outside the main island", grid.name, len(dropped))
+    return _subset(grid, keep, grid.edges, grid.susceptance,
+                   dropped_island_buses=[int(x) for x in dropped])
+
+
+def balance(grid: Grid, generation: np.ndarray) -> Grid:
+    """Balance injections: spread ``-sum(P)`` over generators in proportion to their output.
+
+    Cases ship dispatches that do not balance (slack mismatch up to 30 %: the slack takes
+    it in MATPOWER). Rule: generator ``g`` with dispatched output ``PG_g > 0`` gets
+    ``-mismatch · PG_g / Σ PG``; with no positive dispatch, the mismatch is spread evenly.
+    """
+    mismatch = float(grid.power.sum())
+    out = np.where(grid.is_generator, np.clip(generation, 0, None), 0.0)
+    share = out / out.sum() if out.sum() > 0 else np.full(grid.n_buses, 1 / grid.n_buses)
+    power = grid.power - mismatch * share
+    power -= power.mean() if abs(power.sum()) > 1e-12 else 0.0
+    frac = abs(mismatch) / max(grid.metadata.get("total_load_pu", 0.0), 1e-300)
+    return grid.replace(power=power, metadata=dict(
+        balancing="mismatch spread over generators in proportion to dispatched output",
+        balanced_mismatch_pu=mismatch, balanced_mismatch_fraction_of_load=frac))
+
+
+def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dict]:
+    """Merge buses joined by branches with ``|x| < threshold`` (pu) into one bus.
+
+    The merged bus keeps the bus number and coordinates of its first bus (case order);
+    injections, ratings and loads add up; flags combine by OR.
+    """
+    f, t, x = branches["f"], branches["t"], branches["x"]
+    small = np.abs(x) < threshold
+    if not small.any():
+        return grid, branches
+    from scipy.sparse.csgraph import connected_components
+
+    n = grid.n_buses
+    a = sp.coo_matrix((np.ones(small.sum()), (f[small], t[small])), shape=(n, n))
+    _, labels = connected_components(a, directed=False)
+    first = np.full(labels.max() + 1, n, dtype=np.int64)
+    np.minimum.at(first, labels, np.arange(n))
+    order = np.argsort(first)  # groups in case order of their first bus
+    group_of = np.empty_like(order)
+    group_of[order] = np.arange(len(order))
+    g = group_of[labels]
+    reps = first[order]
+    k = len(reps)
+
+    def add(v):
+        return np.bincount(g, weights=v, minlength=k)
+
+    nf, nt, nx = g[f[~small]], g[t[~small]], x[~small]
+    nb = branches["b"][~small]
+    edges, b = aggregate_edges(nf, nt, nb)
+    merged = {int(grid.bus_numbers[r]): [int(v) for v in grid.bus_numbers[labels == labels[r]]]
+              for r in reps if (labels == labels[r]).sum() > 1}
+    out = grid.replace(
+        bus_numbers=grid.bus_numbers[reps], edges=edges, susceptance=b, power=add(grid.power),
+        is_generator=add(grid.is_generator.astype(float)) > 0, gen_rating_mva=add(grid.gen_rating_mva),
+        is_inverter=(add(grid.is_inverter.astype(float)) > 0) & ~(add(grid.is_generator.astype(float)) > 0),
+        load_mw=add(grid.load_mw),
+        coordinates=None if grid.coordinates is None else grid.coordinates[reps],
+        metadata=dict(merge_below=threshold, merged_branches=int(small.sum()),
+                      merged_buses=merged, slack_index=int(group_of[labels[grid.metadata.get("slack_index", 0)]])),
+    )
+    nbr = dict(branches, f=nf, t=nt, x=nx, b=nb, generation=add(branches["generation"]))
+    return out, nbr
+
+
+def kron_reduce_grid(grid: Grid, eliminate: np.ndarray, reason: str) -> Grid:
+    """Kron-reduce (Schur complement of the susceptance Laplacian) the buses ``eliminate``.
+
+    Injections at eliminated buses are redistributed exactly as in the DC model,
+    ``P_k ← P_k − L_ke L_ee⁻¹ P_e`` (zero where the eliminated buses carry no injection).
+    """
+    from gridnoise.network import edge_list, kron_reduce
+
+    eliminate = np.unique(np.asarray(eliminate, dtype=np.int64))
+    if len(eliminate) == 0:
+        return grid
+    keep = np.setdiff1d(np.arange(grid.n_buses), eliminate)
+    lap = grid.susceptance_laplacian()
+    reduced = kron_reduce(lap, keep)
+    power = grid.power[keep].copy()
+    p_e = grid.power[eliminate]
+    if np.abs(p_e).max() > 0:
+        lap = lap.tocsr()
+        l_ee = lap[eliminate][:, eliminate].tocsc()
+        l_ke = lap[keep][:, eliminate]
+        power -= l_ke @ spla.spsolve(l_ee, p_e)
+    edges, b = edge_list(reduced)
+    back = keep[edges]
+    meta = dict(grid.metadata)
+    steps = list(meta.get("kron_reductions", []))
+    steps.append(dict(reason=reason, eliminated_buses=[int(v) for v in grid.bus_numbers[eliminate]]))
+    return _subset(grid, keep, back, b, power=power, kron_reductions=steps)
+
+
+def _negative_end_buses(grid: Grid, branches: dict) -> np.ndarray:
+    """Indices (in ``grid``) of zero-injection buses at ends of negative-reactance branches."""
+    neg = branches["x"] < 0
+    numbers = np.unique(np.concatenate([branches["f_bus"][neg], branches["t_bus"][neg]]))
+    present = np.isin(numbers, grid.bus_numbers)
+    ends = grid.index_of(numbers[present]) if present.any() else np.zeros(0, np.int64)
+    zero = (np.abs(grid.power[ends]) < _ZERO) & ~grid.is_generator[ends]
+    return ends[zero]
+
+
+def check_definite(grid: Grid) -> None:
+    """Raise unless the susceptance Laplacian is positive semi-definite."""
+    from gridnoise.network import count_negative_eigenvalues
+
+    n_neg = count_negative_eigenvalues(grid.susceptance_laplacian())
+    if n_neg:
+        raise GridError(
+            f"grid {grid.name!r}: the susceptance Laplacian has {n_neg} negative eigenvalue(s) "
+            "(negative-reactance branches); try kron: zero_injection or generators")
+
+
+def prepare(grid: Grid, branches: dict, prep: Preparation = Preparation()) -> Grid:
+    """Prepare a raw grid: merge → islands → balance → Kron reduction → definiteness check.
+
+    Parameters
+    ----------
+    grid : Grid
+        Raw grid from a reader (unbalanced, unreduced).
+    branches : dict
+        The reader's per-branch data (``f``, ``t`` indices into ``grid``, ``x``, ``b``) and
+        ``generation`` (N,) dispatched output (pu).
+    prep : Preparation
+        Options.
+    """
+    if prep.merge_below is not None:
+        grid, branches = merge_buses(grid, branches, prep.merge_below)
+    by_number = dict(
+        f_bus=grid.bus_numbers[branches["f"]], t_bus=grid.bus_numbers[branches["t"]],
+        x=branches["x"],
+    )
+    generation = dict(zip(grid.bus_numbers.tolist(), branches["generation"].tolist(), strict=True))
+    grid = check_islands(grid)
+    grid = balance(grid, np.array([generation[int(b)] for b in grid.bus_numbers]))
+    if prep.kron is KronMode.NEGATIVE:
+        grid = kron_reduce_grid(grid, _negative_end_buses(grid, by_number),
+                                "zero-injection ends of negative-reactance branches")
+    elif prep.kron is KronMode.ZERO_INJECTION:
+        zero = np.flatnonzero((np.abs(grid.power) < _ZERO) & ~grid.is_generator)
+        grid = kron_reduce_grid(grid, zero, "all zero-injection buses")
+    elif prep.kron is KronMode.GENERATORS:
+        grid = kron_reduce_grid(grid, np.flatnonzero(~grid.is_generator), "onto generator buses")
+    grid = check_islands(grid)
+    check_definite(grid)
+    return grid.replace(metadata=dict(kron_mode=prep.kron.value))
