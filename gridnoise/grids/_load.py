@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 from ._catalog import case_info
-from ._model import Grid, GridError
+from ._model import Grid
 from ._pandapower import grid_from_net, net_from_case, net_from_matpower_file
 from ._prepare import KronMode, Preparation, prepare
 

@@ -52,8 +52,17 @@ def net_from_matpower_file(path: Path):
         raise GridError(f"case file {str(path)!r} does not exist")
     if path.suffix.lower() != ".m":
         raise GridError(f"case file {str(path)!r}: expected a MATPOWER .m file")
-    from pandapower.converter import from_mpc
+    from matpowercaseframes import CaseFrames
+    from pandapower.converter.matpower.from_mpc import from_mpc
 
+    try:
+        frames = CaseFrames(str(path))
+    except Exception:  # the reader fails in many ways on non-MATPOWER text
+        raise GridError(f"case file {str(path)!r} is not a readable MATPOWER case "
+                        "(expected 'function mpc = ...' with mpc.bus, mpc.gen, mpc.branch)") from None
+    missing = [k for k in ("bus", "gen", "branch") if getattr(frames, k, None) is None]
+    if missing:
+        raise GridError(f"case file {str(path)!r} lacks mpc.{', mpc.'.join(missing)}")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -62,8 +71,10 @@ def net_from_matpower_file(path: Path):
     except Exception as exc:  # any parser failure is a user's data problem here
         raise GridError(f"case file {str(path)!r} is not a readable MATPOWER case: "
                         f"{type(exc).__name__}: {exc}") from None
-    if len(net.bus) == 0:
-        raise GridError(f"case file {str(path)!r} has no buses")
+    if len(net.bus) != len(frames.bus):
+        raise GridError(f"case file {str(path)!r}: pandapower read {len(net.bus)} of "
+                        f"{len(frames.bus)} buses")
+    net.bus["name"] = np.asarray(frames.bus.index, dtype=np.int64)  # the file's own bus_i
     return net
 
 
@@ -105,6 +116,25 @@ def _coordinates(net) -> np.ndarray | None:
     return out
 
 
+def _ratings(net, lookup, pos_of_ppc, n: int) -> np.ndarray:
+    """Summed rating (MVA) of the synchronous machines (``gen`` and ``ext_grid``) per bus.
+
+    ``max_p_mw`` where positive and finite, else ``sn_mva``, else ``|p_mw|``.
+    """
+    out = np.zeros(n)
+    for table in (net.ext_grid, net.gen):
+        if not len(table):
+            continue
+        t = table[table.in_service.astype(bool)]
+        r = np.zeros(len(t))
+        for col in ("p_mw", "sn_mva", "max_p_mw"):  # later columns take precedence
+            if col in t:
+                v = np.abs(t[col].to_numpy(dtype=float))
+                r = np.where(np.isfinite(v) & (v > 0), v, r)
+        np.add.at(out, pos_of_ppc[lookup[t.bus.values]], r)
+    return out
+
+
 def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
     """The raw grid of a pandapower net: MATPOWER's DC model (``makeBdc``) data.
 
@@ -119,7 +149,7 @@ def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
         The raw grid (unbalanced, unreduced).
     branches : dict
         Per-branch data before aggregation: ``f``, ``t`` (bus indices), ``x`` (pu), ``b``
-        (pu), and ``generation`` (N,) the dispatched active power per bus (pu).
+        (pu).
     """
     from pandapower.converter.pypower.to_ppc import to_ppc
 
@@ -159,9 +189,7 @@ def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
     gs[bus_pos] = bus[:, _GS]
     power = (pg - pd - gs) / base - pbusinj
 
-    rating = np.abs(g_on[:, _PMAX])
-    rating = np.where(rating > 0, rating, np.abs(g_on[:, _PG]))
-    gen_rating = np.bincount(g_bus, weights=rating, minlength=n)
+    gen_rating = _ratings(net, lookup, pos_of_ppc, n)
     is_gen = np.bincount(g_bus, minlength=n) > 0
     is_inv = np.zeros(n, dtype=bool)
     if len(net.sgen):
@@ -193,4 +221,4 @@ def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
         name=name, bus_numbers=numbers, edges=edges, susceptance=bsum, power=power,
         is_generator=is_gen, gen_rating_mva=gen_rating, is_inverter=is_inv, load_mw=load,
         base_mva=base, frequency_hz=float(net.f_hz), coordinates=coords, metadata=meta,
-    ), dict(f=f, t=t, x=x, b=b, generation=pg / base)
+    ), dict(f=f, t=t, x=x, b=b)

@@ -96,21 +96,22 @@ def check_islands(grid: Grid) -> Grid:
                    dropped_island_buses=[int(x) for x in dropped])
 
 
-def balance(grid: Grid, generation: np.ndarray) -> Grid:
-    """Balance injections: spread ``-sum(P)`` over generators in proportion to their output.
+def balance(grid: Grid) -> Grid:
+    """Balance injections: spread ``-sum(P)`` over generators in proportion to their rating.
 
-    Cases ship dispatches that do not balance (slack mismatch up to 30 %: the slack takes
-    it in MATPOWER). Rule: generator ``g`` with dispatched output ``PG_g > 0`` gets
-    ``-mismatch · PG_g / Σ PG``; with no positive dispatch, the mismatch is spread evenly.
+    Cases ship dispatches that do not balance (MATPOWER's slack takes the mismatch, and
+    pandapower keeps no dispatch for the slack machine). Rule: the synchronous generators'
+    buses take ``-mismatch · S_g / Σ S`` with ``S_g`` their rating (``gen_rating_mva``); a
+    grid without generators spreads it evenly over all buses.
     """
     mismatch = float(grid.power.sum())
-    out = np.where(grid.is_generator, np.clip(generation, 0, None), 0.0)
+    out = np.where(grid.is_generator, grid.gen_rating_mva, 0.0)
     share = out / out.sum() if out.sum() > 0 else np.full(grid.n_buses, 1 / grid.n_buses)
     power = grid.power - mismatch * share
     power -= power.mean() if abs(power.sum()) > 1e-12 else 0.0
     frac = abs(mismatch) / max(grid.metadata.get("total_load_pu", 0.0), 1e-300)
     return grid.replace(power=power, metadata=dict(
-        balancing="mismatch spread over generators in proportion to dispatched output",
+        balancing="mismatch spread over synchronous generators in proportion to their rating",
         balanced_mismatch_pu=mismatch, balanced_mismatch_fraction_of_load=frac))
 
 
@@ -155,7 +156,7 @@ def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dic
         metadata=dict(merge_below=threshold, merged_branches=int(small.sum()),
                       merged_buses=merged, slack_index=int(group_of[labels[grid.metadata.get("slack_index", 0)]])),
     )
-    nbr = dict(branches, f=nf, t=nt, x=nx, b=nb, generation=add(branches["generation"]))
+    nbr = dict(branches, f=nf, t=nt, x=nx, b=nb)
     return out, nbr
 
 
@@ -217,8 +218,7 @@ def prepare(grid: Grid, branches: dict, prep: Preparation = Preparation()) -> Gr
     grid : Grid
         Raw grid from a reader (unbalanced, unreduced).
     branches : dict
-        The reader's per-branch data (``f``, ``t`` indices into ``grid``, ``x``, ``b``) and
-        ``generation`` (N,) dispatched output (pu).
+        The reader's per-branch data (``f``, ``t`` indices into ``grid``, ``x``, ``b``).
     prep : Preparation
         Options.
     """
@@ -228,9 +228,7 @@ def prepare(grid: Grid, branches: dict, prep: Preparation = Preparation()) -> Gr
         f_bus=grid.bus_numbers[branches["f"]], t_bus=grid.bus_numbers[branches["t"]],
         x=branches["x"],
     )
-    generation = dict(zip(grid.bus_numbers.tolist(), branches["generation"].tolist(), strict=True))
-    grid = check_islands(grid)
-    grid = balance(grid, np.array([generation[int(b)] for b in grid.bus_numbers]))
+    grid = balance(check_islands(grid))
     if prep.kron is KronMode.NEGATIVE:
         grid = kron_reduce_grid(grid, _negative_end_buses(grid, by_number),
                                 "zero-injection ends of negative-reactance branches")

@@ -1,0 +1,294 @@
+"""Sweep configuration: YAML in, a typed, frozen, validated :class:`SweepConfig` out.
+
+The schema is documented by the annotated ``configs/quickstart.yaml``. Every mistake — an
+unknown key, a wrong type, an out-of-range value — raises :class:`ConfigError` with a
+one-line message naming the key; ``gridnoise run`` turns it into exit code 2 before
+anything is written.
+"""
+
+from __future__ import annotations
+
+import enum
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+__all__ = [
+    "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
+    "LognormalNoiseConfig", "SourcesConfig", "SimulationConfig", "DisturbanceConfig",
+    "load_config", "parse_config",
+]
+
+
+class ConfigError(ValueError):
+    """An invalid sweep configuration (one line, naming the key)."""
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class Dynamics(enum.StrEnum):
+    nonlinear = "nonlinear"
+    linear = "linear"
+
+
+class Scheme(enum.StrEnum):
+    auto = "auto"
+    rk4 = "rk4"
+    stiff = "stiff"
+
+
+class Candidates(enum.StrEnum):
+    all = "all"
+    generators = "generators"
+    loads = "loads"
+
+
+class GridConfig(_Frozen):
+    """``grid:`` — a shipped case or a MATPOWER file, and its preparation."""
+
+    case: str | None = None
+    file: Path | None = None
+    kron: Literal["negative", "zero_injection", "generators", "none"] = "negative"
+    merge_below: PositiveFloat | None = None
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if (self.case is None) == (self.file is None):
+            raise ValueError("give exactly one of 'case' (a shipped grid) or 'file' (a .m path)")
+        return self
+
+    @property
+    def spec(self) -> str:
+        return self.case if self.case is not None else str(self.file)
+
+
+class InertiaConfig(_Frozen):
+    """One entry of ``inertia:`` — a named profile and its parameters (sweep axis ``inertia``)."""
+
+    profile: Literal["homogeneous", "realistic", "low_inertia", "kuramoto", "file"]
+    label: str | None = None
+    m: Annotated[float, Field(ge=0)] | None = None
+    d: PositiveFloat | None = None
+    H: PositiveFloat | None = None
+    fraction: Annotated[float, Field(ge=0, le=1)] | None = None
+    seed: int | None = None
+    path: Path | None = None
+
+    @model_validator(mode="after")
+    def _params(self):
+        allowed = {"homogeneous": {"m", "d"}, "realistic": {"H"}, "low_inertia": {"fraction", "seed", "H"},
+                   "kuramoto": set(), "file": {"path"}}[self.profile]
+        given = {k for k in ("m", "d", "H", "fraction", "seed", "path") if getattr(self, k) is not None}
+        extra = given - allowed
+        if extra:
+            raise ValueError(f"profile {self.profile!r} takes {sorted(allowed) or 'no parameters'}, "
+                             f"not {sorted(extra)}")
+        if self.profile == "low_inertia" and self.fraction is None:
+            raise ValueError("profile 'low_inertia' needs 'fraction' (0..1)")
+        if self.profile == "file" and self.path is None:
+            raise ValueError("profile 'file' needs 'path' (CSV of bus, m, d)")
+        return self
+
+    def params(self) -> dict[str, Any]:
+        """Profile parameters for :func:`gridnoise.inertia.inertia_profile`."""
+        return {k: getattr(self, k) for k in ("m", "d", "H", "fraction", "seed", "path")
+                if getattr(self, k) is not None}
+
+    @property
+    def name(self) -> str:
+        """The axis label: ``label`` or the profile with its parameters."""
+        if self.label:
+            return self.label
+        p = ",".join(f"{k}={v}" for k, v in self.params().items())
+        return f"{self.profile}({p})" if p else self.profile
+
+
+def _tau_list(v):
+    return [v] if isinstance(v, int | float) else v
+
+
+class _NoiseBase(_Frozen):
+    sigma: PositiveFloat
+    tau0: list[PositiveFloat]
+
+    _as_list = field_validator("tau0", mode="before")(_tau_list)
+
+    @field_validator("tau0")
+    @classmethod
+    def _distinct(cls, v):
+        if not v:
+            raise ValueError("give at least one correlation time (s)")
+        if len(set(v)) != len(v):
+            raise ValueError("correlation times must be distinct")
+        return v
+
+
+class LevyNoiseConfig(_NoiseBase):
+    """``noise: {model: levy, ...}`` — Lévy-driven OU; σ (pu), a3, excess a4, τ0 (s)."""
+
+    model: Literal["levy"]
+    skewness: float = 0.0
+    kurtosis: float = 0.0
+
+    @model_validator(mode="after")
+    def _reachable(self):
+        from gridnoise.noise import LevyNoise
+
+        try:
+            LevyNoise(sigma=self.sigma, skewness=self.skewness, kurtosis=self.kurtosis,
+                      tau0=self.tau0[0])
+        except ValueError as exc:
+            raise ValueError(str(exc)) from None
+        return self
+
+
+class LognormalNoiseConfig(_NoiseBase):
+    """``noise: {model: lognormal, ...}`` — the paper's construction (Supplement eq:noise)."""
+
+    model: Literal["lognormal"]
+    log_std: Annotated[float, Field(gt=0, le=3)] = 0.5
+    asymmetry: Annotated[float, Field(ge=-1, le=1)] = 0.0
+
+
+class SourcesConfig(_Frozen):
+    """``sources:`` — numbers of random sources × placements, or explicit bus sets."""
+
+    n_sources: list[Annotated[int, Field(ge=1)]] | None = None
+    placements: Annotated[int, Field(ge=1)] = 1
+    candidates: Candidates = Candidates.all
+    nested: bool = False
+    nodes: list[list[int]] | None = None
+
+    _as_list = field_validator("n_sources", mode="before")(_tau_list)
+
+    @model_validator(mode="after")
+    def _one_way(self):
+        if (self.n_sources is None) == (self.nodes is None):
+            raise ValueError("give either 'n_sources' (with 'placements') or explicit 'nodes'")
+        if self.nodes is not None:
+            if any(len(s) == 0 for s in self.nodes):
+                raise ValueError("nodes: every source set needs at least one bus")
+            if any(len(set(s)) != len(s) for s in self.nodes):
+                raise ValueError("nodes: a source set names a bus twice")
+        elif len(set(self.n_sources)) != len(self.n_sources):
+            raise ValueError("n_sources: values must be distinct")
+        return self
+
+
+class SimulationConfig(_Frozen):
+    """``simulation:`` — the ensemble integration of every job (``false``: theory only)."""
+
+    dynamics: Dynamics = Dynamics.nonlinear
+    scheme: Scheme = Scheme.auto
+    dt: PositiveFloat | None = None
+    duration: PositiveFloat = 500.0
+    burn_in: Annotated[float, Field(ge=0)] = 20.0
+    realisations: Annotated[int, Field(ge=1, le=100_000)] = 16
+    observe: list[int] = Field(default_factory=list)
+    histogram_bins: Annotated[int, Field(ge=2, le=10_000)] = 61
+    histogram_range: PositiveFloat = 5.0
+
+
+class DisturbanceConfig(_Frozen):
+    """``disturbance:`` — a step loss of power at one bus (paper Fig. 1) instead of noise."""
+
+    bus: int
+    delta_p: float
+    at: Annotated[float, Field(ge=0)] = 0.0
+    window: PositiveFloat = 0.5
+    duration: PositiveFloat = 2.5
+
+
+class SweepConfig(_Frozen):
+    """A whole sweep: the validated form of one YAML file."""
+
+    name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
+    seed: Annotated[int, Field(ge=0)]
+    grid: GridConfig
+    inertia: list[InertiaConfig]
+    noise: Annotated[LevyNoiseConfig | LognormalNoiseConfig, Field(discriminator="model")]
+    sources: SourcesConfig
+    simulation: SimulationConfig | Literal[False] = SimulationConfig()
+    cluster: dict[str, Any] | None = None
+
+    @field_validator("inertia", mode="before")
+    @classmethod
+    def _inertia_list(cls, v):
+        return [v] if isinstance(v, dict) else v
+
+    @field_validator("simulation", mode="before")
+    @classmethod
+    def _sim(cls, v):
+        if v is True:
+            return SimulationConfig()
+        return v
+
+    @model_validator(mode="after")
+    def _checks(self):
+        names = [i.name for i in self.inertia]
+        if not names:
+            raise ValueError("inertia: give at least one profile")
+        if len(set(names)) != len(names):
+            raise ValueError("inertia: two entries have the same label; add 'label' to tell them apart")
+        sim = self.simulation
+        if sim is not False and sim.burn_in >= sim.duration:
+            raise ValueError("simulation.burn_in must be shorter than simulation.duration")
+        return self
+
+    @property
+    def simulate(self) -> bool:
+        return self.simulation is not False
+
+
+def _format(exc: ValidationError) -> str:
+    err = exc.errors()[0]
+    def union_tag(p) -> bool:  # pydantic names union members in locations: drop them
+        return isinstance(p, str) and (p in ("levy", "lognormal") or p[:1].isupper() or "[" in p)
+
+    loc = ".".join(str(p) for p in err["loc"] if not union_tag(p))
+    msg = err["msg"].removeprefix("Value error, ")
+    if err["type"] == "extra_forbidden":
+        msg = "unknown key"
+    if err["type"] == "missing":
+        msg = "required key missing"
+    return f"{loc}: {msg}" if loc else msg
+
+
+def parse_config(text: str, source: str = "<config>") -> SweepConfig:
+    """Parse and validate YAML text.
+
+    Raises
+    ------
+    ConfigError
+        One line: the file, the key and what is wrong with it.
+    """
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(f"{source}:{where} not valid YAML ({getattr(exc, 'problem', exc)})") from None
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping of keys (name, seed, grid, ...)")
+    try:
+        return SweepConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: {_format(exc)}") from None
+
+
+def load_config(path: str | Path) -> tuple[SweepConfig, str]:
+    """Read and validate a YAML sweep file: ``(config, text)``."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read config ({exc.strerror})") from None
+    return parse_config(text, str(p)), text
+

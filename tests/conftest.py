@@ -1,0 +1,36 @@
+"""Shared fixtures: shipped grids are loaded once per session (pandapower is slow to load)."""
+
+from __future__ import annotations
+
+import functools
+import os
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@functools.cache
+def _grid(name: str, kron: str = "negative", merge_below: float | None = None):
+    from gridnoise.grids import load_grid
+
+    return load_grid(name, kron=kron, merge_below=merge_below)
+
+
+@functools.cache
+def _op(name: str):
+    from gridnoise.operating_point import solve_operating_point
+
+    return solve_operating_point(_grid(name))
+
+
+@pytest.fixture(scope="session")
+def shipped_grid():
+    """``shipped_grid(name, kron=..., merge_below=...)``: a cached prepared shipped grid."""
+    return _grid
+
+
+@pytest.fixture(scope="session")
+def operating_point():
+    """``operating_point(name)``: the cached operating point of a shipped grid."""
+    return _op
