@@ -1,0 +1,49 @@
+# gridnoise quickstart: a small sweep on the IEEE 118-bus grid (about a minute on 2 cores).
+#
+#   gridnoise run configs/quickstart.yaml        # writes quickstart.zarr
+#   gridnoise show quickstart.zarr
+#   gridnoise report quickstart.zarr -o quickstart-report
+#
+# Every key is checked when the file is read: an unknown key, a wrong type or an
+# out-of-range value stops the run with a one-line message naming the key (exit code 2),
+# before anything is written.
+
+name: quickstart          # default store: quickstart.zarr (letters, digits, . _ -)
+seed: 20221               # root seed: every job's random stream derives from it and the
+                          # job's position in the parameter space (not from scheduling)
+
+grid:                     # a shipped case (`gridnoise grids` lists them) ...
+  case: case118           # ... or `file: path/to/case.m` (a MATPOWER case file)
+  kron: negative          # negative (default) | zero_injection | generators | none
+  # merge_below: 1.0e-4   # merge buses joined by branches with |x| below this (pu)
+
+inertia:                  # sweep axis `inertia`: one entry per profile
+  - {profile: homogeneous, m: 1.0, d: 0.5}   # m (pu s^2) and d (pu s) at every bus
+  - {profile: realistic}                     # generators m = 2HS/(w0 S_base), loads m = 0
+  # - {profile: low_inertia, fraction: 0.5}  # half the generators inverter-connected
+  # - {profile: kuramoto}                    # m = 0, d = 1 everywhere
+  # - {profile: file, path: machines.csv}    # CSV with columns bus, m, d
+  # add `label: NAME` to any entry to name it on the axis
+
+noise:                    # feed-in fluctuations dP at every source bus
+  model: levy             # levy: OU driven by a Levy process (a3, a4 independent of dt)
+                          # lognormal: the paper's construction (log_std, asymmetry)
+  sigma: 0.05             # stationary standard deviation of dP (pu)
+  skewness: -0.5          # standardized skewness a3 of dP
+  kurtosis: 2.0           # excess kurtosis a4 of dP; needs a3^2 <= (8/9) a4
+  tau0: [0.05, 5.0]       # sweep axis `tau0`: correlation times (s)
+
+sources:                  # sweep axes `n_sources` and `placement`
+  n_sources: [1, 4, 16]   # M independent sources
+  placements: 2           # random draws of M distinct buses per M
+  candidates: all         # all | generators | loads
+  nested: true            # the sources of a smaller M are among those of a larger M
+  # or explicit sets of bus numbers instead: nodes: [[12], [3, 40]]
+
+simulation:               # `simulation: false` maps the space with the theory alone
+  dynamics: nonlinear     # nonlinear (eq:generators) | linear (eq:swinglin)
+  scheme: auto            # auto | rk4 | stiff (auto: RK4 unless the grid is stiff for it)
+  dt: 0.01                # time step (s); omit for the default from the grid's time scales
+  duration: 500.0         # simulated time per realisation (s)
+  burn_in: 20.0           # discarded initial transient (s)
+  realisations: 16        # independent realisations per job, integrated together
