@@ -1,0 +1,32 @@
+"""Analyses of a sweep store: distance decay, Berry–Esseen convergence, agreement, τ0.
+
+Every function takes a dataset of the sweep contract (``xarray.open_zarr(store)``, lazily
+dask-backed, or in memory) and returns an ``xarray.Dataset``.
+"""
+
+from ._agreement import agreement
+from ._berry_esseen import berry_esseen, participation_number
+from ._common import NodeClass, Source, injected_cumulants
+from ._correlation import CorrelationMethod, correlation_time, correlator
+from ._decay import Metric, distance_decay, fit_exponential_decay
+from ._feed_in import FEED_IN_EXAMPLES, feed_in_example, production_windows
+from ._synthetic import synthetic_dataset
+
+__all__ = [
+    "FEED_IN_EXAMPLES",
+    "CorrelationMethod",
+    "Metric",
+    "NodeClass",
+    "Source",
+    "agreement",
+    "berry_esseen",
+    "correlation_time",
+    "correlator",
+    "distance_decay",
+    "feed_in_example",
+    "fit_exponential_decay",
+    "injected_cumulants",
+    "participation_number",
+    "production_windows",
+    "synthetic_dataset",
+]

@@ -1,0 +1,229 @@
+"""Berry–Esseen convergence: non-Gaussianity against the number of independent sources.
+
+With M independent, identically distributed sources the standardized skewness of the
+angles falls as M^(−1/2) and the excess kurtosis as M^(−1) once M is large (Sec. III E,
+Eq. (eq_momentsM) of the reference paper; equations are cited by their LaTeX labels). On
+a real grid the sources do not contribute equally, and the effective number of contributing
+sources at node i is the participation number of the long-τ0 Green's function weights
+(Eq. (eq_moments)):
+
+    P_i = (Σ_s G1(s, i)²)² / Σ_s G1(s, i)⁴,
+
+for which the long-τ0 limit gives exactly kurtosis_i = a4 / P_i and
+skewness_i = a3 Σ_s G1³ / (Σ_s G1²)^(3/2). Over a modest range of M the slopes in M are
+pre-asymptotic; against P the asymptotic −1 (kurtosis) and, on average, −1/2 (|skewness|)
+apply. :func:`berry_esseen` measures both.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import xarray as xr
+
+from ._common import (
+    Source,
+    binned_moments,
+    injected_cumulants,
+    mean_and_stderr,
+    node_class_mask,
+    ols,
+    statistic_values,
+)
+
+__all__ = ["berry_esseen", "participation_number"]
+
+logger = logging.getLogger(__name__)
+
+_STATISTICS = ("skewness", "kurtosis")
+_REFERENCE = {"skewness": -0.5, "kurtosis": -1.0}
+_SLOPE_NAMES = ("slope", "slope_stderr", "slope_ci_low", "slope_ci_high", "intercept")
+
+
+def participation_number(ds: xr.Dataset, tau0: float | None = None) -> xr.DataArray:
+    """Participation number P_i of the sources at each node, from the long-τ0 theory.
+
+    If the dataset carries a ``participation_number`` variable it is returned. Otherwise
+    P_i = a4 / theory_kurtosis_i at the largest τ0 of the store (or `tau0`): in the
+    long-τ0 limit the excess kurtosis is a4 Σ_s G1⁴ / (Σ_s G1²)² = a4 / P_i (Eq.
+    (eq_moments) summed over independent sources), so this is exact only where the largest
+    τ0 is long compared with the grid's time scales.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A dataset of the sweep contract with ``theory_kurtosis``.
+    tau0 : float, optional
+        Correlation time (s) taken as the long-τ0 limit; default the largest in the store.
+
+    Returns
+    -------
+    xarray.DataArray
+        P_i (dimensionless, 1 ≤ P_i ≤ M) over (inertia, n_sources, placement, node); NaN
+        where a4 is unknown or zero or the theory kurtosis is not positive·a4. Lazy when the
+        input is.
+    """
+    if "participation_number" in ds:
+        return ds["participation_number"]
+    a4 = injected_cumulants(ds)[1]
+    tau = float(ds.tau0.max()) if tau0 is None else float(ds.tau0.sel(tau0=tau0, method="nearest"))
+    if "tau0" in a4.dims:
+        a4 = a4.sel(tau0=tau, drop=True)
+    kurt = ds["theory_kurtosis"].sel(tau0=tau, drop=True)
+    p = (a4 / kurt).where(np.isfinite(a4) & (a4 != 0))
+    p = p.where(p > 0)
+    p.attrs = {"units": "1", "long_name": "participation number of the sources", "tau0": tau}
+    return p.rename("participation_number")
+
+
+def _per_m(x: xr.DataArray, statistic: str) -> xr.Dataset:
+    """Mean over (placement, node): of |skewness|, and |mean| of the excess kurtosis."""
+    dims = [d for d in ("placement", "node") if d in x.dims]
+    y = abs(x) if statistic == "skewness" else x
+    n = y.notnull().sum(dims)
+    mean = y.sum(dims) / n.where(n > 0)  # sums, not nanmean: empty slices stay quiet
+    var = ((y - mean) ** 2).sum(dims) / (n.where(n > 1) - 1)
+    return xr.Dataset({"value": abs(mean), "stderr": np.sqrt(var / n.where(n > 1)), "n_points": n})
+
+
+def _per_participation(x, statistic, logp, onehot):
+    dims = [d for d in ("n_sources", "placement", "node") if d in x.dims]
+    y = abs(x) if statistic == "skewness" else x
+    y = y.where(logp.notnull())
+    moments = binned_moments(y, onehot, dims, {"logp": logp})
+    mean, stderr = mean_and_stderr(moments)
+    n = moments["n_points"]
+    return xr.Dataset(
+        {
+            "participation_value": abs(mean),
+            "participation_stderr": stderr,
+            "participation_n_points": n,
+            "participation": np.exp(moments["sum_logp"] / n.where(n > 0)),
+        }
+    )
+
+
+def _slopes(x: xr.DataArray, y: xr.DataArray, along: str, confidence: float) -> xr.Dataset:
+    """Log–log OLS slopes of y against x along one dimension, for every other index."""
+    x, y = xr.broadcast(x, y)
+    lead = [d for d in y.dims if d != along]
+    xv = np.log(x.transpose(*lead, along).values)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        yv = np.log(y.transpose(*lead, along).values)
+    shape = yv.shape[:-1]
+    res = {k: np.full(shape, np.nan) for k in _SLOPE_NAMES}
+    for idx in np.ndindex(shape):
+        fit = ols(xv[idx], yv[idx], confidence)
+        for k in _SLOPE_NAMES:
+            res[k][idx] = fit[k]
+    return xr.Dataset({k: (lead, v) for k, v in res.items()}, coords={d: y[d] for d in lead})
+
+
+def berry_esseen(
+    ds: xr.Dataset,
+    *,
+    node_class: str | xr.DataArray = "all",
+    participation_tau0: float | None = None,
+    participation_bins: int = 12,
+    confidence: float = 0.95,
+) -> xr.Dataset:
+    """|Skewness| and excess kurtosis against the number of sources M, with log–log slopes.
+
+    For the simulation and the theory, each statistic is averaged over placements and the
+    nodes of `node_class` at every M: the mean of |skewness| (its sign changes across the
+    grid, Sec. IV) and the absolute value of the mean excess kurtosis. The slopes of
+    log(value) against log(M) (OLS; Student-t interval on the regression standard error)
+    are compared with the Berry–Esseen rates −1/2 and −1. The same values are also binned
+    (log-spaced) in the participation number P_i (:func:`participation_number`), pooling
+    every M, and their slopes against log P fitted in the same way.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A dataset of the sweep contract, in memory or dask-backed.
+    node_class : {"all", "source", "nonsource"} or xarray.DataArray
+        Nodes entering the averages, or a boolean mask over (n_sources, placement, node).
+    participation_tau0 : float, optional
+        τ0 (s) whose theory gives P_i; default the largest in the store.
+    participation_bins : int
+        Number of log-spaced bins in P.
+    confidence : float
+        Confidence level of the slopes' intervals.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``source`` (simulation, theory), ``statistic`` (skewness, kurtosis),
+        ``inertia``, ``tau0``, ``n_sources`` and ``participation_bin``. Variables:
+        ``value``, ``stderr``, ``n_points`` against M; ``slope``, ``slope_stderr``,
+        ``slope_ci_low``, ``slope_ci_high``, ``intercept`` (log–log in M);
+        ``participation`` (geometric mean P in a bin), ``participation_value``,
+        ``participation_stderr``, ``participation_n_points``, and the slopes against P as
+        ``participation_slope`` etc.; ``reference_slope`` (−1/2, −1). Computed
+        (numpy-backed). Slopes are NaN with fewer than two usable points; their intervals
+        with fewer than three.
+    """
+    mask = node_class_mask(ds, node_class)
+    p = participation_number(ds, participation_tau0)
+    if mask is not None:
+        p = p.where(mask)
+    onehot, logp = _participation_bins(p, participation_bins)
+    per_source = []
+    for src in Source:
+        per_stat = []
+        for stat in _STATISTICS:
+            x = _values_or_nan(ds, stat, src)
+            if mask is not None:
+                x = x.where(mask)
+            per_stat.append(xr.merge([_per_m(x, stat), _per_participation(x, stat, logp, onehot)]))
+        per_source.append(xr.concat(per_stat, "statistic"))
+    curves = (
+        xr.concat(per_source, "source")
+        .assign_coords(source=[s.value for s in Source], statistic=list(_STATISTICS))
+        .compute()
+    )
+    curves = curves.assign_coords(n_sources=curves.n_sources.astype(float))
+    in_m = _slopes(
+        curves.n_sources.where(curves.n_sources > 0), curves["value"], "n_sources", confidence
+    )
+    in_p = _slopes(
+        curves["participation"], curves["participation_value"], "participation_bin", confidence
+    )
+    out = xr.merge([curves, in_m, in_p.rename({k: f"participation_{k}" for k in _SLOPE_NAMES})])
+    out = out.assign_coords(n_sources=ds.n_sources.values)
+    out["reference_slope"] = ("statistic", [_REFERENCE[s] for s in _STATISTICS])
+    out.attrs = {
+        "node_class": node_class if isinstance(node_class, str) else "custom mask",
+        "participation_tau0": float(p.attrs.get("tau0", np.nan)),
+        "confidence": confidence,
+    }
+    for name in ("inertia", "tau0", "n_sources"):
+        if name in ds.coords:
+            out[name].attrs = dict(ds[name].attrs)
+    out["participation"].attrs = {
+        "units": "1",
+        "long_name": "participation number (bin geometric mean)",
+    }
+    return out
+
+
+def _values_or_nan(ds: xr.Dataset, statistic: str, source: Source) -> xr.DataArray:
+    try:
+        return statistic_values(ds, statistic, source)
+    except KeyError:
+        logger.info("no %s %s in the dataset; its curves are NaN", source.value, statistic)
+        ref = ds["theory_" + statistic] if source is Source.SIMULATION else ds[statistic]
+        return xr.full_like(ref, np.nan, dtype=float)
+
+
+def _participation_bins(p: xr.DataArray, n_bins: int):
+    logp = np.log(p.where(p > 0))
+    lo, hi = (float(v) for v in xr.concat([logp.min(), logp.max()], "k").compute().values)
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        lo, hi = 0.0, 1.0
+    edges = np.linspace(lo, hi + 1e-9 * max(1.0, abs(hi)) + 1e-12, n_bins + 1)
+    b = xr.DataArray(np.arange(n_bins), dims="participation_bin")
+    lo_e = xr.DataArray(edges[:-1], dims="participation_bin", coords={"participation_bin": b})
+    hi_e = xr.DataArray(edges[1:], dims="participation_bin", coords={"participation_bin": b})
+    return (logp >= lo_e) & (logp < hi_e), logp

@@ -1,0 +1,119 @@
+"""`write_report` on synthetic contract stores: files, labelled figures, summary rows."""
+
+import re
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from gridnoise.analysis import synthetic_dataset
+from gridnoise.report import build_report, write_report
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory):
+    path = tmp_path_factory.mktemp("report") / "synthetic.zarr"
+    ds = synthetic_dataset(inertia=("homogeneous",), samples=2e5, failed=1, not_done=2, seed=7)
+    ds.to_zarr(path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def built(store):
+    return build_report(store)
+
+
+def _rows(text: str, first: str) -> list[list[str]]:
+    return [
+        [c.strip() for c in line.strip("|").split("|")]
+        for line in text.splitlines()
+        if line.startswith(f"| {first} |")
+    ]
+
+
+def test_report_writes_figures_and_summary(store, tmp_path):
+    paths = write_report(store, tmp_path / "out")
+    names = [p.name for p in paths]
+    assert names == [
+        "distance_decay_homogeneous.png",
+        "berry_esseen_homogeneous.png",
+        "theory_vs_simulation.png",
+        "summary.md",
+    ]
+    for p in paths[:-1]:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    text = paths[-1].read_text(encoding="utf-8")
+    for heading in (
+        "## Store",
+        "## Agreement",
+        "## Distance decay (M = 1)",
+        "## Berry–Esseen slopes",
+        "## Figures",
+    ):
+        assert heading in text
+    assert "| jobs | 24 total, 21 done, 1 failed |" in text
+    assert "| tau0 (s) | 0.05, 5.0 |" in text
+    assert "a3 = -0.5, a4 = 2 (from config)" in text
+    for name in names[:-1]:
+        assert f"]({name})" in text
+
+
+def test_summary_numbers_match_the_truth(built):
+    _, text = built
+    agree = _rows(text, "homogeneous")
+    # agreement rows: inertia, τ0, statistic, fraction, nodes, mean z, rms z
+    fractions = [float(r[3]) for r in agree if len(r) == 7]
+    assert len(fractions) == 6 and all(0.85 < f <= 1.0 for f in fractions)
+    # decay rows: the simulated short-τ0 skewness decays with ℓ = 1.5 hops (the interval's
+    # coverage is tested in test_analysis; here the summary must carry a sensible one)
+    row = next(
+        r
+        for r in _rows(text, "simulation")
+        if r[1:5] == ["hops", "skewness", "homogeneous", "0.05"]
+    )
+    ell = float(row[5].split()[0])
+    low, high = (float(v) for v in re.findall(r"[-\d.e]+", row[6]))
+    assert abs(ell - 1.5) < 0.1 and 1.2 < low <= ell <= high < 1.8
+    assert row[5].endswith("hops")
+    # Berry–Esseen rows: statistic, inertia, τ0, sim, theory, sim P, theory P, asymptotic
+    be = [r for r in _rows(text, "kurtosis") if len(r) == 8]
+    assert len(be) == 2 and {r[7] for r in be} == {"-1"}
+    assert all(r[3] != "—" and "[" in r[3] for r in be)
+
+
+def test_figures_have_labelled_axes_and_legends(built):
+    figures, _ = built
+    for name, fig in figures.items():
+        axes = fig.get_axes()
+        assert axes, name
+        for ax in axes:
+            # every axis names its quantity and its unit in parentheses (hops are counts)
+            for label in (ax.get_xlabel(), ax.get_ylabel()):
+                assert label and (re.search(r"\(.+\)$", label) or label.startswith("hops")), (
+                    name,
+                    label,
+                )
+            assert ax.get_legend() is not None, name
+
+
+def test_theory_only_single_m_store_skips_with_notes(tmp_path):
+    ds = synthetic_dataset(n_sources=(1,), inertia=("flat inertia",), simulation=False)
+    ds.to_zarr(tmp_path / "theory.zarr")
+    paths = write_report(xr.open_zarr(tmp_path / "theory.zarr"), tmp_path / "out")
+    assert [p.name for p in paths] == ["distance_decay_flat_inertia.png", "summary.md"]
+    text = paths[-1].read_text(encoding="utf-8")
+    assert "theory-only store" in text
+    assert "one number of sources only: Berry–Esseen analysis skipped" in text
+    assert "## Agreement" not in text and "## Berry–Esseen" not in text
+    assert _rows(text, "theory")
+
+
+def test_a_failing_section_is_noted_not_fatal(tmp_path):
+    ds = synthetic_dataset(inertia=("h",)).drop_vars(["distance", "resistance_distance"])
+    ds.attrs = {}
+    paths = write_report(ds, tmp_path)
+    text = paths[-1].read_text(encoding="utf-8")
+    assert "distance decay (simulation, hops) failed: KeyError" in text
+    assert "berry_esseen_h.png" in [p.name for p in paths]
+    assert "# gridnoise report: store" in text
+    assert not np.isnan(float(_rows(text, "skewness")[0][3].split()[0]))
