@@ -1,0 +1,132 @@
+"""Benchmark of the sweep engine: client overhead per job, and speedup with workers.
+
+Run ``python benchmarks/sweep.py`` (``--help`` for options). Prints
+
+- the per-job overhead: wall time per job minus the job's own compute (divided
+  among the workers), on >= 2,000 trivial jobs, with one job per task and with
+  adaptive batching (target <= 20 ms per job); one chunk per job for comparison;
+- the speedup of 2 workers over 1 on a CPU-bound sweep (target >= 1.8).
+
+Clusters are started before timing; each figure is the median of ``--repeats``
+runs, each into a fresh store. Timings depend on how loaded the machine is.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from distributed import Client, LocalCluster
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from sweep import Axis, ParameterSpace, read_runs, run_sweep  # noqa: E402
+from sweep.testing import busy_job, trivial_job, trivial_template  # noqa: E402
+
+
+def _space(n: int) -> ParameterSpace:
+    rows = 50 if n % 50 == 0 else 1
+    return ParameterSpace([Axis("a", list(range(n // rows))), Axis("b", list(range(rows)))], seed=1)
+
+
+def _timed(
+    client: Client, root: Path, n: int, job_fn=trivial_job, **options
+) -> tuple[float, float]:
+    """Wall time of one sweep (s) and the total of its jobs' own compute (s)."""
+    store = Path(tempfile.mkdtemp(dir=root)) / "bench.zarr"
+    start = time.perf_counter()
+    result = run_sweep(_space(n), job_fn, store, trivial_template(), client=client, **options)
+    wall = time.perf_counter() - start
+    assert result.ok, result.summary()
+    return wall, read_runs(store)[-1]["job_seconds_total"]
+
+
+def overhead(client: Client, root: Path, n: int, repeats: int, n_workers: int, **options) -> str:
+    per_job = []
+    for _ in range(repeats):
+        wall, compute = _timed(client, root, n, **options)
+        per_job.append((wall - compute / n_workers) / n)
+    median = statistics.median(per_job)
+    return f"{median * 1e3:7.2f} ms/job  (runs: {', '.join(f'{x * 1e3:.2f}' for x in per_job)})"
+
+
+def _iterations_for(seconds: float) -> int:
+    start = time.perf_counter()
+    busy_job({}, _space(50).job(0).seed, iterations=50)
+    per_iteration = (time.perf_counter() - start) / 50
+    return max(1, round(seconds / per_iteration))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--jobs", type=int, default=2000, help="trivial jobs (default 2000)")
+    parser.add_argument("--cpu-jobs", type=int, default=40, help="CPU-bound jobs (default 40)")
+    parser.add_argument(
+        "--job-seconds", type=float, default=0.1, help="compute per CPU-bound job (s, default 0.1)"
+    )
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        with (
+            LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+            ) as cluster,
+            Client(cluster) as client,
+        ):
+            _timed(client, root, 50)  # warm-up: imports on the workers
+            print(f"per-job overhead, {args.jobs} trivial jobs, 2 workers (target <= 20 ms):")
+            print(
+                "  one job per task   ",
+                overhead(client, root, args.jobs, args.repeats, 2, batch_size=1),
+            )
+            print("  adaptive batching  ", overhead(client, root, args.jobs, args.repeats, 2))
+            n_small = min(args.jobs, 300)
+            print(
+                "  one chunk per job  ",
+                overhead(client, root, n_small, 1, 2, batch_size=1, jobs_per_chunk=1),
+                f"({n_small} jobs, for comparison)",
+            )
+
+        iterations = _iterations_for(args.job_seconds)
+        job = functools.partial(busy_job, iterations=iterations)
+        walls, computes = {}, {}
+        for n_workers in (1, 2):
+            with (
+                LocalCluster(
+                    n_workers=n_workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                ) as cluster,
+                Client(cluster) as client,
+            ):
+                _timed(client, root, 2, job_fn=job)  # warm-up
+                runs = [
+                    _timed(client, root, args.cpu_jobs, job_fn=job) for _ in range(args.repeats)
+                ]
+            walls[n_workers] = statistics.median(w for w, _ in runs)
+            computes[n_workers] = statistics.median(c for _, c in runs) / args.cpu_jobs
+        print(
+            f"speedup of 2 workers over 1, {args.cpu_jobs} CPU-bound jobs of "
+            f"~{args.job_seconds:.2f} s (target >= 1.8):"
+        )
+        for n in (1, 2):
+            print(
+                f"  {n} worker(s): wall {walls[n]:.2f} s, compute per job {computes[n]:.3f} s "
+                f"(medians of {args.repeats})"
+            )
+        print(
+            f"  speedup {walls[1] / walls[2]:.2f}; a compute per job longer with 2 workers "
+            "than with 1 means the cores were shared with other processes"
+        )
+
+
+if __name__ == "__main__":
+    main()

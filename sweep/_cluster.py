@@ -1,0 +1,257 @@
+"""Where the jobs run: a local cluster, an existing scheduler, or a batch-system cluster."""
+
+from __future__ import annotations
+
+import importlib.util
+import inspect
+import logging
+import os
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from typing import Any
+
+from distributed import Client, LocalCluster
+
+__all__ = [
+    "JOBQUEUE_KINDS",
+    "check_jobqueue_spec",
+    "check_placement",
+    "connect",
+    "dashboard_link",
+    "default_workers",
+    "make_jobqueue_cluster",
+]
+
+logger = logging.getLogger(__name__)
+
+#: ``cluster.kind`` values and the dask-jobqueue classes they start.
+JOBQUEUE_KINDS = {
+    "slurm": "SLURMCluster",
+    "pbs": "PBSCluster",
+    "sge": "SGECluster",
+    "lsf": "LSFCluster",
+    "htcondor": "HTCondorCluster",
+    "oar": "OARCluster",
+    "moab": "MoabCluster",
+}
+
+# constructor arguments that the engine owns or that make no sense in a config file
+_NOT_CONFIGURABLE = {
+    "self",
+    "scheduler",
+    "loop",
+    "security",
+    "asynchronous",
+    "job_cls",
+    "scheduler_cls",
+    "config_name",
+    "n_workers",
+    "extra",
+    "job_extra",
+    "env_extra",
+    "header_skip",
+    "kwargs",
+    "job_kwargs",
+    "base_class_kwargs",
+}
+
+
+def default_workers() -> int:
+    """Number of cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
+def _allowed_keys(cls: type) -> set[str]:
+    import dask_jobqueue.core
+
+    keys: set[str] = set()
+    for obj in (cls.__init__, cls.job_cls.__init__, dask_jobqueue.core.Job.__init__):
+        keys |= set(inspect.signature(obj).parameters)
+    return keys - _NOT_CONFIGURABLE
+
+
+def _count(spec: Mapping[str, Any], key: str, where: str = "cluster") -> int:
+    value = spec[key]
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"{where}.{key} must be a non-negative integer, got {value!r}")
+    return value
+
+
+def check_jobqueue_spec(
+    spec: Mapping[str, Any],
+) -> tuple[type, dict[str, Any], int | None, dict[str, int] | None]:
+    """Validate a ``cluster:`` section without starting anything.
+
+    Returns
+    -------
+    cls, kwargs, jobs, adapt
+        The dask-jobqueue class, its constructor arguments, and the scaling.
+
+    Raises
+    ------
+    ImportError, ValueError
+        As :func:`make_jobqueue_cluster`.
+    """
+    if importlib.util.find_spec("dask_jobqueue") is None:
+        raise ImportError(
+            "a `cluster:` section needs dask-jobqueue; install the `cluster` "
+            "extra (pip install 'gridnoise[cluster]') or dask-jobqueue"
+        )
+    import dask_jobqueue
+
+    if not isinstance(spec, Mapping):
+        raise ValueError(f"cluster must be a mapping, got {type(spec).__name__}")
+    spec = dict(spec)
+    kind = spec.pop("kind", None)
+    if kind not in JOBQUEUE_KINDS:
+        raise ValueError(f"cluster.kind must be one of {sorted(JOBQUEUE_KINDS)}, got {kind!r}")
+    cls = getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])
+    jobs = _count(spec, "jobs") if "jobs" in spec else None
+    spec.pop("jobs", None)
+    adapt = spec.pop("adapt", None)
+    if jobs is not None and adapt is not None:
+        raise ValueError("cluster: give `jobs` or `adapt`, not both")
+    if adapt is not None:
+        if not isinstance(adapt, Mapping) or set(adapt) - {"minimum_jobs", "maximum_jobs"}:
+            raise ValueError(
+                f"cluster.adapt must be a mapping with keys minimum_jobs, "
+                f"maximum_jobs, got {adapt!r}"
+            )
+        adapt = {k: _count(adapt, k, "cluster.adapt") for k in adapt}
+    allowed = _allowed_keys(cls)
+    unknown = sorted(set(spec) - allowed)
+    if unknown:
+        raise ValueError(
+            f"cluster: unknown keys {unknown} for kind {kind!r}; allowed: "
+            f"{sorted(allowed | {'kind', 'jobs', 'adapt'})}"
+        )
+    if "cores" in spec:
+        spec.setdefault("processes", spec["cores"])
+    return cls, spec, jobs, adapt
+
+
+def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
+    """Start a dask-jobqueue cluster from a ``cluster:`` config section.
+
+    Parameters
+    ----------
+    spec : mapping
+        ``kind`` (one of :data:`JOBQUEUE_KINDS`); ``jobs``, the number of batch
+        jobs to submit, or ``adapt: {minimum_jobs, maximum_jobs}`` to let the
+        cluster scale with the queue of jobs; every other key is passed to the
+        dask-jobqueue class (``cores``, ``memory``, ``walltime``, ``queue``,
+        ``account``, ``job_extra_directives``, ``job_script_prologue``, ...).
+        ``processes`` defaults to ``cores``: one single-threaded worker per core.
+
+    Returns
+    -------
+    dask_jobqueue.JobQueueCluster
+
+    Raises
+    ------
+    ImportError
+        If dask-jobqueue is not installed (the ``cluster`` extra).
+    ValueError
+        On an unknown kind or key, naming the allowed ones.
+    """
+    cls, kwargs, jobs, adapt = check_jobqueue_spec(spec)
+    if kwargs.get("processes", 1) != kwargs.get("cores", 1):
+        logger.warning(
+            "cluster: processes=%s != cores=%s gives multi-threaded workers; "
+            "jobs assume one thread each",
+            kwargs.get("processes"),
+            kwargs.get("cores"),
+        )
+    cluster = cls(**kwargs)
+    if adapt is not None:
+        cluster.adapt(**adapt)
+    elif jobs:
+        cluster.scale(jobs=jobs)
+    return cluster
+
+
+def check_placement(
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    cluster: Mapping[str, Any] | None = None,
+    client: Client | None = None,
+) -> None:
+    """Check the arguments of :func:`connect` before anything is started or written."""
+    given = [
+        k
+        for k, v in (
+            ("workers", workers),
+            ("scheduler", scheduler),
+            ("cluster", cluster),
+            ("client", client),
+        )
+        if v is not None
+    ]
+    if len(given) > 1:
+        raise ValueError(f"give at most one of workers, scheduler, cluster, client; got {given}")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise ValueError(f"scheduler must be an address string, got {scheduler!r}")
+    if cluster is not None:
+        check_jobqueue_spec(cluster)
+
+
+def dashboard_link(client: Client) -> str | None:
+    """The dashboard address, or None where the dashboard cannot run (no bokeh)."""
+    if importlib.util.find_spec("bokeh") is None:
+        return None
+    try:
+        return client.dashboard_link
+    except (AttributeError, KeyError):
+        return None
+
+
+@contextmanager
+def connect(
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    cluster: Mapping[str, Any] | None = None,
+    client: Client | None = None,
+) -> Iterator[Client]:
+    """A client for the sweep: the given one, or one on a cluster started for it.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Worker processes of a ``LocalCluster`` (one thread each); default: all cores.
+    scheduler : str, optional
+        Address of a running scheduler (``tcp://host:port``) to join.
+    cluster : mapping, optional
+        A dask-jobqueue spec (see :func:`make_jobqueue_cluster`).
+    client : distributed.Client, optional
+        An existing client, used as is and left open.
+
+    At most one of these may be given. Clusters and clients started here are
+    closed on exit.
+    """
+    check_placement(workers=workers, scheduler=scheduler, cluster=cluster, client=client)
+    if client is not None:
+        yield client
+    elif scheduler is not None:
+        with Client(scheduler) as own:
+            yield own
+    elif cluster is not None:
+        with make_jobqueue_cluster(cluster) as jq, Client(jq) as own:
+            yield own
+    else:
+        n = default_workers() if workers is None else workers
+        with (
+            LocalCluster(
+                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
+            ) as local,
+            Client(local) as own,
+        ):
+            yield own

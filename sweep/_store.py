@@ -1,0 +1,318 @@
+"""The Zarr (v3) store of a sweep: skeleton creation, identity checks, run log.
+
+The skeleton (every variable, coordinate and attribute, no data chunks) is built
+in a temporary directory and renamed into place, so a store either does not
+exist or opens; its metadata is consolidated once, at creation. Variables of
+jobs not done read as their fill value (NaN for floats). Run records (wall
+times, workers) go to the attributes of the ``_sweep`` subgroup, which is not
+part of the dataset, so that the dataset itself is a function of the sweep's
+configuration only.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import json
+import logging
+import os
+import platform
+import shutil
+import uuid
+import warnings
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+import dask.array as da
+import numpy as np
+import xarray as xr
+import zarr
+
+from ._errors import StoreMismatchError
+from ._hashing import digest, to_builtin
+from ._layout import ResultSchema
+from ._space import ParameterSpace
+
+__all__ = [
+    "FORMAT",
+    "LOG_GROUP",
+    "create_store",
+    "open_checked",
+    "prepare_store",
+    "quiet_zarr",
+    "read_runs",
+    "structure_fingerprint",
+    "write_run",
+]
+
+logger = logging.getLogger(__name__)
+
+FORMAT = "sweep-store/1"
+LOG_GROUP = "_sweep"
+_STRING = np.dtypes.StringDType()
+
+
+@contextmanager
+def quiet_zarr() -> Iterator[None]:
+    """Silence zarr's by-design warning about consolidated v3 metadata."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part")
+        yield
+
+
+def structure_fingerprint(space: ParameterSpace, schema: ResultSchema) -> str:
+    """Digest of what fixes the store's layout and contents: axes, seed, draws, schema."""
+    return digest({"space": space.fingerprint(), "schema": schema.describe()})
+
+
+def _combined(structure: str, config: str | None) -> str:
+    return digest({"structure": structure, "config": config or ""})
+
+
+def _versions() -> str:
+    found = {"python": platform.python_version()}
+    for pkg in ("numpy", "xarray", "zarr", "dask", "distributed"):
+        try:
+            found[pkg] = version(pkg)
+        except PackageNotFoundError:  # pragma: no cover - all are dependencies
+            pass
+    return json.dumps(found, sort_keys=True)
+
+
+def _root_attrs(
+    space: ParameterSpace, schema: ResultSchema, attrs: Mapping[str, Any], config_fp: str | None
+) -> dict[str, Any]:
+    bad = sorted(k for k in attrs if not isinstance(k, str) or k.startswith("sweep_"))
+    if bad:
+        raise ValueError(f"attrs keys {bad} are not strings or use the reserved prefix 'sweep_'")
+    root = {}
+    for key, value in attrs.items():
+        try:
+            root[key] = to_builtin(value)
+        except TypeError as exc:
+            raise ValueError(f"attrs[{key!r}]: {exc}") from None
+    structure = structure_fingerprint(space, schema)
+    root.update(
+        sweep_format=FORMAT,
+        sweep_fingerprint=_combined(structure, config_fp),
+        sweep_config_fingerprint=config_fp or "",
+        sweep_structure_fingerprint=structure,
+        sweep_root_seed=space.seed,
+        sweep_space=json.dumps(space.describe(), sort_keys=True),
+        sweep_depends_on=json.dumps({v.name: list(v.space_dims) for v in schema.variables}),
+        sweep_created=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+        sweep_versions=_versions(),
+    )
+    return root
+
+
+def _skeleton(
+    space: ParameterSpace,
+    schema: ResultSchema,
+    template: xr.Dataset,
+    chunks: tuple[int, ...],
+    attrs: dict[str, Any],
+) -> tuple[xr.Dataset, dict]:
+    """A lazy dataset of fill values and its zarr encoding (chunks, fill values)."""
+    size = dict(zip(space.dims, space.shape, strict=True))
+    chunk = dict(zip(space.dims, chunks, strict=True))
+    coords = {a.name: (a.name, a.coordinate(), a.coordinate_attrs()) for a in space.axes}
+    data_vars, encoding = {}, {}
+    for v in schema.variables:
+        shape = tuple(size[d] for d in v.space_dims) + v.shape
+        data = da.full(shape, v.fill, dtype=v.dtype, chunks=-1)  # never computed
+        data_vars[v.name] = (v.space_dims + v.dims, data, v.attrs)
+        encoding[v.name] = {
+            "chunks": tuple(chunk[d] for d in v.space_dims) + tuple(max(n, 1) for n in v.shape)
+        }
+        if v.dtype.kind in "fc" or "_FillValue" in template[v.name].encoding:
+            encoding[v.name]["_FillValue"] = v.fill
+    masks = {
+        "done": ("job finished and its results written", False, bool),
+        "failed": ("job raised; its message is in `error`", False, bool),
+        "error": ("error message of the failed job, empty if none", "", _STRING),
+    }
+    for name, (long_name, fill, dtype) in masks.items():
+        data_vars[name] = (
+            space.dims,
+            da.full(space.shape, fill, dtype=dtype, chunks=-1),
+            {"long_name": long_name},
+        )
+        encoding[name] = {"chunks": chunks}
+    ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
+    return ds.assign_coords(template.coords.to_dataset().coords), encoding
+
+
+def create_store(
+    path: Path,
+    space: ParameterSpace,
+    schema: ResultSchema,
+    template: xr.Dataset,
+    chunks: tuple[int, ...],
+    *,
+    attrs: Mapping[str, Any],
+    config_fingerprint: str | None,
+) -> None:
+    """Create the skeleton of a store at ``path``, replacing what is there.
+
+    The new store is written beside ``path`` and renamed into place; a store
+    already at ``path`` is renamed away first and deleted last, so that a crash
+    at any moment leaves either the old store, the new one, or none.
+    """
+    root_attrs = _root_attrs(space, schema, attrs, config_fingerprint)
+    ds, encoding = _skeleton(space, schema, template, chunks, root_attrs)
+    tmp = path.with_name(f".{path.name}.creating-{uuid.uuid4().hex[:8]}")
+    with quiet_zarr():
+        ds.to_zarr(
+            tmp, mode="w-", compute=False, consolidated=False, zarr_format=3, encoding=encoding
+        )
+        zarr.consolidate_metadata(str(tmp))
+    zarr.open_group(str(tmp / LOG_GROUP), mode="w", zarr_format=3, attributes={"runs": []})
+    old = None
+    if path.exists():
+        old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
+        path.rename(old)
+    tmp.rename(path)
+    if old is not None:
+        shutil.rmtree(old)
+    logger.info("created store %s (%d jobs, chunks %s)", path, space.size, chunks)
+
+
+def _describe_difference(
+    stored: Mapping[str, Any], space: ParameterSpace, structure: str, config_fp: str | None
+) -> str:
+    parts = []
+    if stored.get("sweep_config_fingerprint", "") != (config_fp or ""):
+        parts.append(
+            f"config fingerprint {stored.get('sweep_config_fingerprint')!r} in the "
+            f"store, {config_fp!r} now"
+        )
+    if stored.get("sweep_structure_fingerprint") != structure:
+        before = json.loads(stored.get("sweep_space", "{}") or "{}")
+        if before != space.describe():
+            parts.append(f"parameter space {before} in the store, {space.describe()} now")
+        else:
+            parts.append("the result template, variable dependencies or random draws differ")
+    return "; ".join(parts) or "fingerprints differ"
+
+
+def open_checked(
+    path: Path, space: ParameterSpace, schema: ResultSchema, config_fingerprint: str | None
+) -> zarr.Group:
+    """Open an existing store for resuming, refusing one of a different sweep.
+
+    Raises
+    ------
+    StoreMismatchError
+        If ``path`` is not a sweep store, or its fingerprint differs.
+    """
+    try:
+        with quiet_zarr():
+            group = zarr.open_group(str(path), mode="r+")
+        stored = group.attrs.asdict()
+    except (FileNotFoundError, ValueError, KeyError, zarr.errors.BaseZarrError) as exc:
+        raise StoreMismatchError(
+            f"{path} exists and is not a sweep store ({exc}); remove it or choose another path"
+        ) from exc
+    if stored.get("sweep_format") != FORMAT:
+        raise StoreMismatchError(
+            f"{path} exists and is not a sweep store "
+            f"(sweep_format={stored.get('sweep_format')!r}); "
+            "remove it or choose another path"
+        )
+    structure = structure_fingerprint(space, schema)
+    if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
+        why = _describe_difference(stored, space, structure, config_fingerprint)
+        raise StoreMismatchError(
+            f"store {path} holds a different sweep ({why}); rerun with "
+            "overwrite=True to restart it, or choose another store"
+        )
+    return group
+
+
+def _is_sweep_store(path: Path) -> bool:
+    try:
+        meta = json.loads((path / "zarr.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return meta.get("attributes", {}).get("sweep_format") == FORMAT
+
+
+def _remove_debris(path: Path) -> None:
+    """Remove files a killed writer left: zarr's temporary chunks, our temp stores."""
+    for partial in path.rglob("*.partial") if path.is_dir() else ():
+        partial.unlink(missing_ok=True)
+    for pattern in (f".{path.name}.creating-*", f".{path.name}.old-*"):
+        for debris in path.parent.glob(pattern):
+            shutil.rmtree(debris, ignore_errors=True)
+
+
+def prepare_store(
+    path: Path,
+    space: ParameterSpace,
+    schema: ResultSchema,
+    template: xr.Dataset,
+    chunks: tuple[int, ...],
+    *,
+    attrs: Mapping[str, Any],
+    config_fingerprint: str | None,
+    overwrite: bool,
+) -> zarr.Group:
+    """Create, restart or reopen the store of a sweep (the caller holds its lock).
+
+    Returns
+    -------
+    zarr.Group
+        The root group, open for writing.
+    """
+    _remove_debris(path)
+    if path.exists() and overwrite:
+        if not (_is_sweep_store(path) or (path.is_dir() and not any(path.iterdir()))):
+            raise StoreMismatchError(f"refusing to overwrite {path}: it is not a sweep store")
+        logger.info("overwriting store %s", path)
+    if overwrite or not path.exists() or (path.is_dir() and not any(path.iterdir())):
+        if path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+        create_store(
+            path,
+            space,
+            schema,
+            template,
+            chunks,
+            attrs=attrs,
+            config_fingerprint=config_fingerprint,
+        )
+    with quiet_zarr():
+        return open_checked(path, space, schema, config_fingerprint)
+
+
+def read_runs(path: Path) -> list[dict[str, Any]]:
+    """Run records of a store (one per ``run_sweep`` call), oldest first."""
+    try:
+        group = zarr.open_group(str(Path(path) / LOG_GROUP), mode="r")
+    except (FileNotFoundError, zarr.errors.BaseZarrError):
+        return []
+    return list(group.attrs.get("runs", []))
+
+
+def write_run(path: Path, record: Mapping[str, Any], index: int | None = None) -> int:
+    """Append a run record (or replace record ``index``); returns its index."""
+    group = zarr.open_group(str(Path(path) / LOG_GROUP), mode="a", zarr_format=3)
+    runs = list(group.attrs.get("runs", []))
+    if index is None or index >= len(runs):
+        runs.append(to_builtin(dict(record)))
+        index = len(runs) - 1
+    else:
+        runs[index] = to_builtin(dict(record))
+    group.attrs["runs"] = runs
+    return index
+
+
+def store_path(store: str | os.PathLike[str]) -> Path:
+    """Absolute path of a local store."""
+    text = os.fspath(store)
+    if "://" in text:
+        raise ValueError(f"only local stores are supported, got {text!r}")
+    return Path(text).expanduser().absolute()

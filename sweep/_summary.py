@@ -1,0 +1,159 @@
+"""Reading stores back: open one as a dataset, summarise what it holds."""
+
+from __future__ import annotations
+
+import json
+import os
+import textwrap
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ._store import quiet_zarr, read_runs
+
+__all__ = ["AxisSummary", "StoreSummary", "open_store", "summarize_store"]
+
+_MAX_ERRORS = 10
+
+
+def open_store(store: str | os.PathLike[str], **kwargs: Any) -> xr.Dataset:
+    """Open a sweep store lazily (``xarray.open_zarr`` with consolidated metadata).
+
+    Plain ``xarray.open_zarr(path)`` works as well; this only silences zarr's
+    warning about consolidated v3 metadata.
+    """
+    kwargs.setdefault("consolidated", True)
+    with quiet_zarr():
+        return xr.open_zarr(os.fspath(store), **kwargs)
+
+
+def _builtin(value: Any) -> Any:
+    return value.item() if isinstance(value, np.generic) else value
+
+
+@dataclass(frozen=True)
+class AxisSummary:
+    """One sweep dimension of a store."""
+
+    name: str
+    size: int
+    values: tuple[Any, ...]
+    units: str | None
+    long_name: str | None
+
+    def __str__(self) -> str:
+        shown = ", ".join(map(str, self.values[:8])) + (", ..." if self.size > 8 else "")
+        units = f" [{self.units}]" if self.units else ""
+        long_name = (
+            f"  ({self.long_name})" if self.long_name and self.long_name != self.name else ""
+        )
+        return f"{self.name} ({self.size}){units}: {shown}{long_name}"
+
+
+@dataclass(frozen=True)
+class StoreSummary:
+    """What a store holds: axes, variables, progress, failures, attributes, runs."""
+
+    path: Path
+    axes: tuple[AxisSummary, ...]
+    variables: dict[str, tuple[str, ...]]
+    total: int
+    done: int
+    failed: int
+    created: str | None
+    fingerprint: str | None
+    attrs: dict[str, Any] = field(repr=False)
+    errors: tuple[tuple[dict[str, Any], str], ...] = ()
+    runs: tuple[dict[str, Any], ...] = field(default=(), repr=False)
+
+    @property
+    def pending(self) -> int:
+        """Jobs neither done nor failed."""
+        return self.total - self.done - self.failed
+
+    def __str__(self) -> str:
+        lines = [
+            f"store: {self.path}",
+            f"created: {self.created}   fingerprint: {self.fingerprint}",
+            f"jobs: {self.total} total, {self.done} done, {self.failed} failed, "
+            f"{self.pending} pending",
+            "axes:",
+        ]
+        lines += [f"  {a}" for a in self.axes]
+        lines.append("variables:")
+        lines += [f"  {name} ({', '.join(dims)})" for name, dims in self.variables.items()]
+        if self.errors:
+            lines.append(f"failures (first {len(self.errors)} of {self.failed}):")
+            for labels, message in self.errors:
+                where = ", ".join(f"{k}={v}" for k, v in labels.items())
+                lines.append(f"  {where}: {message}")
+        if self.runs:
+            last = self.runs[-1]
+            lines.append(
+                f"runs: {len(self.runs)}; last {last.get('status')} at "
+                f"{last.get('finished') or last.get('started')}, "
+                f"{last.get('computed', 0)} jobs computed in "
+                f"{last.get('wall_seconds', 0):.1f} s on "
+                f"{len(last.get('workers', {}))} workers"
+            )
+        if self.attrs:
+            lines.append("attrs:")
+            for key, value in self.attrs.items():
+                text = value if isinstance(value, str) else json.dumps(value)
+                if "\n" in text.strip():
+                    lines.append(f"  {key}: |")
+                    lines.append(textwrap.indent(text.rstrip("\n"), "    "))
+                else:
+                    lines.append(f"  {key}: {text}")
+        return "\n".join(lines)
+
+
+def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
+    """Summarise a sweep store (for ``gridnoise show``); ``str()`` of it is a report.
+
+    Parameters
+    ----------
+    store : path
+        A store written by :func:`sweep.run_sweep`.
+
+    Returns
+    -------
+    StoreSummary
+    """
+    ds = open_store(store)
+    done = np.asarray(ds["done"].values, dtype=bool)
+    failed = np.asarray(ds["failed"].values, dtype=bool)
+    dims = tuple(ds["done"].dims)
+    axes = tuple(
+        AxisSummary(
+            name=d,
+            size=ds.sizes[d],
+            values=tuple(ds[d].values.tolist()),
+            units=ds[d].attrs.get("units"),
+            long_name=ds[d].attrs.get("long_name"),
+        )
+        for d in dims
+    )
+    errors = []
+    if failed.any():
+        messages = ds["error"].values
+        for index in np.argwhere(failed)[:_MAX_ERRORS]:
+            labels = {d: _builtin(ds[d].values[i]) for d, i in zip(dims, index, strict=True)}
+            errors.append((labels, str(messages[tuple(index)])))
+    user = {k: v for k, v in ds.attrs.items() if not k.startswith("sweep_")}
+    return StoreSummary(
+        path=Path(os.fspath(store)).absolute(),
+        axes=axes,
+        variables={str(k): tuple(map(str, v.dims)) for k, v in ds.data_vars.items()},
+        total=int(done.size),
+        done=int(done.sum()),
+        failed=int(failed.sum()),
+        created=ds.attrs.get("sweep_created"),
+        fingerprint=ds.attrs.get("sweep_fingerprint"),
+        attrs=user,
+        errors=tuple(errors),
+        runs=tuple(read_runs(Path(os.fspath(store)))),
+    )

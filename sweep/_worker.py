@@ -1,0 +1,74 @@
+"""What runs on the workers: a batch of jobs, each isolated from the others' errors."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from ._layout import ResultSchema, extract_result
+
+__all__ = ["JobOutcome", "format_error", "run_batch"]
+
+#: Longest error message kept in the store (characters).
+MAX_ERROR_CHARS = 2000
+
+#: (flat position, arrays or None, error message or None, seconds spent)
+JobOutcome = tuple[int, dict[str, np.ndarray] | None, str | None, float]
+
+
+def format_error(exc: BaseException) -> str:
+    """``"ExceptionType: message"``, truncated to ``MAX_ERROR_CHARS``.
+
+    Only the type and message are kept (no file paths or addresses), so that a
+    deterministic failure gives the same text on every machine and rerun.
+    """
+    text = f"{type(exc).__name__}: {exc}"
+    return text if len(text) <= MAX_ERROR_CHARS else text[: MAX_ERROR_CHARS - 3] + "..."
+
+
+def _worker_name() -> str:
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return "local"
+
+
+def run_batch(
+    job_fn: Callable[[dict[str, Any], np.random.SeedSequence], Any],
+    schema: ResultSchema,
+    jobs: Sequence[tuple[int, dict[str, Any], np.random.SeedSequence]],
+) -> tuple[list[JobOutcome], str]:
+    """Run jobs one after the other, with BLAS pinned to one thread.
+
+    Parameters
+    ----------
+    job_fn : callable
+        ``job_fn(params, seed) -> xarray.Dataset`` matching the template.
+    schema : ResultSchema
+        What each result must look like.
+    jobs : sequence of (flat position, params, seed)
+
+    Returns
+    -------
+    outcomes : list of JobOutcome
+        One per job: its arrays (cast to the template's dtypes), or the error
+        message if the job raised or returned something not matching the schema.
+    worker : str
+        Name of the worker that ran the batch.
+    """
+    outcomes: list[JobOutcome] = []
+    with threadpool_limits(limits=1):
+        for flat, params, seed in jobs:
+            start = time.perf_counter()
+            try:
+                arrays = extract_result(job_fn(params, seed), schema)
+                outcomes.append((flat, arrays, None, time.perf_counter() - start))
+            except Exception as exc:  # a failing job is data, not a crash
+                outcomes.append((flat, None, format_error(exc), time.perf_counter() - start))
+    return outcomes, _worker_name()
