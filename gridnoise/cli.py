@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 
 __all__ = ["main", "UserError"]
@@ -99,6 +100,10 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    # dask configures its loggers at import (INFO by default); the CLI decides what the user
+    # sees, in this process and in the worker processes it starts
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", logging.getLevelName(max(level, logging.WARNING)).lower()
+                          if args.verbose else "error")
     try:
         return int(args.func(args) or 0)
     except _user_errors() as exc:

@@ -192,8 +192,7 @@ class SimulationConfig(_Frozen):
     burn_in: Annotated[float, Field(ge=0)] = 20.0
     realisations: Annotated[int, Field(ge=1, le=100_000)] = 16
     observe: list[int] = Field(default_factory=list)
-    histogram_bins: Annotated[int, Field(ge=2, le=10_000)] = 61
-    histogram_range: PositiveFloat = 5.0
+    histogram_bins: Annotated[int, Field(ge=2, le=10_000)] = 60
 
 
 class DisturbanceConfig(_Frozen):
@@ -237,6 +236,13 @@ class SweepConfig(_Frozen):
             raise ValueError("inertia: give at least one profile")
         if len(set(names)) != len(names):
             raise ValueError("inertia: two entries have the same label; add 'label' to tell them apart")
+        if self.cluster is not None:
+            from sweep import check_jobqueue_spec
+
+            try:
+                check_jobqueue_spec(self.cluster)
+            except (ValueError, TypeError, ImportError) as exc:
+                raise ValueError(f"cluster: {exc}") from None
         sim = self.simulation
         if sim is not False and sim.burn_in >= sim.duration:
             raise ValueError("simulation.burn_in must be shorter than simulation.duration")
