@@ -254,7 +254,8 @@ class SweepConfig(_Frozen):
 
 
 def _format(exc: ValidationError) -> str:
-    err = exc.errors()[0]
+    errors = exc.errors()
+    err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])  # typos first
     def union_tag(p) -> bool:  # pydantic names union members in locations: drop them
         return isinstance(p, str) and (p in ("levy", "lognormal") or p[:1].isupper() or "[" in p)
 
