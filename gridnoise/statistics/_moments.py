@@ -14,6 +14,9 @@ logger = logging.getLogger(__name__)
 __all__ = ["MomentAccumulator"]
 
 
+_BLOCK = 512  # columns per cache block of _block_moments
+
+
 @numba.njit(cache=True)
 def _block_moments(
     x: np.ndarray, centre: np.ndarray, two_pass: bool
@@ -31,33 +34,47 @@ def _block_moments(
     m2 = np.empty((outer, inner))
     m3 = np.empty((outer, inner))
     m4 = np.empty((outer, inner))
+    blk = _BLOCK
+    c = np.empty(blk)
+    s1 = np.empty(blk)
+    s2 = np.empty(blk)
+    s3 = np.empty(blk)
+    s4 = np.empty(blk)
     for o in range(outer):
-        if two_pass:
-            c = np.zeros(inner)
+        # column blocks keep the five running sums in L1 cache and 1-D row slices let the
+        # inner loops vectorise; every element is summed in the same order as unblocked
+        for j0 in range(0, inner, blk):
+            w = min(blk, inner - j0)
+            if two_pass:
+                c[:w] = 0.0
+                for i in range(n):
+                    xi = x[o, i, j0 : j0 + w]
+                    for j in range(w):
+                        c[j] += xi[j]
+                for j in range(w):
+                    c[j] /= n
+            else:
+                c[:w] = centre[o, j0 : j0 + w]
+            s1[:w] = 0.0
+            s2[:w] = 0.0
+            s3[:w] = 0.0
+            s4[:w] = 0.0
             for i in range(n):
-                for j in range(inner):
-                    c[j] += x[o, i, j]
-            c /= n
-        else:
-            c = centre[o].copy()
-        s1 = np.zeros(inner)
-        s2 = np.zeros(inner)
-        s3 = np.zeros(inner)
-        s4 = np.zeros(inner)
-        for i in range(n):
-            for j in range(inner):
-                d = x[o, i, j] - c[j]
-                d2 = d * d
-                s1[j] += d
-                s2[j] += d2
-                s3[j] += d2 * d
-                s4[j] += d2 * d2
-        for j in range(inner):
-            r = s1[j] / n
-            mean[o, j] = c[j] + r
-            m2[o, j] = max(s2[j] - n * r * r, 0.0)
-            m3[o, j] = s3[j] - 3.0 * r * s2[j] + 2.0 * n * r * r * r
-            m4[o, j] = max(s4[j] - 4.0 * r * s3[j] + 6.0 * r * r * s2[j] - 3.0 * n * r**4, 0.0)
+                xi = x[o, i, j0 : j0 + w]
+                for j in range(w):
+                    d = xi[j] - c[j]
+                    d2 = d * d
+                    s1[j] += d
+                    s2[j] += d2
+                    s3[j] += d2 * d
+                    s4[j] += d2 * d2
+            for j in range(w):
+                r = s1[j] / n
+                k = j0 + j
+                mean[o, k] = c[j] + r
+                m2[o, k] = max(s2[j] - n * r * r, 0.0)
+                m3[o, k] = s3[j] - 3.0 * r * s2[j] + 2.0 * n * r * r * r
+                m4[o, k] = max(s4[j] - 4.0 * r * s3[j] + 6.0 * r * r * s2[j] - 3.0 * n * r**4, 0.0)
     return mean, m2, m3, m4
 
 
