@@ -66,5 +66,5 @@ def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None
 def _rk4_limit(grid, op, m, d) -> float:
     from gridnoise.dynamics import SwingSystem, rk4_stability_limit
 
-    system = SwingSystem.from_grid(grid, op, m, d)
+    system = SwingSystem.from_grid(grid, op.theta, m, d)
     return float(rk4_stability_limit(system))

@@ -1,0 +1,397 @@
+"""Single-core figures of the ensemble integrator against numpy and solve_ivp baselines.
+
+Run ``python benchmarks/integrator.py`` (``--quick`` for a shorter run). Everything is
+measured in this one run on this machine, single-threaded (BLAS pinned to 1 thread):
+
+(a) non-stiff: case118 and pegase2869, ``homogeneous`` m = 1, d = 0.5, dt = 0.01 s,
+    R = 64: node-steps per second (N × steps × R / time) of :func:`simulate` with its
+    streaming statistics, the statistics' overhead, and two baselines written here — a
+    per-realisation numpy + scipy.sparse RK4 (with running sums of the deviations) and
+    a per-realisation ``solve_ivp`` (RK45).
+(b) stiff: pegase2869 ``realistic``: simulated seconds × realisations per second
+    of ROS34PW2 at the step that keeps κ2 within 1% (checked here with common random
+    numbers against a 4× finer step), of explicit RK4 at its stability limit and of
+    ``solve_ivp`` (BDF with the sparse analytic Jacobian).
+(c) the machine's bounds: sine throughput and a STREAM-like triad, and the fraction of
+    the resulting bound that the RK4 kernel reaches.
+
+Baselines are timed on short runs and extrapolated (they scale linearly in time and
+R); each figure is the median of ``--repeats`` repeats. Times are CPU seconds of this
+single-threaded process, which on a shared machine discount the time it was
+descheduled (the integrator's wall-clock rate is printed beside).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import time
+
+import numba as nb
+import numpy as np
+import scipy.sparse as sp
+from scipy.integrate import solve_ivp
+from threadpoolctl import threadpool_limits
+
+from gridnoise.dynamics import SwingSystem, propagate, rk4_stability_limit, simulate
+from gridnoise.dynamics._kernels import fast_sin
+from gridnoise.dynamics._timestep import jacobian, rk4_step_limit
+from gridnoise.grids import load_grid
+from gridnoise.inertia import inertia_profile
+from gridnoise.noise import LevyNoise
+from gridnoise.operating_point import solve_operating_point
+
+R = 64
+DT = 0.01
+
+
+def median_time(fn, repeats: int) -> tuple[float, float]:
+    """Median wall and CPU seconds of ``fn()`` over ``repeats`` calls."""
+    walls, cpus = [], []
+    for _ in range(repeats):
+        w0, c0 = time.perf_counter(), time.process_time()
+        fn()
+        walls.append(time.perf_counter() - w0)
+        cpus.append(time.process_time() - c0)
+    return statistics.median(walls), statistics.median(cpus)
+
+
+def build(name: str, profile: str) -> SwingSystem:
+    grid = load_grid(name)
+    op = solve_operating_point(grid)
+    if profile == "homogeneous":
+        m, d = inertia_profile(grid, "homogeneous", m=1.0, d=0.5)
+    else:
+        m, d = inertia_profile(grid, profile)
+    return SwingSystem.from_grid(grid, op.theta, m, d)
+
+
+def source_of(system: SwingSystem) -> int:
+    return int(np.argmax(system.power))
+
+
+# ---------------------------------------------------------------- baselines
+
+
+def numpy_rk4(system: SwingSystem, noise: np.ndarray, src: int, dt: float) -> np.ndarray:
+    """One realisation: RK4 with scipy.sparse incidence products, running sums of x."""
+    n = system.n_nodes
+    i, j = system.edges.T
+    e = len(i)
+    cols = np.r_[np.arange(e), np.arange(e)]
+    inc = sp.csr_matrix((np.r_[np.ones(e), -np.ones(e)], (np.r_[i, j], cols)), shape=(n, e))
+    inc_t = inc.T.tocsr()
+    b, d0 = system.susceptance, system.edge_delta0
+    p, minv, damp = system.power, 1.0 / system.inertia, system.damping
+    delta, omega = np.zeros(n), np.zeros(n)
+    s1, s2 = np.zeros(n), np.zeros(n)
+
+    def rhs(dl, om, dp):
+        net = p - inc @ (b * np.sin(d0 + inc_t @ dl))
+        net[src] += dp
+        return om, (net - damp * om) * minv
+
+    for dp in noise:
+        k1d, k1w = rhs(delta, omega, dp)
+        k2d, k2w = rhs(delta + 0.5 * dt * k1d, omega + 0.5 * dt * k1w, dp)
+        k3d, k3w = rhs(delta + 0.5 * dt * k2d, omega + 0.5 * dt * k2w, dp)
+        k4d, k4w = rhs(delta + dt * k3d, omega + dt * k3w, dp)
+        delta = delta + dt / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d)
+        omega = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+        x = delta - delta.mean()
+        s1 += x
+        s2 += x * x
+    return s2
+
+
+def swing_rhs_factory(system: SwingSystem, times: np.ndarray, noise: np.ndarray, src: int):
+    """f(t, y) of `eq:generators` for solve_ivp, y = (δ, ω_g); δP linearly interpolated."""
+    n = system.n_nodes
+    gen = np.flatnonzero(system.second_order)
+    load = np.flatnonzero(~system.second_order)
+    i, j = system.edges.T
+    b, d0 = system.susceptance, system.edge_delta0
+
+    def rhs(t, y):
+        delta = y[:n]
+        flow = b * np.sin(d0 + delta[i] - delta[j])
+        net = system.power - (np.bincount(i, flow, n) - np.bincount(j, flow, n))
+        net[src] += np.interp(t, times, noise)
+        out = np.empty_like(y)
+        out[gen] = y[n:]
+        out[load] = net[load] / system.damping[load]
+        out[n:] = (net[gen] - system.damping[gen] * y[n:]) / system.inertia[gen]
+        return out
+
+    def jac(_t, y):
+        theta = system.theta0 + y[:n]
+        w = b * np.cos(theta[i] - theta[j])
+        lap = sp.coo_matrix((np.r_[-w, -w], (np.r_[i, j], np.r_[j, i])), shape=(n, n))
+        lap = (lap + sp.diags(np.bincount(i, w, n) + np.bincount(j, w, n))).tocsr()
+        return _jacobian_from(system, lap)
+
+    return rhs, jac
+
+
+def _jacobian_from(system: SwingSystem, lap: sp.csr_matrix) -> sp.csr_matrix:
+    n = system.n_nodes
+    gen = np.flatnonzero(system.second_order)
+    sel = sp.csr_matrix((np.ones(len(gen)), (gen, np.arange(len(gen)))), shape=(n, len(gen)))
+    m, d = system.inertia[gen], system.damping
+    top = sp.hstack([-sp.diags(np.where(system.second_order, 0.0, 1.0 / d)) @ lap, sel])
+    bottom = sp.hstack([-sp.diags(1.0 / m) @ lap[gen], -sp.diags(d[gen] / m)])
+    return sp.vstack([top, bottom]).tocsc()
+
+
+def ivp_rate(system, method, t_span, rtol, atol, use_jac, seed=0) -> float:
+    """Simulated seconds per CPU second of one solve_ivp realisation."""
+    rng = np.random.default_rng(seed)
+    times = np.arange(0.0, t_span + 2 * DT, DT)
+    noise = 0.01 * rng.standard_normal(len(times))
+    rhs, jac = swing_rhs_factory(system, times, noise, source_of(system))
+    y0 = np.zeros(system.n_nodes + int(system.second_order.sum()))
+    kw = {"jac": jac} if use_jac else {}
+    c0 = time.process_time()
+    sol = solve_ivp(rhs, (0.0, t_span), y0, method=method, rtol=rtol, atol=atol, **kw)
+    cpu = time.process_time() - c0
+    if not sol.success:
+        raise RuntimeError(f"solve_ivp {method} failed: {sol.message}")
+    return t_span / cpu
+
+
+# ---------------------------------------------------------------- machine bounds
+
+
+@nb.njit(cache=True)
+def _sine_loop(x, out, reps):
+    for _ in range(reps):
+        for k in range(x.shape[0]):
+            out[k] = fast_sin(x[k])
+
+
+@nb.njit(cache=True)
+def _libm_loop(x, out, reps):
+    for _ in range(reps):
+        for k in range(x.shape[0]):
+            out[k] = math.sin(x[k])
+
+
+@nb.njit(cache=True)
+def _triad(a, b, c, s, reps):
+    for _ in range(reps):
+        for k in range(a.shape[0]):
+            a[k] = b[k] + s * c[k]
+
+
+def machine_bounds(repeats: int) -> dict[str, float]:
+    x = np.random.default_rng(0).uniform(-1.0, 1.0, 8192)
+    out = np.empty_like(x)
+    _sine_loop(x, out, 1)
+    _libm_loop(x, out, 1)
+    reps = 2000
+    fast = median_time(lambda: _sine_loop(x, out, reps), repeats)[1]
+    libm = median_time(lambda: _libm_loop(x, out, 200), repeats)[1]
+    res = {"sine_fast": reps * x.size / fast, "sine_libm": 200 * x.size / libm}
+    res["bw_dram"] = triad_bandwidth(2**23, repeats)  # three 64 MB arrays
+    return res
+
+
+def triad_bandwidth(size: int, repeats: int) -> float:
+    """Bytes/s of a[k] = b[k] + s c[k] on arrays of ``size`` doubles (24 B per element)."""
+    a, b, c = np.zeros(size), np.ones(size), np.ones(size)
+    _triad(a, b, c, 0.5, 1)
+    reps = max(1, 2**27 // size)
+    cpu = median_time(lambda: _triad(a, b, c, 0.5, reps), repeats)[1]
+    return 24.0 * size * reps / cpu
+
+
+def rk4_bytes_per_node_step(system: SwingSystem) -> float:
+    """Bytes moved per node-step by the fused RK4 kernel (counted from its loops).
+
+    Per stage, per line: 2 state reads and 2 force read-writes (6 elements, E/N lines
+    per node); the node updates of the four stages (second-order nodes, forces read and
+    re-zeroed) move 8 + 11 + 11 + 9 elements; 8 bytes per element.
+    """
+    lines = system.n_edges / system.n_nodes
+    return 8.0 * (4 * 6 * lines + 39)
+
+
+# ---------------------------------------------------------------- sections
+
+
+def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
+    system = build(name, "homogeneous")
+    n, src = system.n_nodes, source_of(system)
+    noise = LevyNoise(sigma=0.01, skewness=-0.15, kurtosis=0.4, tau0=1.0)
+    steps = int(np.clip(2e8 / (n * R), 100, 5000)) // (4 if quick else 1)
+    duration = steps * DT
+
+    def ours(sampled: bool):
+        burn = 0.0 if sampled else duration - 2 * DT
+        return simulate(
+            system,
+            noise,
+            [src],
+            dt=DT,
+            duration=duration,
+            burn_in=burn,
+            realisations=R,
+            seed=1,
+            scheme="rk4",
+        )
+
+    def ours_short(sampled: bool):
+        burn = 0.0 if sampled else 10 * DT - 2 * DT
+        return simulate(
+            system,
+            noise,
+            [src],
+            dt=DT,
+            duration=10 * DT,
+            burn_in=burn,
+            realisations=R,
+            seed=1,
+            scheme="rk4",
+        )
+
+    ours(True)  # compile / warm caches
+    rate = {}
+    for sampled in (True, False):
+        wall, cpu = median_time(lambda s=sampled: ours(s), repeats)
+        setup, setup_cpu = median_time(lambda s=sampled: ours_short(s), repeats)
+        rate[sampled] = n * R * (steps - 10) / (cpu - setup_cpu)
+        rate[(sampled, "wall")] = n * R * (steps - 10) / (wall - setup)
+    overhead = rate[False] / rate[True] - 1.0
+    # numpy baseline: one realisation, extrapolated (it is a loop over realisations)
+    base_steps = max(20, steps // 20)
+    dp = 0.01 * np.random.default_rng(0).standard_normal(base_steps)
+    numpy_rk4(system, dp[:2], src, DT)
+    with threadpool_limits(limits=1):
+        _, cpu = median_time(lambda: numpy_rk4(system, dp, src, DT), repeats)
+    numpy_rate = n * base_steps / cpu
+    ivp_span = 20 * DT if n > 1000 else 200 * DT
+    with threadpool_limits(limits=1):
+        ivp = statistics.median(
+            ivp_rate(system, "RK45", ivp_span, 1e-6, 1e-9, False, seed=k) for k in range(repeats)
+        )
+    ivp_rate_ns = n * ivp / DT
+    sines = 4.0 * system.n_edges / n
+    t_sine = sines / bounds["sine_fast"]
+    working_set = 7 * n * R  # doubles: δ, ω, stage δ and ω, two increments, forces
+    bandwidth = triad_bandwidth(working_set // 3, repeats)
+    t_mem = rk4_bytes_per_node_step(system) / bandwidth
+    bound = 1.0 / max(t_sine, t_mem)
+    target = 15.0 if n < 1000 else 5.0
+    print(f"\n[{name}, homogeneous m=1 d=0.5, dt={DT}, R={R}, N={n}, E={system.n_edges}]")
+    print(
+        f"  gridnoise RK4 + streaming statistics : {rate[True] / 1e6:7.1f} M node-steps/s"
+        f"  (wall clock: {rate[(True, 'wall')] / 1e6:.1f})"
+    )
+    print(
+        f"  gridnoise RK4 without statistics     : {rate[False] / 1e6:7.1f} M node-steps/s"
+        f"  -> statistics overhead {100 * overhead:.1f}%"
+    )
+    print(
+        f"  numpy + scipy.sparse RK4, per real.  : {numpy_rate / 1e6:7.2f} M node-steps/s"
+        f"  (extrapolated from {base_steps} steps x 1 realisation)"
+    )
+    print(
+        f"  solve_ivp RK45 (rtol 1e-6), per real.: {ivp_rate_ns / 1e6:7.3f} M node-steps/s"
+        f" equivalent at dt={DT} (extrapolated from {ivp_span:g} s x 1 realisation)"
+    )
+    print(
+        f"  ratio vs numpy: {rate[True] / numpy_rate:6.1f}x (target >= {target:g}x); "
+        f"vs solve_ivp: {rate[True] / ivp_rate_ns:7.0f}x"
+    )
+    print(
+        f"  machine bound for this kernel: {bound / 1e6:.0f} M node-steps/s "
+        f"({sines:.2f} sines at {bounds['sine_fast'] / 1e9:.2f} G/s and "
+        f"{rk4_bytes_per_node_step(system):.0f} B at {bandwidth / 1e9:.1f} GB/s, the triad "
+        f"on the kernel's {8 * working_set / 2**20:.1f} MB working set, per node-step); "
+        f"reached {100 * rate[False] / bound:.0f}% without statistics"
+    )
+
+
+def stiff(repeats: int, quick: bool) -> None:
+    system = build("pegase2869", "realistic")
+    n, src = system.n_nodes, source_of(system)
+    noise = LevyNoise(sigma=0.01, skewness=-0.15, kurtosis=0.4, tau0=1.0)
+    dt = 0.01
+    # accuracy at dt: common random numbers against dt/4
+    span, burn = (6.0, 2.0) if quick else (12.0, 2.0)
+    kw = dict(duration=span, burn_in=burn, realisations=8, seed=3, scheme="ros34pw2")
+    fine = simulate(system, noise, [src], dt=dt / 4, sample_every=4, **kw)
+    coarse = simulate(system, noise, [src], dt=dt, noise_substeps=4, **kw)
+    err = np.abs(coarse.variance / fine.variance - 1.0)
+    # throughput of ROS34PW2 at dt, R = 64
+    steps = 60 if quick else 200
+
+    def ours(k):
+        return simulate(
+            system, noise, [src], dt=dt, duration=k * dt, realisations=R, seed=1, scheme="ros34pw2"
+        )
+
+    ours(12)
+    _, cpu = median_time(lambda: ours(steps), repeats)
+    _, setup = median_time(lambda: ours(12), repeats)
+    ros = (steps - 12) * dt * R / (cpu - setup)
+    # explicit RK4 at its stability limit (the exact spectral limit from the largest
+    # eigenvalues of the Jacobian, which is looser than the local bound)
+    local = rk4_stability_limit(system)
+    jac = jacobian(system)
+    mu = sp.linalg.eigs(jac, k=6, which="LM", return_eigenvectors=False, tol=1e-6)
+    exact = float(np.min(rk4_step_limit(mu)))
+    h = max(local, exact)
+    rk_steps = 40 if quick else 100
+    d0 = np.zeros((n, R))
+    propagate(system, d0, dt=h, n_steps=2)
+    _, cpu_rk = median_time(lambda: propagate(system, d0, dt=h, n_steps=rk_steps), repeats)
+    rk4 = rk_steps * h * R / cpu_rk
+    with threadpool_limits(limits=1):
+        span_ivp = 0.05 if quick else 0.2
+        bdf = statistics.median(
+            ivp_rate(system, "BDF", span_ivp, 1e-3, 1e-8, True, seed=k) for k in range(repeats)
+        )
+    print(f"\n[pegase2869, realistic, N={n}, R={R}, tau0=1 s]")
+    print(
+        f"  ROS34PW2 at dt={dt}: kappa2 error vs dt/4 (common random numbers, {span - burn:g} s"
+        f" x 8 real.): median {100 * np.median(err):.2f}%, max {100 * err.max():.2f}%"
+    )
+    print(f"  gridnoise ROS34PW2 + statistics : {ros:10.3g} simulated s x realisations / CPU s")
+    print(
+        f"  explicit RK4 at its limit {h:.2e} s (local bound {local:.2e} s, spectral "
+        f"{exact:.2e} s): {rk4:10.3g}   (extrapolated from {rk_steps} steps)"
+    )
+    print(
+        f"  solve_ivp BDF (sparse analytic Jacobian, rtol 1e-3), per realisation: {bdf:10.3g}"
+        f"   (extrapolated from {span_ivp:g} s x 1 realisation)"
+    )
+    print(
+        f"  ratio vs explicit RK4: {ros / rk4:8.0f}x (target >= 100x); "
+        f"vs solve_ivp BDF: {ros / bdf:6.0f}x (target >= 10x)"
+    )
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs")
+    parser.add_argument("--repeats", type=int, default=3, help="repeats per figure (median)")
+    parser.add_argument("--only", choices=["bounds", "nonstiff", "stiff"], default=None)
+    args = parser.parse_args(argv)
+    bounds = machine_bounds(args.repeats)
+    print("[machine, one core]")
+    print(
+        f"  fast sine (numba polynomial): {bounds['sine_fast'] / 1e9:.2f} G/s; "
+        f"libm sin: {bounds['sine_libm'] / 1e9:.2f} G/s"
+    )
+    print(f"  triad bandwidth: {bounds['bw_dram'] / 1e9:.1f} GB/s (64 MB arrays, DRAM)")
+    if args.only in (None, "nonstiff"):
+        for name in ("case118", "pegase2869"):
+            nonstiff(name, args.repeats, args.quick, bounds)
+    if args.only in (None, "stiff"):
+        stiff(args.repeats, args.quick)
+
+
+if __name__ == "__main__":
+    main()

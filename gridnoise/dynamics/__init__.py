@@ -1,0 +1,44 @@
+"""Ensemble integrator of the swing equations under feed-in noise (paper `eq:generators`).
+
+- :class:`SwingSystem` — grid, operating point, inertia m and damping d as arrays;
+- :func:`simulate` — R realisations, streaming statistics, histograms, series;
+- :func:`propagate` — deterministic integration of given states (tests, transients);
+- :func:`rk4_stability_limit`, :func:`max_stable_dt`, :func:`default_timestep`,
+  :func:`choose_scheme` — time scales, stability and the per-job scheme rule;
+- :class:`SimulationError` — a run lost synchrony (or blew up).
+
+Schemes: classical RK4 (explicit, the paper's) and ROS34PW2 (linearly implicit
+Rosenbrock-W, L-stable, for stiff grids); both hold the step average of the noise
+over each step.
+"""
+
+from ._errors import SimulationError
+from ._result import SimulationResult
+from ._simulate import propagate, simulate
+from ._system import SwingSystem
+from ._timestep import (
+    Dynamics,
+    Scheme,
+    accuracy_timestep,
+    choose_scheme,
+    default_timestep,
+    max_stable_dt,
+    rk4_stability_limit,
+    slowest_relaxation,
+)
+
+__all__ = [
+    "Dynamics",
+    "Scheme",
+    "SimulationError",
+    "SimulationResult",
+    "SwingSystem",
+    "accuracy_timestep",
+    "choose_scheme",
+    "default_timestep",
+    "max_stable_dt",
+    "propagate",
+    "rk4_stability_limit",
+    "simulate",
+    "slowest_relaxation",
+]

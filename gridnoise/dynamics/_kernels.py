@@ -1,0 +1,145 @@
+"""Compiled (numba) kernels shared by the time-stepping schemes.
+
+Layout: every state array is ``(N, R)``, C-contiguous, with the realisation axis
+innermost, so that each node's or line's work is a contiguous, vectorisable loop over
+realisations. Realisations never interact: the kernels process columns ``r0:r1`` in
+chunks that fit the cache, and every column sees the same sequence of IEEE operations
+(no fastmath, no FMA contraction, no reduction across realisations), so a column's bits
+do not depend on R or on the chunking.
+
+All kernels are single-threaded (a sweep runs one job per core).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+__all__: list[str] = []
+
+HALF_PI = 1.5707963267948966
+PI = 3.141592653589793
+
+# sin(x)/x = p(x²) on |x| ≤ π/2: weighted least squares fit of degree 8 in x²
+# (degree 17 in x); approximation error 2e-18, evaluation error ≈ 1 ulp.
+_S1 = -0.16666666666666666
+_S2 = 0.008333333333333224
+_S3 = -0.00019841269841219342
+_S4 = 2.7557319212772887e-06
+_S5 = -2.5052107014983092e-08
+_S6 = 1.6058946524929673e-10
+_S7 = -7.643161454345807e-13
+_S8 = 2.722894354433937e-15
+
+
+@nb.njit(cache=True, inline="always")
+def fast_sin(x):
+    """sin(x) for |x| ≤ 3π/2, branch-free (vectorisable), |error| ≲ 3e-16.
+
+    |x| > π/2 is reflected, sin(x) = sin(±π − x); the odd polynomial of degree 17 then
+    runs on |y| ≤ π/2. Angles on a synchronous line stay within π/2 at every step end
+    (checked), so stage values never leave the valid range in a stable run.
+    """
+    y = x
+    if abs(x) > HALF_PI:
+        y = math.copysign(PI, x) - x
+    t = y * y
+    p = _S8
+    p = p * t + _S7
+    p = p * t + _S6
+    p = p * t + _S5
+    p = p * t + _S4
+    p = p * t + _S3
+    p = p * t + _S2
+    p = p * t + _S1
+    return y + y * (t * p)
+
+
+@nb.njit(cache=True)
+def line_forces(state, r0, r1, heads, tails, weight, delta0, linear, force, check, zero):
+    """Scatter the line flows into ``force[:, r0:r1]`` (pu); count bad lines if ``check``.
+
+    Nonlinear: flow_e = B_e sin(Δ⁰_e + δ_i − δ_j) (`eq:generators`); linear:
+    flow_e = B_e cos(Δ⁰_e) (δ_i − δ_j) (`eq:swinglin`, ``weight`` then holds the
+    cos-weighted B). ``force_i = Σ_e ±flow_e``, added to ``force`` as it is unless
+    ``zero`` (callers that consume and re-zero the forces row by row pass False). With
+    ``check``, returns the number of
+    (line, realisation) pairs with |Δ⁰ + δ_i − δ_j| > π/2 or NaN (loss of synchrony).
+    """
+    if zero:
+        for i in range(state.shape[0]):
+            for r in range(r0, r1):
+                force[i, r] = 0.0
+    bad = 0
+    for e in range(heads.shape[0]):
+        i = heads[e]
+        j = tails[e]
+        b = weight[e]
+        d0 = delta0[e]
+        if linear:
+            for r in range(r0, r1):
+                s = b * (state[i, r] - state[j, r])
+                force[i, r] += s
+                force[j, r] -= s
+        elif not check:
+            for r in range(r0, r1):
+                s = b * fast_sin(d0 + (state[i, r] - state[j, r]))
+                force[i, r] += s
+                force[j, r] -= s
+        else:
+            for r in range(r0, r1):
+                x = d0 + (state[i, r] - state[j, r])
+                if not abs(x) <= HALF_PI:
+                    bad += 1
+                s = b * fast_sin(x)
+                force[i, r] += s
+                force[j, r] -= s
+        if check and linear:
+            for r in range(r0, r1):
+                x = d0 + (state[i, r] - state[j, r])
+                if not abs(x) <= HALF_PI:
+                    bad += 1
+    return bad
+
+
+@nb.njit(cache=True)
+def subtract_noise(force, src, noise_k, r0, r1):
+    """force[src[q], r] −= δP[q, r] for the held noise of one step (pu)."""
+    for q in range(src.shape[0]):
+        i = src[q]
+        for r in range(r0, r1):
+            force[i, r] -= noise_k[q, r]
+
+
+@nb.njit(cache=True)
+def network_mean(state, r0, r1, out):
+    """out[r] = mean_i state[i, r] (fixed summation order over nodes)."""
+    n = state.shape[0]
+    for r in range(r0, r1):
+        out[r] = 0.0
+    for i in range(n):
+        for r in range(r0, r1):
+            out[r] += state[i, r]
+    inv = 1.0 / n
+    for r in range(r0, r1):
+        out[r] *= inv
+
+
+@nb.njit(cache=True)
+def record_sample(state, r0, r1, mbar, buf, slot):
+    """buf[slot, i, r] = x_i = δ_i − mean_j δ_j, the deviation from the network mean."""
+    network_mean(state, r0, r1, mbar)
+    out = buf[slot]
+    for i in range(state.shape[0]):
+        for r in range(r0, r1):
+            out[i, r] = state[i, r] - mbar[r]
+
+
+@nb.njit(cache=True)
+def sample_slot(step_count, burn_steps, sample_every):
+    """Index of the sample taken after ``step_count`` completed steps, or −1."""
+    k = step_count - burn_steps
+    if k <= 0 or k % sample_every != 0:
+        return -1
+    return k // sample_every - 1

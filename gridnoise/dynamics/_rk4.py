@@ -1,0 +1,153 @@
+"""Classical fourth-order Runge–Kutta, fixed step, noise held over each step.
+
+One step of h for y' = f(y) + b_k, with b_k the held step average of δP:
+k1 = f(y), k2 = f(y + h/2 k1), k3 = f(y + h/2 k2), k4 = f(y + h k3),
+y ← y + h/6 (k1 + 2k2 + 2k3 + k4). The stages are fused node by node in place
+(buffers: stage state, accumulated increments, line forces), each realisation chunk
+runs all the block's steps while its columns stay in cache.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ._kernels import line_forces, record_sample, sample_slot, subtract_noise
+
+__all__: list[str] = []
+
+
+@nb.njit(cache=True)
+def _stage_first(h2, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1):
+    for i in range(d.shape[0]):
+        pb = p_base[i]
+        if order2[i]:
+            di = damp[i]
+            mi = minv[i]
+            for r in range(u0, u1):
+                kd = w[i, r]
+                kw = (pb - force[i, r] - di * kd) * mi
+                force[i, r] = 0.0
+                acc_d[i, r] = kd
+                acc_w[i, r] = kw
+                ds[i, r] = d[i, r] + h2 * kd
+                ws[i, r] = kd + h2 * kw
+        else:
+            di = dinv[i]
+            for r in range(u0, u1):
+                kd = (pb - force[i, r]) * di
+                force[i, r] = 0.0
+                acc_d[i, r] = kd
+                ds[i, r] = d[i, r] + h2 * kd
+
+
+@nb.njit(cache=True)
+def _stage_middle(c, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1):
+    for i in range(d.shape[0]):
+        pb = p_base[i]
+        if order2[i]:
+            di = damp[i]
+            mi = minv[i]
+            for r in range(u0, u1):
+                kd = ws[i, r]
+                kw = (pb - force[i, r] - di * kd) * mi
+                force[i, r] = 0.0
+                acc_d[i, r] += 2.0 * kd
+                acc_w[i, r] += 2.0 * kw
+                ds[i, r] = d[i, r] + c * kd
+                ws[i, r] = w[i, r] + c * kw
+        else:
+            di = dinv[i]
+            for r in range(u0, u1):
+                kd = (pb - force[i, r]) * di
+                force[i, r] = 0.0
+                acc_d[i, r] += 2.0 * kd
+                ds[i, r] = d[i, r] + c * kd
+
+
+@nb.njit(cache=True)
+def _stage_last(h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1):
+    for i in range(d.shape[0]):
+        pb = p_base[i]
+        if order2[i]:
+            di = damp[i]
+            mi = minv[i]
+            for r in range(u0, u1):
+                kd = ws[i, r]
+                kw = (pb - force[i, r] - di * kd) * mi
+                force[i, r] = 0.0
+                d[i, r] += h6 * (acc_d[i, r] + kd)
+                w[i, r] += h6 * (acc_w[i, r] + kw)
+        else:
+            di = dinv[i]
+            for r in range(u0, u1):
+                kd = (pb - force[i, r]) * di
+                force[i, r] = 0.0
+                d[i, r] += h6 * (acc_d[i, r] + kd)
+
+
+@nb.njit(cache=True)
+def rk4_block(d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, chunk, work):
+    """Advance ``n_steps`` RK4 steps of ``h`` (s) in place; sample after each step.
+
+    Parameters
+    ----------
+    d, w : ndarray (N, R)
+        Angle deviations δ (rad) and frequencies ω = δ̇ (rad/s; rows of first-order
+        nodes unused).
+    graph : tuple
+        ``(heads, tails, weight, delta0, linear)``.
+    nodes : tuple
+        ``(p_base, damp, minv, dinv, order2)``.
+    src, noise : ndarray
+        Source node indices (M,) and held step averages δP (n_steps, M, R) (pu).
+    sampling : tuple
+        ``(burn_steps, sample_every, slot0)``: a sample is taken after each step
+        whose count exceeds ``burn_steps`` by a multiple of ``sample_every``;
+        ``slot0`` is the index of the block's first sample.
+    buf : ndarray (n_slots, N, R)
+        Receives the block's samples x_i = δ_i − mean_j δ_j (rad).
+    chunk : int
+        Realisations advanced together through the whole block.
+    work : tuple
+        Buffers ``(ds, ws, acc_d, acc_w, force, mbar)``.
+
+    Returns
+    -------
+    int
+        −1, or the number of completed steps after which a line lost synchrony.
+    """
+    heads, tails, weight, delta0, linear = graph
+    p_base, damp, minv, dinv, order2 = nodes
+    burn_steps, sample_every, slot0 = sampling
+    ds, ws, acc_d, acc_w, force, mbar = work
+    n_real = d.shape[1]
+    h2 = 0.5 * h
+    h6 = h / 6.0
+    for r0 in range(0, n_real, chunk):
+        # unsigned column bounds: numba then emits no negative-index wraparound, and
+        # LLVM vectorises the loops over realisations
+        u0 = np.uint64(r0)
+        u1 = np.uint64(min(r0 + chunk, n_real))
+        for k in range(n_steps):
+            if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, k == 0):
+                return step0 + k
+            subtract_noise(force, src, noise[k], u0, u1)
+            _stage_first(
+                h2, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1
+            )
+            for c in (h2, h):
+                line_forces(ds, u0, u1, heads, tails, weight, delta0, linear, force, False, False)
+                subtract_noise(force, src, noise[k], u0, u1)
+                _stage_middle(
+                    c, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1
+                )
+            line_forces(ds, u0, u1, heads, tails, weight, delta0, linear, force, False, False)
+            subtract_noise(force, src, noise[k], u0, u1)
+            _stage_last(h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1)
+            slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
+            if slot >= 0:
+                record_sample(d, u0, u1, mbar, buf, slot - slot0)
+        if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):
+            return step0 + n_steps
+    return -1

@@ -1,0 +1,88 @@
+"""Per-block helpers of the driver: the noise stream and the observation histograms."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__: list[str] = []
+
+#: Size (bytes) of one chunk of fine noise steps drawn at once.
+NOISE_CHUNK_BYTES = 4 * 2**20
+#: Histogram half-width in units of the node's standard deviation.
+HISTOGRAM_HALF_WIDTH = 6.0
+
+
+class NoiseStream:
+    """Held noise per step, drawn in fixed chunks of fine steps of dt/substeps.
+
+    Each source's process is sampled ``chunk`` fine steps at a time, whatever the
+    integrator's block sizes, so the noise path depends only on (seed, dt/substeps,
+    M, R): runs at dt and at dt/k with ``substeps`` k and 1 see the same δP path
+    (common random numbers). A step's held value is the mean of its substeps' step
+    averages, i.e. exactly the average of δP over the step.
+    """
+
+    def __init__(self, processes, seed, n_real: int, dt: float, substeps: int) -> None:
+        m = len(processes)
+        self.processes = processes
+        self.fine_dt = dt / substeps
+        self.substeps = substeps
+        children = np.random.SeedSequence(seed).spawn(m)
+        self.rngs = [np.random.Generator(np.random.PCG64(c)) for c in children]
+        self.states = [
+            p.initial_state(n_real, g) for p, g in zip(processes, self.rngs, strict=True)
+        ]
+        self.chunk = int(np.clip(NOISE_CHUNK_BYTES // (8 * m * n_real), 16, 4096))
+        self.buffer = np.empty((0, m, n_real))
+
+    def take(self, n_steps: int) -> np.ndarray:
+        """Held δP (pu) of the next ``n_steps`` steps, shape (n_steps, M, R)."""
+        need = n_steps * self.substeps
+        parts = [self.buffer]
+        have = len(self.buffer)
+        while have < need:
+            fresh = np.empty((self.chunk,) + self.buffer.shape[1:])
+            for q, (proc, g) in enumerate(zip(self.processes, self.rngs, strict=True)):
+                avg, _end, self.states[q] = proc.sample_block(
+                    self.states[q], self.chunk, self.fine_dt, g
+                )
+                fresh[:, q, :] = avg
+            parts.append(fresh)
+            have += self.chunk
+        fine = np.concatenate(parts, axis=0)
+        self.buffer = fine[need:]
+        fine = fine[:need]
+        if self.substeps == 1:
+            return np.ascontiguousarray(fine)
+        return fine.reshape(n_steps, self.substeps, *fine.shape[1:]).mean(axis=1)
+
+
+class Histogram:
+    """Fixed-bin histograms of x at the observation nodes, pooled over realisations."""
+
+    def __init__(self, observe: np.ndarray, bins: int, value_range) -> None:
+        if int(bins) != bins or bins < 1:
+            raise ValueError(f"histogram_bins must be an integer >= 1, got {bins!r}")
+        self.observe = observe
+        self.bins = int(bins)
+        self.edges = None
+        if value_range is not None:
+            lo, hi = (float(v) for v in value_range)
+            if not lo < hi:
+                raise ValueError(f"histogram_range must be (low, high), got {value_range!r}")
+            self.edges = np.tile(np.linspace(lo, hi, self.bins + 1), (len(observe), 1))
+        self.counts = np.zeros((len(observe), self.bins + 2), dtype=np.int64)
+
+    def update(self, block: np.ndarray) -> None:
+        x = block[:, self.observe, :]
+        if self.edges is None:
+            std = np.sqrt(np.mean((x - x.mean(axis=(0, 2), keepdims=True)) ** 2, axis=(0, 2)))
+            std = np.where(std > 0.0, std, 1.0)
+            grid = np.linspace(-HISTOGRAM_HALF_WIDTH, HISTOGRAM_HALF_WIDTH, self.bins + 1)
+            self.edges = std[:, None] * grid[None, :]
+        for q in range(len(self.observe)):
+            idx = np.searchsorted(self.edges[q], x[:, q, :].ravel(), side="right")
+            self.counts[q] += np.bincount(idx, minlength=self.bins + 2)
+
+    def result(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.edges, self.counts

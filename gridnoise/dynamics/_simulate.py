@@ -1,0 +1,562 @@
+"""The ensemble driver: R realisations of the swing equations under feed-in noise.
+
+A job integrates in blocks of steps: per block, each source's noise process is
+sampled once for all R realisations (its own ``numpy.random.Generator``, spawned from
+the job's ``SeedSequence``), a compiled kernel advances the block and writes the
+sampled deviations x_i = δ_i − mean_j δ_j (δ = θ − θ⁰; the drifting zero mode drops
+out) into a small buffer, which :class:`gridnoise.statistics.BatchStatistics` folds in.
+Memory is O(N·R) plus the block buffers (≈ 32 MB: the statistics cost per sample
+falls with the block, 4.7 → 3.4 ns per node and realisation from 11 to 22 samples at
+N·R = 2869·64), never O(T·N).
+
+Accuracy (weak order). Over step k the exact step average of δP is held, so each step
+is an autonomous problem that RK4 solves to order 4 and ROS34PW2 to order 3
+(tests/test_dynamics_integrators.py). The hold itself is second order in the
+stationary variance: within a step the forcing's fluctuation about its average has
+zero mean, and for the linear dynamics under white noise (τ0 ≪ dt) the discrete
+stationary variance is D/(2|μ|) (1 + O(h²)). Measured with common random numbers
+(``noise_substeps``), κ2 converges at order ≈ 2.2–2.5: RK4 on pegase2869
+``homogeneous`` at dt = 0.01 s is within 0.03% (max over nodes) of dt = 0.0025 s;
+ROS34PW2 on pegase2869 ``realistic`` within 0.32% (τ0 = 1 s) and 1.5% (τ0 = 0.1 s).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from gridnoise.statistics import BatchStatistics, MomentAccumulator
+
+from ._errors import SimulationError
+from ._result import SimulationResult
+from ._rk4 import rk4_block
+from ._sampling import Histogram, NoiseStream
+from ._stiff import factorise, ros34pw2_transformed, ros_block
+from ._system import SwingSystem, locality_order, permuted
+from ._timestep import Dynamics, Scheme, choose_scheme, max_stable_dt, slowest_relaxation
+
+logger = logging.getLogger(__name__)
+
+__all__ = ["simulate", "propagate"]
+
+#: Target size (bytes) of the sample buffer handed to the statistics per block.
+SAMPLE_BUFFER_BYTES = 32 * 2**20
+#: Batches span this many correlation times max(τ0, slowest relaxation time), an upper
+#: estimate of the samples' integrated autocorrelation time (BatchStatistics asks for
+#: batches of >= 20 of those).
+BATCH_CORRELATION_TIMES = 20.0
+#: Realisations advanced together through a block (measured best on N = 2000, R = 64).
+DEFAULT_CHUNK = 64
+#: Steps per block during burn-in.
+BURN_BLOCK_STEPS = 256
+
+
+@dataclass
+class _Job:
+    """Everything the block loop needs, resolved and validated once."""
+
+    system: SwingSystem
+    processes: list
+    sources: np.ndarray
+    observe: np.ndarray
+    dt: float
+    scheme: Scheme
+    dynamics: Dynamics
+    n_steps: int
+    burn_steps: int
+    sample_every: int
+    n_real: int
+    seed: int | Sequence[int]
+    chunk: int
+    parameters: dict
+    noise_substeps: int = 1
+
+
+def simulate(
+    system: SwingSystem,
+    noise,
+    sources,
+    *,
+    dt: float | None = None,
+    duration: float,
+    burn_in: float = 0.0,
+    realisations: int,
+    seed,
+    dynamics: str = "nonlinear",
+    scheme: str = "auto",
+    sample_every: int = 1,
+    batch_length: int | None = None,
+    observe=None,
+    histogram_bins: int | None = None,
+    histogram_range: tuple | None = None,
+    series_every: int | None = None,
+    chunk: int = DEFAULT_CHUNK,
+    noise_substeps: int = 1,
+) -> SimulationResult:
+    """Simulate R realisations and return per-node stationary statistics.
+
+    Parameters
+    ----------
+    system : SwingSystem
+        Grid, operating point, m and d (`eq:generators`).
+    noise : NoiseProcess or sequence of NoiseProcess
+        Feed-in noise δP: one process for all sources, or one per source.
+    sources : array_like of int
+        The M distinct source nodes; each gets its own noise stream.
+    dt : float, optional
+        Step (s); default from :func:`~gridnoise.dynamics.choose_scheme`.
+    duration : float
+        Simulated time (s), burn-in included.
+    burn_in : float
+        Initial time (s) not sampled (the run starts at θ⁰ with stationary noise).
+    realisations : int
+        R, advanced together.
+    seed : int or sequence of int
+        Entropy of the job's ``numpy.random.SeedSequence``.
+    dynamics : {"nonlinear", "linear"}
+        `eq:generators` or its linearisation `eq:swinglin`.
+    scheme : {"auto", "rk4", "ros34pw2"}
+        ``auto``: RK4 where the step is within RK4's stability limit, else ROS34PW2.
+    sample_every : int
+        Steps between samples.
+    batch_length : int, optional
+        Samples per batch for the standard errors; default spans
+        ``BATCH_CORRELATION_TIMES`` (20) × max(τ0, slowest relaxation time), capped at
+        the samples per realisation.
+    observe : array_like of int, optional
+        Observation nodes for histograms and series (default: the sources).
+    histogram_bins : int, optional
+        Number of histogram bins at the observation nodes. Without ``histogram_range``
+        they span ±6 standard deviations of the node, estimated on the first sample
+        block after burn-in and then fixed.
+    histogram_range : (float, float), optional
+        Fixed histogram range (rad) for all observation nodes.
+    series_every : int, optional
+        Keep every ``series_every``-th sample of x at the observation nodes.
+    chunk : int
+        Realisations advanced together through a block (cache blocking).
+    noise_substeps : int
+        Sample the noise at ``dt/noise_substeps`` and hold each step's exact average.
+        The noise path depends only on (seed, dt/noise_substeps, sources, R), so runs
+        at dt and dt/k with ``noise_substeps`` k and 1 share it (common random
+        numbers, for step-size studies).
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        On invalid arguments, or a ``dt`` beyond the scheme's stability limit.
+    SimulationError
+        When a line's angle difference passes π/2 or turns NaN (the job failed).
+    """
+    start = time.perf_counter()
+    options = dict(
+        dt=dt,
+        duration=duration,
+        burn_in=burn_in,
+        realisations=realisations,
+        seed=seed,
+        dynamics=dynamics,
+        scheme=scheme,
+        sample_every=sample_every,
+        observe=observe,
+        chunk=chunk,
+        noise_substeps=noise_substeps,
+    )
+    # one BLAS thread for everything (eigsh in the step rule included): same bits
+    # whatever the machine's thread count
+    with threadpool_limits(limits=1):
+        job = _resolve(system, noise, sources, **options)
+        n_per_real = (job.n_steps - job.burn_steps) // job.sample_every
+        if n_per_real < 2:
+            raise ValueError(
+                f"only {n_per_real} samples per realisation: increase "
+                f"duration or reduce burn_in / sample_every"
+            )
+        batch = _batch_length(job, batch_length, n_per_real)
+        stats, inv, noise_acc, hist, series = _run(
+            job, batch, histogram_bins, histogram_range, series_every
+        )
+        # back from the kernel's locality order to the system's node order
+        res = {
+            key: value[inv] if isinstance(value, np.ndarray) and value.shape == inv.shape else value
+            for key, value in stats.result().items()
+        }
+    noise_pooled = noise_acc.reduce(1)
+    kappa = noise_pooled.cumulants()
+    a3, a4 = noise_pooled.standardized()
+    logger.info(
+        "simulated %d steps x %d realisations (%s, dt=%g s) in %.2f s",
+        job.n_steps,
+        job.n_real,
+        job.scheme.value,
+        job.dt,
+        time.perf_counter() - start,
+    )
+    return SimulationResult(
+        mean=res["mean"],
+        variance=res["variance"],
+        skewness=res["skewness"],
+        kurtosis=res["kurtosis"],
+        mean_stderr=res["mean_stderr"],
+        variance_stderr=res["variance_stderr"],
+        skewness_stderr=res["skewness_stderr"],
+        kurtosis_stderr=res["kurtosis_stderr"],
+        n_samples=int(res["count"].flat[0]),
+        n_batches=res["n_batches"],
+        batch_length=batch,
+        noise_cumulants={p: kappa[p] for p in (2, 3, 4)},
+        noise_standardized=(a3, a4),
+        dt=job.dt,
+        scheme=job.scheme.value,
+        dynamics=job.dynamics.value,
+        n_steps=job.n_steps,
+        burn_in_steps=job.burn_steps,
+        sample_every=job.sample_every,
+        sources=job.sources,
+        observe=job.observe,
+        histogram_edges=None if hist is None else hist[0],
+        histogram_counts=None if hist is None else hist[1],
+        series=series,
+        wall_time=time.perf_counter() - start,
+    )
+
+
+def _node_indices(values, n: int, name: str) -> np.ndarray:
+    idx = np.atleast_1d(np.asarray(values))
+    if idx.ndim != 1 or idx.size == 0 or idx.dtype.kind not in "iu":
+        raise ValueError(f"{name} must be a non-empty sequence of node indices")
+    idx = idx.astype(np.int64)
+    if idx.min() < 0 or idx.max() >= n:
+        raise ValueError(f"{name} must lie in 0..{n - 1}, got {idx.min()}..{idx.max()}")
+    if len(np.unique(idx)) != len(idx):
+        raise ValueError(f"{name} must be distinct nodes")
+    return np.ascontiguousarray(idx)
+
+
+def _count(value: float, dt: float, name: str) -> int:
+    steps = value / dt
+    k = int(round(steps))
+    if abs(steps - k) > 1e-6 * max(1.0, steps):
+        raise ValueError(f"{name} = {value} s is not a whole number of steps of dt = {dt} s")
+    return k
+
+
+def _resolve(
+    system,
+    noise,
+    sources,
+    *,
+    dt,
+    duration,
+    burn_in,
+    realisations,
+    seed,
+    dynamics,
+    scheme,
+    sample_every,
+    observe,
+    chunk,
+    noise_substeps,
+) -> _Job:
+    if not isinstance(system, SwingSystem):
+        raise TypeError("system must be a SwingSystem")
+    n = system.n_nodes
+    sources = _node_indices(sources, n, "sources")
+    processes = list(noise) if isinstance(noise, list | tuple) else [noise] * len(sources)
+    if len(processes) != len(sources):
+        raise ValueError(f"{len(processes)} noise processes for {len(sources)} sources")
+    dynamics = Dynamics.parse(dynamics)
+    tau0 = min(float(p.tau0) for p in processes)
+    scheme, dt = choose_scheme(system, dt, scheme, tau0=tau0)
+    dt = float(dt)
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+    limit = max_stable_dt(system, scheme)
+    if dt > limit:
+        raise ValueError(
+            f"dt = {dt:.3g} s exceeds the {scheme.value} stability limit "
+            f"{limit:.3g} s of this system; use dt <= {limit:.3g} s or "
+            f"scheme='ros34pw2'"
+        )
+    if int(realisations) != realisations or realisations < 1:
+        raise ValueError(f"realisations must be an integer >= 1, got {realisations!r}")
+    if int(sample_every) != sample_every or sample_every < 1:
+        raise ValueError(f"sample_every must be an integer >= 1, got {sample_every!r}")
+    if int(chunk) != chunk or chunk < 1:
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    if int(noise_substeps) != noise_substeps or noise_substeps < 1:
+        raise ValueError(f"noise_substeps must be an integer >= 1, got {noise_substeps!r}")
+    if not (duration > 0.0 and 0.0 <= burn_in < duration):
+        raise ValueError(
+            f"need duration > burn_in >= 0, got duration={duration!r}, burn_in={burn_in!r}"
+        )
+    observe = sources if observe is None else _node_indices(observe, n, "observe")
+    params = {
+        "scheme": scheme.value,
+        "dynamics": dynamics.value,
+        "dt": dt,
+        "seed": seed,
+        "sources": sources.tolist(),
+        "realisations": int(realisations),
+        "duration": duration,
+        "burn_in": burn_in,
+        "n_nodes": n,
+    }
+    return _Job(
+        system=system,
+        processes=processes,
+        sources=sources,
+        observe=observe,
+        dt=dt,
+        scheme=scheme,
+        dynamics=dynamics,
+        n_steps=_count(duration, dt, "duration"),
+        burn_steps=_count(burn_in, dt, "burn_in"),
+        sample_every=int(sample_every),
+        n_real=int(realisations),
+        seed=seed,
+        chunk=int(chunk),
+        parameters=params,
+        noise_substeps=int(noise_substeps),
+    )
+
+
+def _batch_length(job: _Job, batch_length: int | None, n_per_real: int) -> int:
+    if batch_length is not None:
+        if int(batch_length) != batch_length or not 2 <= batch_length <= n_per_real:
+            raise ValueError(
+                f"batch_length must be an integer in 2..{n_per_real} "
+                f"(samples per realisation), got {batch_length!r}"
+            )
+        return int(batch_length)
+    tau = max(max(float(p.tau0) for p in job.processes), slowest_relaxation(job.system))
+    want = math.ceil(BATCH_CORRELATION_TIMES * tau / (job.dt * job.sample_every))
+    return int(min(max(want, 2), n_per_real))
+
+
+class _Kernel:
+    """State, buffers and the compiled block kernel of one scheme.
+
+    The kernel works in the locality order of :func:`locality_order`: its row k is the
+    system's node ``order[k]``; ``inv`` maps a node to its row.
+    """
+
+    def __init__(self, job: _Job, n_slots: int) -> None:
+        self.order = locality_order(job.system)
+        self.inv = np.empty_like(self.order)
+        self.inv[self.order] = np.arange(len(self.order))
+        sysm = permuted(job.system, self.order)
+        n, r = sysm.n_nodes, job.n_real
+        self.job = job
+        self.d = np.zeros((n, r))
+        self.w = np.zeros((n, r))
+        linear = job.dynamics is Dynamics.LINEAR
+        weight = sysm.edge_weight if linear else sysm.susceptance
+        self.graph = (
+            np.ascontiguousarray(sysm.edges[:, 0]),
+            np.ascontiguousarray(sysm.edges[:, 1]),
+            np.ascontiguousarray(weight, dtype=np.float64),
+            np.ascontiguousarray(sysm.edge_delta0, dtype=np.float64),
+            linear,
+        )
+        p_base = np.zeros(n) if linear else np.array(sysm.power, dtype=np.float64)
+        order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
+        m, dmp = np.array(sysm.inertia), np.array(sysm.damping)
+        self.buf = np.zeros((n_slots, n, r))
+        mbar = np.zeros(r)
+        if job.scheme is Scheme.RK4:
+            minv = np.where(order2, 1.0 / np.where(order2, m, 1.0), 0.0)
+            self.nodes = (p_base, dmp, minv, 1.0 / dmp, order2)
+            self.work = tuple(np.zeros((n, r)) for _ in range(5)) + (mbar,)
+            self.extra = ()
+        else:
+            self.nodes = (p_base, dmp, m, order2)
+            self.work = (
+                np.zeros((n, r)),
+                np.zeros((n, r)),
+                np.zeros((4, n, r)),
+                np.zeros((4, n, r)),
+                np.zeros((n, r)),
+                np.zeros((n, r)),
+                np.zeros((n, r)),
+                mbar,
+            )
+            factor = factorise(sysm, job.dt)
+            a, c, mm, gamma = ros34pw2_transformed()
+            self.extra = ((a, c, mm, gamma), factor.as_tuple())
+
+    def advance(
+        self, n_steps: int, step0: int, src: np.ndarray, noise: np.ndarray, slot0: int, record: bool
+    ) -> int:
+        job = self.job
+        src = self.inv[src]
+        burn = job.burn_steps if record else np.iinfo(np.int64).max // 2
+        sampling = (np.int64(burn), np.int64(job.sample_every), np.int64(slot0))
+        fn = rk4_block if job.scheme is Scheme.RK4 else ros_block
+        return fn(
+            self.d,
+            self.w,
+            job.dt,
+            n_steps,
+            step0,
+            self.graph,
+            self.nodes,
+            src,
+            noise,
+            sampling,
+            self.buf,
+            np.int64(job.chunk),
+            self.work,
+            *self.extra,
+        )
+
+
+def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
+    n, r, m = job.system.n_nodes, job.n_real, len(job.sources)
+    n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n * r), 4, 256))
+    kernel = _Kernel(job, n_slots)
+    noise_stream = NoiseStream(job.processes, job.seed, r, job.dt, job.noise_substeps)
+    stats = BatchStatistics((n, r), batch, realisation_axis=1)
+    noise_acc = MomentAccumulator.empty((m, r))
+    observe = kernel.inv[job.observe]
+    hist = Histogram(observe, histogram_bins, histogram_range) if histogram_bins else None
+    series = [] if series_every else None
+    step = 0
+    while step < job.n_steps:
+        burning = step < job.burn_steps
+        size = (
+            min(BURN_BLOCK_STEPS, job.burn_steps - step)
+            if burning
+            else min(n_slots * job.sample_every, job.n_steps - step)
+        )
+        noise = noise_stream.take(size)
+        slot0 = 0 if burning else (step - job.burn_steps) // job.sample_every
+        failed = kernel.advance(size, step, job.sources, noise, slot0, not burning)
+        if failed >= 0:
+            raise _failure(job, failed)
+        if not burning:
+            noise_acc.update(noise, axis=0)
+            k = (step + size - job.burn_steps) // job.sample_every - slot0
+            block = kernel.buf[:k]
+            stats.update(block)
+            if hist is not None:
+                hist.update(block)
+            if series is not None:
+                first = (-slot0) % series_every
+                series.append(block[first::series_every][:, observe, :].copy())
+        step += size
+    out_hist = None if hist is None else hist.result()
+    out_series = None if series is None else np.concatenate(series, axis=0)
+    return stats, kernel.inv, noise_acc, out_hist, out_series
+
+
+def _failure(job: _Job, steps_done: int) -> SimulationError:
+    t = steps_done * job.dt
+    if job.scheme is Scheme.RK4:
+        safe = min(job.dt / 2.0, 0.5 * max_stable_dt(job.system, Scheme.RK4))
+    else:
+        safe = job.dt / 2.0
+    msg = (
+        f"loss of synchrony (a line's |θ_i − θ_j| passed π/2, or NaN) after {steps_done} "
+        f"steps, t = {t:.6g} s, with {job.parameters}; a safe dt for a rerun is "
+        f"{safe:.3g} s (if dt is already within the stability limit, the noise itself "
+        f"drives the grid out of synchrony)"
+    )
+    return SimulationError(
+        msg, reason="synchrony", time=t, dt=job.dt, safe_dt=safe, parameters=job.parameters
+    )
+
+
+def propagate(
+    system: SwingSystem,
+    delta: np.ndarray,
+    omega: np.ndarray | None = None,
+    *,
+    dt: float,
+    n_steps: int,
+    sources=None,
+    forcing: np.ndarray | None = None,
+    dynamics: str = "nonlinear",
+    scheme: str = "rk4",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Advance given states deterministically (no noise, no statistics).
+
+    Parameters
+    ----------
+    system : SwingSystem
+    delta : ndarray (N, R)
+        Initial δ = θ − θ⁰ (rad) for R states.
+    omega : ndarray (N, R), optional
+        Initial ω = θ̇ (rad/s; rows of first-order nodes ignored); default zero.
+    dt : float
+        Step (s).
+    n_steps : int
+        Steps to take.
+    sources : array_like of int, optional
+        Nodes that receive ``forcing``.
+    forcing : ndarray (n_steps, M, R), optional
+        δP (pu) held over each step at the sources.
+    dynamics : {"nonlinear", "linear"}
+    scheme : {"rk4", "ros34pw2"}
+
+    Returns
+    -------
+    delta, omega : ndarray (N, R)
+        States after ``n_steps`` steps.
+
+    Raises
+    ------
+    SimulationError
+        On loss of synchrony.
+    """
+    n = system.n_nodes
+    d0 = np.array(delta, dtype=np.float64, ndmin=2, order="C", copy=True)
+    if d0.shape[0] != n:
+        raise ValueError(f"delta must have shape (N={n}, R), got {d0.shape}")
+    r = d0.shape[1]
+    src = np.zeros(0, dtype=np.int64) if sources is None else _node_indices(sources, n, "sources")
+    noise = (
+        np.zeros((n_steps, len(src), r))
+        if forcing is None
+        else np.ascontiguousarray(forcing, dtype=np.float64)
+    )
+    if noise.shape != (n_steps, len(src), r):
+        raise ValueError(f"forcing must have shape {(n_steps, len(src), r)}, got {noise.shape}")
+    sch = Scheme.parse(scheme)
+    if sch is Scheme.AUTO:
+        raise ValueError("propagate needs scheme='rk4' or 'ros34pw2'")
+    job = _Job(
+        system=system,
+        processes=[],
+        sources=src,
+        observe=src,
+        dt=float(dt),
+        scheme=sch,
+        dynamics=Dynamics.parse(dynamics),
+        n_steps=int(n_steps),
+        burn_steps=int(n_steps),
+        sample_every=1,
+        n_real=r,
+        seed=0,
+        chunk=DEFAULT_CHUNK,
+        parameters={"scheme": sch.value, "dt": dt},
+    )
+    kernel = _Kernel(job, 1)
+    kernel.d[...] = d0[kernel.order]
+    if omega is not None:
+        kernel.w[...] = np.where(system.second_order[:, None], omega, 0.0)[kernel.order]
+    with threadpool_limits(limits=1):
+        failed = kernel.advance(int(n_steps), 0, src, noise, 0, False)
+    if failed >= 0:
+        raise _failure(job, failed)
+    return kernel.d[kernel.inv], kernel.w[kernel.inv]

@@ -1,0 +1,279 @@
+"""Linearly implicit Rosenbrock-W scheme ROS34PW2 for stiff grids, one sparse LU per job.
+
+Real grids are stiff: a first-order load bus relaxes at λ/d ~ 10⁵ s⁻¹, far faster than
+the 0.1–100 s of interest. ROS34PW2 (Rang & Angermann 2005, BIT 45:761) is a 4-stage
+Rosenbrock-W method of order 3, L-stable and stiffly accurate, whose order holds for
+any approximation W of the Jacobian. Its Jacobian is frozen at the operating point,
+
+    J = ∂f/∂(δ, ω) at θ⁰:  δ̇_g = ω_g,  m ω̇_g = −d ω_g − (L δ)_g,  d δ̇_l = −(L δ)_l,
+
+(exact for ``dynamics="linear"``, an O(δ) approximation for the nonlinear equations).
+In the transformed variables u_i = Σ_j Γ_ij k_j (Hairer & Wanner IV, eq. 7.25) a stage is
+
+    (I/(hγ) − J) u_i = f(y + Σ_j a_ij u_j) + Σ_j (c_ij / h) u_j,   y ← y + Σ_j m_j u_j,
+
+and eliminating ω_g reduces the (N + N_g)-system to one symmetric N × N system,
+
+    (L + diag(c)) u_δ = m r_ω + (m/(hγ) + d) r_δ,   c_i = m_i/(hγ)² + d_i/(hγ),
+    u_ω = u_δ/(hγ) − r_δ   (second-order nodes),
+
+the same formula with m_i = 0 on first-order nodes. ``L + diag(c)`` is factorised once
+(``scipy.sparse.linalg.splu``) and its triangular factors are applied by a compiled
+kernel to all R realisations at once (realisations innermost).
+
+The held noise makes each step an autonomous problem, so the deterministic order (3)
+applies to the piecewise-constant forcing; the hold itself costs O(h²) in the
+stationary variance (see :mod:`gridnoise.dynamics._simulate`).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ._kernels import line_forces, record_sample, sample_slot, subtract_noise
+from ._system import SwingSystem
+
+logger = logging.getLogger(__name__)
+
+__all__: list[str] = []
+
+# ROS34PW2 (Rang & Angermann 2005): γ, α (strictly lower), Γ (strictly lower), b.
+ROS34PW2_GAMMA = 0.435866521508459
+_ALPHA = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0],
+        [0.87173304301691801, 0.0, 0.0, 0.0],
+        [0.84457060015369423, -0.11299064236484185, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0],
+    ]
+)
+_GAMMA_OFF = np.array(
+    [
+        [0.0, 0.0, 0.0, 0.0],
+        [-0.87173304301691801, 0.0, 0.0, 0.0],
+        [-0.90338057013044082, 0.054180672388095326, 0.0, 0.0],
+        [0.24212380706095346, -1.2232505839045147, 0.54526025533510214, 0.0],
+    ]
+)
+_B = np.array([0.24212380706095346, -1.2232505839045147, 1.5452602553351020, 0.435866521508459])
+
+
+def ros34pw2_transformed() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Coefficients (a, c, m, γ) of ROS34PW2 in the variables u = Γ k (HW IV 7.25)."""
+    gamma = ROS34PW2_GAMMA
+    big_gamma = _GAMMA_OFF + gamma * np.eye(4)
+    inv = np.linalg.inv(big_gamma)
+    a = _ALPHA @ inv
+    c = np.diag(np.diag(inv)) - inv
+    m = _B @ inv
+    return np.ascontiguousarray(a), np.ascontiguousarray(c), np.ascontiguousarray(m), gamma
+
+
+@dataclass(frozen=True, eq=False)
+class ReducedFactor:
+    """Sparse LU of K = L + diag(c) as flat arrays for :func:`lu_solve`.
+
+    ``Pr K Pc = L U`` with ``L`` unit lower; ``lower``/``upper`` hold the strictly
+    triangular parts in CSC, ``upper_inv_diag`` the reciprocal of U's diagonal.
+    """
+
+    perm_r: np.ndarray
+    perm_c: np.ndarray
+    lower: tuple[np.ndarray, np.ndarray, np.ndarray]
+    upper: tuple[np.ndarray, np.ndarray, np.ndarray]
+    upper_inv_diag: np.ndarray
+    nnz: int
+
+    def as_tuple(self) -> tuple:
+        """Arguments of :func:`lu_solve` after the right-hand side."""
+        return (self.perm_r, self.perm_c, *self.lower, *self.upper, self.upper_inv_diag)
+
+
+def factorise(system: SwingSystem, dt: float, gamma: float = ROS34PW2_GAMMA) -> ReducedFactor:
+    """Factorise K = L + diag(m/(hγ)² + d/(hγ)) once for step ``dt`` (s)."""
+    hg = dt * gamma
+    diag = system.inertia / hg**2 + system.damping / hg
+    k = (system.laplacian + sp.diags(diag)).tocsc()
+    lu = spla.splu(
+        k, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+    )
+    lower = _strict(lu.L.tocsc(), below=True)
+    upper_csc = lu.U.tocsc()
+    upper = _strict(upper_csc, below=False)
+    udiag = upper_csc.diagonal()
+    logger.debug("factorised K (N=%d): nnz(L)=%d nnz(U)=%d", k.shape[0], lu.L.nnz, lu.U.nnz)
+    return ReducedFactor(
+        perm_r=np.ascontiguousarray(lu.perm_r, dtype=np.int64),
+        perm_c=np.ascontiguousarray(lu.perm_c, dtype=np.int64),
+        lower=lower,
+        upper=upper,
+        upper_inv_diag=1.0 / udiag,
+        nnz=int(lu.L.nnz + lu.U.nnz),
+    )
+
+
+def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    coo = mat.tocoo()
+    keep = coo.row > coo.col if below else coo.row < coo.col
+    strict = sp.csc_matrix((coo.data[keep], (coo.row[keep], coo.col[keep])), shape=mat.shape)
+    strict.sort_indices()
+    return (
+        strict.indptr.astype(np.int64),
+        strict.indices.astype(np.int64),
+        strict.data.astype(np.float64),
+    )
+
+
+@nb.njit(cache=True)
+def lu_solve(rhs, out, tmp, r0, r1, perm_r, perm_c, lp, li, lx, up, ui, ux, uinv):
+    """out[:, r0:r1] = K⁻¹ rhs[:, r0:r1] from ``Pr K Pc = L U`` (tmp is scratch)."""
+    n = rhs.shape[0]
+    for i in range(n):
+        pi = perm_r[i]
+        for r in range(r0, r1):
+            tmp[pi, r] = rhs[i, r]
+    for j in range(n):
+        for p in range(lp[j], lp[j + 1]):
+            i = li[p]
+            v = lx[p]
+            for r in range(r0, r1):
+                tmp[i, r] -= v * tmp[j, r]
+    for j in range(n - 1, -1, -1):
+        dj = uinv[j]
+        for r in range(r0, r1):
+            tmp[j, r] *= dj
+        for p in range(up[j], up[j + 1]):
+            i = ui[p]
+            v = ux[p]
+            for r in range(r0, r1):
+                tmp[i, r] -= v * tmp[j, r]
+    for i in range(n):
+        pc = perm_c[i]
+        for r in range(r0, r1):
+            out[i, r] = tmp[pc, r]
+
+
+@nb.njit(cache=True)
+def _stage_state(s, d, w, zd, zw, ud, uw, a, order2, r0, r1):
+    for i in range(d.shape[0]):
+        for r in range(r0, r1):
+            zd[i, r] = d[i, r]
+        for j in range(s):
+            aj = a[s, j]
+            for r in range(r0, r1):
+                zd[i, r] += aj * ud[j, i, r]
+        if order2[i]:
+            for r in range(r0, r1):
+                zw[i, r] = w[i, r]
+            for j in range(s):
+                aj = a[s, j]
+                for r in range(r0, r1):
+                    zw[i, r] += aj * uw[j, i, r]
+
+
+@nb.njit(cache=True)
+def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, r0, r1):
+    """rhs = m r_ω + (m/(hγ) + d) r_δ; uw[s] keeps r_δ on second-order nodes."""
+    for i in range(zw.shape[0]):
+        pb = p_base[i]
+        di = damp[i]
+        if order2[i]:
+            mi = inertia[i]
+            for r in range(r0, r1):
+                uw[s, i, r] = zw[i, r]
+                rhs[i, r] = pb - force[i, r] - di * zw[i, r]
+            for j in range(s):
+                cj = c[s, j] / h
+                mcj = mi * cj
+                for r in range(r0, r1):
+                    uw[s, i, r] += cj * ud[j, i, r]
+                    rhs[i, r] += mcj * uw[j, i, r]
+            coef = mi / hg + di
+            for r in range(r0, r1):
+                rhs[i, r] += coef * uw[s, i, r]
+        else:
+            for r in range(r0, r1):
+                rhs[i, r] = pb - force[i, r]
+            for j in range(s):
+                dcj = di * (c[s, j] / h)
+                for r in range(r0, r1):
+                    rhs[i, r] += dcj * ud[j, i, r]
+
+
+@nb.njit(cache=True)
+def _stage_omega(s, hg, ud, uw, order2, r0, r1):
+    inv = 1.0 / hg
+    for i in range(order2.shape[0]):
+        if order2[i]:
+            for r in range(r0, r1):
+                uw[s, i, r] = ud[s, i, r] * inv - uw[s, i, r]
+
+
+@nb.njit(cache=True)
+def _complete(d, w, ud, uw, m, order2, r0, r1):
+    for i in range(d.shape[0]):
+        for j in range(m.shape[0]):
+            mj = m[j]
+            for r in range(r0, r1):
+                d[i, r] += mj * ud[j, i, r]
+        if order2[i]:
+            for j in range(m.shape[0]):
+                mj = m[j]
+                for r in range(r0, r1):
+                    w[i, r] += mj * uw[j, i, r]
+
+
+@nb.njit(cache=True)
+def ros_block(
+    d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, chunk, work, tableau, factor
+):
+    """Advance ``n_steps`` ROS34PW2 steps of ``h`` (s) in place; sample after each step.
+
+    Same arguments as :func:`gridnoise.dynamics._rk4.rk4_block`, with
+    ``nodes = (p_base, damp, inertia, order2)``, ``work = (zd, zw, ud, uw, rhs, tmp,
+    force, mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
+    :func:`ros34pw2_transformed` and ``factor`` from :meth:`ReducedFactor.as_tuple`.
+    """
+    heads, tails, weight, delta0, linear = graph
+    p_base, damp, inertia, order2 = nodes
+    burn_steps, sample_every, slot0 = sampling
+    zd, zw, ud, uw, rhs, tmp, force, mbar = work
+    a, c, m, gamma = tableau
+    perm_r, perm_c, lp, li, lx, up, ui, ux, uinv = factor
+    hg = h * gamma
+    n_real = d.shape[1]
+    for r0 in range(0, n_real, chunk):
+        u0 = np.uint64(r0)
+        u1 = np.uint64(min(r0 + chunk, n_real))
+        for k in range(n_steps):
+            for s in range(4):
+                if s == 0:
+                    if line_forces(
+                        d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
+                    ):
+                        return step0 + k
+                    _stage_state(0, d, w, zd, zw, ud, uw, a, order2, u0, u1)
+                else:
+                    _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1)
+                    line_forces(
+                        zd, u0, u1, heads, tails, weight, delta0, linear, force, False, True
+                    )
+                subtract_noise(force, src, noise[k], u0, u1)
+                _stage_rhs(
+                    s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, u0, u1
+                )
+                lu_solve(rhs, ud[s], tmp, u0, u1, perm_r, perm_c, lp, li, lx, up, ui, ux, uinv)
+                _stage_omega(s, hg, ud, uw, order2, u0, u1)
+            _complete(d, w, ud, uw, m, order2, u0, u1)
+            slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
+            if slot >= 0:
+                record_sample(d, u0, u1, mbar, buf, slot - slot0)
+        if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):
+            return step0 + n_steps
+    return -1
