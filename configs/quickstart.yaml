@@ -31,7 +31,8 @@ noise:                    # feed-in fluctuations dP at every source bus
   sigma: 0.05             # stationary standard deviation of dP (pu)
   skewness: -0.5          # standardized skewness a3 of dP
   kurtosis: 2.0           # excess kurtosis a4 of dP; needs a3^2 <= (8/9) a4
-  tau0: [0.05, 5.0]       # sweep axis `tau0`: correlation times (s)
+  tau0: [0.2, 5.0]        # sweep axis `tau0`: correlation times (s); the step below
+                          # resolves tau0 >= 20 dt (a coarser dt is warned about)
 
 sources:                  # sweep axes `n_sources` and `placement`
   n_sources: [1, 4, 16]   # M independent sources
@@ -43,7 +44,8 @@ sources:                  # sweep axes `n_sources` and `placement`
 simulation:               # `simulation: false` maps the space with the theory alone
   dynamics: nonlinear     # nonlinear (eq:generators) | linear (eq:swinglin)
   scheme: auto            # auto | rk4 | stiff (auto: RK4 unless the grid is stiff for it)
-  dt: 0.01                # time step (s); omit for the default from the grid's time scales
+  dt: 0.01                # time step (s); omit it for the accuracy rule per job:
+                          # dt = min(0.01 s, tau0/20, slowest relaxation/100)
   duration: 500.0         # simulated time per realisation (s)
   burn_in: 20.0           # discarded initial transient (s)
   realisations: 16        # independent realisations per job, integrated together

@@ -164,7 +164,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
         raise ConfigError(f"simulation.observe: bus {bad[0]} is not in grid {grid.name!r}")
     if sim.dt is None:
         return
-    from gridnoise.dynamics import choose_scheme, max_stable_dt
+    from gridnoise.dynamics import accuracy_timestep, choose_scheme, max_stable_dt
 
     for entry in cfg.inertia:
         system = ctx.system(entry.name)
@@ -175,6 +175,12 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                 f"simulation.dt: {dt:g} s exceeds the largest stable {scheme.value} step "
                 f"{bound:.3g} s for inertia {entry.name!r} on {grid.name} "
                 "(lower dt, or use scheme: auto / stiff)")
+        fine = accuracy_timestep(system, min(cfg.noise.tau0))
+        if dt > 1.5 * fine:
+            log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
+                        "inertia %r at tau0 = %g s: expect percent-level errors in the "
+                        "variance (omit dt to use the accuracy rule per job)",
+                        dt, fine, entry.name, min(cfg.noise.tau0))
 
 
 def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
