@@ -1,0 +1,426 @@
+"""Exact stationary cumulants of the linearised swing dynamics under Lévy-driven OU noise.
+
+Each source s carries ``d delta P_s = -delta P_s dt / tau0 + dZ_s`` with ``Z_s`` independent
+Lévy processes of cumulant rates ``c_p(s)`` (``kappa_p(Z_s(t)) = c_p t``; stationary
+``kappa_p(delta P_s) = c_p tau0 / p``). The stationary angle deviation of node i relative
+to the network mean is a linear functional of the ``Z_s``, whence (Campbell's theorem)
+
+``kappa_p(delta theta_i) = sum_s c_p(s) int_0^inf h_{s,i}(u)^p du``
+
+with ``h_{s,i}`` the impulse response of :mod:`._response`. The integral is a time
+quadrature (a modal sum would be O(N^p)).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ._cache import cached
+from ._modes import Modes, as_laplacian, laplacian_modes
+from ._quadrature import (
+    GL_NODES,
+    gauss_legendre_panels,
+    log_trapezoid,
+    oscillatory_breaks,
+    trapezoid_step,
+)
+from ._response import (
+    StateSpaceSystem,
+    first_order_modes,
+    second_order_modes,
+    state_space_family,
+    state_space_modes,
+)
+
+__all__ = ["DEFAULT_TOL", "damped_green_function", "standardize", "stationary_cumulants"]
+
+logger = logging.getLogger(__name__)
+
+#: Default relative accuracy of :func:`stationary_cumulants`.
+DEFAULT_TOL = 1e-8
+#: Analyticity half-width used for the log-trapezoid rule on responses (rad).
+_RESPONSE_STRIP = 1.2
+#: Responses whose oscillations satisfy ``omega/decay <= cot(strip)`` use the trapezoid.
+_MAX_OSCILLATION = 1.0 / math.tan(_RESPONSE_STRIP)
+#: The trapezoid step targets ``tol * _TRAPEZOID_SAFETY`` of the largest node's integral, so
+#: that nodes with ~1e3 smaller cumulants still get ``tol`` (costs ~30% more nodes).
+_TRAPEZOID_SAFETY = 1e-3
+_BLOCK_ELEMENTS = 2**22
+_UNIFORM_RTOL = 1e-12
+
+
+def stationary_cumulants(
+    L,
+    m,
+    d,
+    sources,
+    tau0: float,
+    rates: Mapping | None = None,
+    orders=(2, 3, 4),
+    *,
+    source_cumulants: Mapping | None = None,
+    modes: Modes | None = None,
+    system: StateSpaceSystem | None = None,
+    tol: float = DEFAULT_TOL,
+) -> dict[int, np.ndarray]:
+    """Exact stationary cumulants ``kappa_p(delta theta_i)`` of the linearised swing equations.
+
+    ``M delta theta'' + D delta theta' = delta P - L delta theta`` (paper ``eq:swinglin``),
+    ``delta P_s`` independent OU processes driven by Lévy processes (the well-posed
+    noise; cf. paper ``eq:moments`` for p = 2),
+    ``kappa_p(delta theta_i) = sum_s c_p(s) int_0^inf h_{s,i}(u)^p du``.
+    Angles are relative to the network mean.
+
+    Parameters
+    ----------
+    L : ndarray or scipy sparse matrix, shape (N, N)
+        Laplacian at the operating point, pu.
+    m : float or array_like (N,)
+        Inertia ``m_i >= 0``, pu s^2 (``m_i = 0``: first-order node).
+    d : float or array_like (N,)
+        Damping ``d_i > 0``, pu s.
+    sources : int or array_like of int
+        Source nodes (0-based); repeated entries are independent sources at one node.
+    tau0 : float
+        Correlation time of the feed-in noise, s; ``np.inf`` gives the quasi-static limit.
+    rates : mapping {p: c_p}, optional
+        Cumulant rates of the driving Lévy processes, pu^p / s (scalars or one per
+        source), e.g. ``LevyNoise.rates``: ``c2 = 2 sigma^2/tau0``, ``c3 = 3 a3 sigma^3/tau0``,
+        ``c4 = 4 a4 sigma^4/tau0``. Exactly one of ``rates`` and ``source_cumulants``.
+    orders : iterable of int
+        Cumulant orders ``p >= 2``.
+    source_cumulants : mapping {p: kappa_p(delta P)}, optional
+        Stationary cumulants of the feed-in, pu^p (``c_p = p kappa_p / tau0``). Required
+        for ``tau0 = inf``, where ``c_p -> 0`` at fixed stationary statistics.
+    modes : Modes, optional
+        Precomputed :func:`laplacian_modes` (weights proportional to ``d``, or unweighted
+        for uniform ``d``), reused across calls. Used when ``m = 0`` or ``m/d`` is uniform.
+        If omitted (and for ``system``), the eigendecomposition is computed and kept in a
+        small per-process cache keyed by the input bytes (N <= 5,000), so repeated calls
+        on one grid and profile (sweep jobs) pay for it once.
+    system : StateSpaceSystem, optional
+        Precomputed :func:`state_space_modes` of (L, m, d); if given, the general
+        state-space route is used whatever m and d.
+    tol : float
+        Relative accuracy target of the time quadrature (see Notes).
+
+    Returns
+    -------
+    dict
+        ``{p: ndarray (N,)}``, ``kappa_p`` in rad^p.
+
+    Notes
+    -----
+    *Routes.* ``m = 0`` everywhere, or ``m_i / d_i`` uniform (homogeneous m, d included):
+    modes of ``D^{-1/2} L D^{-1/2}`` and closed-form per-mode responses (divided
+    differences of ``exp``, stable at resonance ``tau0 lambda~ = 1`` and at critical
+    damping). Otherwise: the eigendecomposition of the first-order system (states: all
+    angles, inertial frequencies), whose error is ``~ eps * cond(V)`` (logged when large).
+
+    *Quadrature.* Real-exponential responses: trapezoid in ``ln t`` (error geometric in
+    ``1/h``; the step-``2h`` sub-rule gives an estimate, logged). Oscillating responses:
+    composite 20-point Gauss-Legendre, panels capped at 28 rad of the fastest live
+    oscillation (times the order p), a mode dropping out once its node-relative
+    amplitude bound falls below ``tol``. The error is about ``tol`` relative to
+    ``int |h|^p`` at each node.
+
+    *Limits.* ``tau0 -> inf`` at fixed ``kappa_p(delta P)``: ``kappa_p -> sum_s kappa_p(s)
+    G~_1(s, i)^p`` with ``G~_1 = L^+ (e_s - d / sum d)`` (:func:`damped_green_function`;
+    ``= G_1`` of paper ``eq_moments`` for uniform d). ``tau0 -> 0`` with ``m = 0``,
+    uniform d: ``kappa_p -> p a_p sigma^p tau0^{p-1} d^{1-p} G_p``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> L = np.array([[1.0, -1.0], [-1.0, 1.0]])
+    >>> k = stationary_cumulants(L, 0.0, 1.0, 0, np.inf, orders=(2,),
+    ...                          source_cumulants={2: 1.0})
+    >>> np.round(k[2], 6)  # (L^+_{0i})^2 = (1/4)^2
+    array([0.0625, 0.0625])
+    """
+    A = as_laplacian(L)
+    n = A.shape[0]
+    m_arr, d_arr = _node_parameters(m, d, n)
+    src = _as_sources(sources, n)
+    orders = tuple(sorted({int(p) for p in orders}))
+    if not orders or min(orders) < 2:
+        raise ValueError(f"orders must be integers >= 2, got {orders}")
+    tau0 = float(tau0)
+    if not tau0 > 0:
+        raise ValueError(f"tau0 must be > 0 (np.inf allowed), got {tau0}")
+    if math.isinf(tau0):
+        kap = _per_source(source_cumulants, "source_cumulants", orders, src.size, required=True)
+        if rates is not None:
+            raise ValueError("tau0 = inf: pass source_cumulants, not rates (c_p -> 0)")
+        g = damped_green_function(A, d_arr, src)
+        return {p: np.einsum("s,si->i", kap[p], g**p) for p in orders}
+    c = _rates(rates, source_cumulants, orders, src.size, tau0)
+    family = _family(A, m_arr, d_arr, src, tau0, modes, system)
+    acc = _integrate_powers(family, orders, tol)
+    return {p: np.einsum("s,si->i", c[p], acc[p]) for p in orders}
+
+
+def standardize(cumulants: Mapping[int, np.ndarray]):
+    """Variance, skewness and excess kurtosis from cumulants.
+
+    Parameters
+    ----------
+    cumulants : mapping
+        ``{2: kappa_2, 3: kappa_3, 4: kappa_4}`` (arrays, rad^p).
+
+    Returns
+    -------
+    variance, skewness, kurtosis : ndarray
+        ``kappa_2`` (rad^2), ``kappa_3 / kappa_2^{3/2}``, ``kappa_4 / kappa_2^2``.
+    """
+    k2 = np.asarray(cumulants[2], dtype=float)
+    return k2, np.asarray(cumulants[3]) / k2**1.5, np.asarray(cumulants[4]) / k2**2
+
+
+def damped_green_function(L, d, sources) -> np.ndarray:
+    """Quasi-static response ``G~_1(s, i) = [L^+ (e_s - d / sum_j d_j)]_i``.
+
+    A constant feed-in ``P`` at s makes the whole grid drift at ``omega = P / sum d``
+    while each node absorbs ``d_i omega``; the angles relative to the mean settle at
+    ``L^+ (e_s - d/sum d) P``. For uniform d this is ``L^+ e_s``, the ``G_1`` of paper
+    ``eq:varlong`` and ``eq_moments``.
+
+    Parameters
+    ----------
+    L : ndarray or sparse, shape (N, N)
+        Laplacian, pu.
+    d : float or array_like (N,)
+        Damping, pu s.
+    sources : array_like of int
+        Source nodes.
+
+    Returns
+    -------
+    ndarray, shape (n_sources, N)
+        pu^-1.
+    """
+    A = as_laplacian(L)
+    n = A.shape[0]
+    src = _as_sources(sources, n)
+    d_arr = np.broadcast_to(np.asarray(d, dtype=float), (n,))
+    rhs = np.zeros((n, src.size))
+    rhs[src, np.arange(src.size)] = 1.0
+    rhs -= (d_arr / d_arr.sum())[:, None]
+    csc = sp.csc_matrix(A)
+    lu = spla.splu(csc[:-1, :-1].tocsc())  # grounded at the last node; rhs sums to zero
+    x = np.zeros((n, src.size))
+    x[:-1] = lu.solve(rhs[:-1])
+    x -= x.mean(axis=0)
+    return x.T
+
+
+# ------------------------------------------------------------------------------ inputs
+
+
+def _node_parameters(m, d, n):
+    m_arr = np.broadcast_to(np.asarray(m, dtype=float), (n,)).copy()
+    d_arr = np.broadcast_to(np.asarray(d, dtype=float), (n,)).copy()
+    if not (np.all(np.isfinite(m_arr)) and np.all(m_arr >= 0)):
+        raise ValueError("m must be finite and >= 0 (m_i = 0 marks first-order nodes)")
+    if not (np.all(np.isfinite(d_arr)) and np.all(d_arr > 0)):
+        raise ValueError("d must be finite and > 0")
+    return m_arr, d_arr
+
+
+def _as_sources(sources, n):
+    src = np.atleast_1d(np.asarray(sources))
+    if (
+        src.size == 0
+        or src.dtype.kind not in "iu"
+        or src.ndim != 1
+        or np.any((src < 0) | (src >= n))
+    ):
+        raise ValueError(f"sources must be node indices in 0..{n - 1}, got {sources!r}")
+    return src.astype(np.intp)
+
+
+def _per_source(mapping, name, orders, n_src, required):
+    if mapping is None:
+        if required:
+            raise ValueError(f"{name} is required here")
+        return None
+    missing = [p for p in orders if p not in mapping]
+    if missing:
+        raise ValueError(f"{name} lacks orders {missing} (has {sorted(mapping)})")
+    return {p: np.broadcast_to(np.asarray(mapping[p], dtype=float), (n_src,)) for p in orders}
+
+
+def _rates(rates, source_cumulants, orders, n_src, tau0):
+    if (rates is None) == (source_cumulants is None):
+        raise ValueError("give exactly one of rates (c_p) and source_cumulants (kappa_p(delta P))")
+    if rates is not None:
+        return _per_source(rates, "rates", orders, n_src, True)
+    kap = _per_source(source_cumulants, "source_cumulants", orders, n_src, True)
+    return {p: p * kap[p] / tau0 for p in orders}
+
+
+def _uniform(x) -> bool:
+    return bool(np.ptp(x) <= _UNIFORM_RTOL * np.max(np.abs(x)))
+
+
+def _family(A, m, d, src, tau0, modes, system):
+    """Pick the cheapest exact route for (m, d) and build its response family."""
+    all_first = not np.any(m > 0)
+    ratio_uniform = bool(np.all(m > 0)) and _uniform(m / d)
+    if system is None and (all_first or ratio_uniform):
+        modes, scale = _weighted_modes(A, d, modes)
+        if all_first:
+            return first_order_modes(modes, scale, tau0, src)
+        return second_order_modes(modes, scale, float(np.mean(m / d)), tau0, src)
+    if system is None:
+        system = cached("state_space", state_space_modes, A, m, d)
+    return state_space_family(system, tau0, src)
+
+
+def _weighted_modes(A, d, modes):
+    """Modes with weights ``w`` proportional to ``d``, and the factor ``d / w``."""
+    if modes is None:
+        modes = cached("modes", laplacian_modes, A, None if _uniform(d) else d)
+    modes.check_nodes(d.size)
+    ratio = d / modes.weights
+    if not _uniform(ratio):
+        raise ValueError("modes were computed with weights not proportional to d")
+    return modes, float(np.mean(ratio))
+
+
+# ------------------------------------------------------------------------------ quadrature
+
+
+def _amplitudes(family):
+    """Node-relative amplitude bound ``a_k`` of each mode's modal part, and ``g0``."""
+    Y, X = family.Y, family.X
+    n, k = Y.shape
+    weight = np.abs(X).max(axis=1) * family.bound  # (K,)
+    g0 = (Y @ (family.r0_residue[:, None] * X)).real  # (N, S): OU part of h
+    rows = max(1, _BLOCK_ELEMENTS // max(k, 1))
+    scale = np.abs(g0).max(axis=1)
+    for i in range(0, n, rows):
+        scale[i : i + rows] = np.maximum(
+            scale[i : i + rows], (np.abs(Y[i : i + rows]) * weight).max(axis=1)
+        )
+    amp = np.zeros(k)
+    inv = 1.0 / np.where(scale > 0, scale, np.inf)
+    for i in range(0, n, rows):
+        amp = np.maximum(amp, (np.abs(Y[i : i + rows]) * inv[i : i + rows, None]).max(axis=0))
+    return amp * weight, g0
+
+
+def _rule(family, amp, orders, tol):
+    """Quadrature nodes/weights in t and the death time of every (split) mode."""
+    p_max = max(orders)
+    live = amp >= tol
+    death = np.where(live, np.log(np.maximum(amp, tol) / tol) / family.decay, 0.0)
+    death = np.where(family.special, np.inf, death)
+    finite = death[np.isfinite(death)]
+    t_end = max(finite.max() if finite.size else 0.0, math.log(1.0 / tol) / (2.0 * family.r0))
+    if np.any(family.special):
+        sp_ = family.special & live
+        if np.any(sp_):
+            t_end = max(t_end, float(np.max(np.log(amp[sp_] / tol) / family.decay[sp_])))
+    fastest = p_max * max(float(np.max(family.fastest[live], initial=0.0)), family.r0)
+    osc = family.frequency[live] / family.decay[live]
+    coarse = None
+    if osc.size == 0 or osc.max() <= _MAX_OSCILLATION:
+        t_min = tol ** (1.0 / 3.0) / fastest
+        step = trapezoid_step(tol * _TRAPEZOID_SAFETY, _RESPONSE_STRIP)
+        nodes, weights, coarse = log_trapezoid(t_min, t_end, step)
+    else:
+        order = np.argsort(-death)
+        sorted_death = death[order]
+        running = p_max * np.maximum.accumulate(family.frequency[order])
+
+        def frequency(t):
+            alive = int(np.searchsorted(-sorted_death, -t, side="left"))
+            return float(running[alive - 1]) if alive else 0.0
+
+        breaks = oscillatory_breaks(t_end, fastest, frequency)
+        nodes, weights = gauss_legendre_panels(breaks, GL_NODES)
+    return nodes, weights, coarse, death
+
+
+def _integrate_powers(family, orders, tol):
+    """``{p: (S, N) int_0^inf h_{s,i}(t)^p dt}``.
+
+    ``h(t) = exp(-t/tau0) g0 + sum_{live k} Re[phi_k(t) X_ks] Y_ik + specials``: the split
+    modes are sorted by death time, so the live ones at time t are a prefix and the
+    product is one GEMM per block of nodes with all sources stacked.
+    """
+    amp, g0 = _amplitudes(family)
+    nodes, weights, coarse, death = _rule(family, amp, orders, tol)
+    split = np.flatnonzero(~family.special)
+    split = split[np.argsort(-death[split])]
+    special = np.flatnonzero(family.special)
+    sorted_death = death[split]
+    out_split = _real_pair(family.Y[:, split])  # (N, K) or (N, 2K), contiguous
+    out_special = _real_pair(family.Y[:, special])
+    X_split, X_special = family.X[split], family.X[special]
+    n, n_src = family.Y.shape[0], family.X.shape[1]
+    p_max = max(orders)
+    acc = {p: np.zeros((n_src, n)) for p in orders}
+    est = {p: np.zeros((n_src, n)) for p in orders} if coarse is not None else None
+    width = max(n, family.Y.shape[1], 1) * n_src
+    chunk = max(8, min(512, _BLOCK_ELEMENTS // width))
+    logger.debug(
+        "exact cumulants: %s, %d nodes, t in [%.3g, %.3g] s, %d modes (%d special)",
+        type(family).__name__,
+        nodes.size,
+        nodes[0],
+        nodes[-1],
+        family.Y.shape[1],
+        special.size,
+    )
+    for j0 in range(0, nodes.size, chunk):
+        t = nodes[j0 : j0 + chunk]
+        n_live = int(np.count_nonzero(sorted_death > t[0]))
+        # h[j, s, i], sources stacked along the rows of one product
+        h = np.exp(-family.r0 * t)[:, None, None] * g0.T[None, :, :]
+        if n_live:
+            phi = family.modal_part(t, split[:n_live])
+            h += _combine(phi, X_split[:n_live], out_split, n_live).reshape(h.shape)
+        if special.size:
+            phi = family.full(t, special)
+            h += _combine(phi, X_special, out_special, special.size).reshape(h.shape)
+        power = h.copy()
+        w, wc = weights[j0 : j0 + chunk], None if est is None else coarse[j0 : j0 + chunk]
+        for p in range(2, p_max + 1):
+            power *= h
+            if p in acc:
+                acc[p] += np.tensordot(w, power, axes=(0, 0))
+                if est is not None:
+                    est[p] += np.tensordot(wc, power, axes=(0, 0))
+    if est is not None:
+        for p in orders:
+            scale = np.max(np.abs(acc[p]))
+            rel = float(np.max(np.abs(acc[p] - est[p])) / scale) if scale else 0.0
+            logger.debug("kappa_%d: step-2h estimate %.2e (relative to max)", p, rel)
+    return acc
+
+
+def _real_pair(Y):
+    """Output weights for real GEMMs: ``(Y,)``, or ``(Re Y, -Im Y)`` if complex (contiguous)."""
+    if np.iscomplexobj(Y):
+        return np.ascontiguousarray(Y.real), np.ascontiguousarray(-Y.imag)
+    return (np.ascontiguousarray(Y),)
+
+
+def _combine(phi, X, out, k):
+    """``sum_k Re[phi[j, k] X[k, s] Y[i, k]]`` as (n_t * S, N) rows.
+
+    ``out`` is :func:`_real_pair` of ``Y``; its first ``k`` columns are used (views, so
+    no copy: BLAS takes the leading dimension).
+    """
+    a = (phi[:, None, :] * X.T[None, :, :]).reshape(-1, k)  # (n_t * S, k)
+    if len(out) == 2:
+        return a.real @ out[0][:, :k].T + a.imag @ out[1][:, :k].T
+    return a.real @ out[0][:, :k].T  # real Y: Re(a Y) = Re(a) Y

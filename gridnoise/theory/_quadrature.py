@@ -1,0 +1,153 @@
+"""Quadrature rules for ``int_0^inf F(t) dt`` with ``F`` a power of a sum of exponentials.
+
+Two rules:
+
+* :func:`log_trapezoid` — the trapezoidal rule in ``x = ln t`` for integrands that are
+  analytic and decaying in the sector ``|arg t| < pi/2`` (sums of *real* decaying
+  exponentials: heat kernels, overdamped responses). The error is geometric in
+  ``1/h`` (:func:`trapezoid_step`); the even-indexed sub-rule (step ``2h``) is returned
+  too, so every integral comes with a free error estimate.
+* :func:`gauss_legendre_panels` on breakpoints from :func:`oscillatory_breaks` —
+  composite Gauss-Legendre for responses containing underdamped oscillations, which
+  are not analytic in any useful sector; panels grow geometrically where nothing
+  oscillates and are capped to a fixed phase advance where something does.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = [
+    "GL_NODES",
+    "MAX_PHASE",
+    "gauss_legendre_panels",
+    "log_trapezoid",
+    "oscillatory_breaks",
+    "trapezoid_step",
+]
+
+#: Half-width ``a`` of the analyticity strip used to choose the trapezoid step.
+STRIP_HALF_WIDTH = 1.5
+#: Gauss-Legendre nodes per panel.
+GL_NODES = 20
+#: Largest ``Omega * width`` on a panel (rad): 20-point Gauss-Legendre integrates
+#: ``cos(Omega t)`` to ~5e-15 relative there (measured).
+MAX_PHASE = 28.0
+#: Largest ``rate * width`` on a panel: 20-point GL integrates ``exp(-rate t)`` to ~4e-14.
+MAX_DECAY = 40.0
+#: Geometric growth of the panels where nothing oscillates.
+PANEL_GROWTH = 3.0
+
+
+def trapezoid_step(tol: float, strip: float = STRIP_HALF_WIDTH) -> float:
+    """Step ``h`` in ``ln t`` with ``2 / (cos(a) (exp(2 pi a / h) - 1)) <= tol``.
+
+    This is the trapezoidal-rule bound ``|I - T_h| <= 2 M(a) / (exp(2 pi a/h) - 1)``
+    (Trefethen & Weideman, SIAM Rev. 56, 385 (2014), Thm 5.1) with ``M(a)`` the
+    ``L1`` norm of the integrand on the lines ``Im x = +-a``, here bounded by
+    ``M(0) / cos(a)`` (see :func:`gridnoise.theory.green_function`).
+
+    Parameters
+    ----------
+    tol : float
+        Target relative error, ``0 < tol < 1``.
+    strip : float
+        Half-width ``a < pi/2`` of the strip.
+
+    Returns
+    -------
+    float
+        The step ``h``.
+    """
+    if not 0.0 < tol < 1.0:
+        raise ValueError(f"tol must be in (0, 1), got {tol}")
+    return 2.0 * math.pi * strip / math.log1p(2.0 / (tol * math.cos(strip)))
+
+
+def log_trapezoid(t_min: float, t_max: float, step: float):
+    """Trapezoidal rule in ``x = ln t`` on the grid ``x_k = k h`` covering ``[t_min, t_max]``.
+
+    Parameters
+    ----------
+    t_min, t_max : float
+        Truncation points, ``0 < t_min < t_max``.
+    step : float
+        ``h``.
+
+    Returns
+    -------
+    nodes : ndarray (n,)
+        ``t_k = exp(k h)``, ascending.
+    weights : ndarray (n,)
+        ``h t_k`` (``dt = t dx``).
+    coarse : ndarray (n,)
+        Weights of the step-``2h`` sub-rule on the even ``k`` (zero on the odd ones).
+    """
+    if not 0.0 < t_min < t_max:
+        raise ValueError(f"need 0 < t_min < t_max, got {t_min}, {t_max}")
+    k_lo = math.floor(math.log(t_min) / step)
+    k_hi = math.ceil(math.log(t_max) / step)
+    k = np.arange(k_lo, k_hi + 1)
+    nodes = np.exp(k * step)
+    weights = step * nodes
+    coarse = np.where(k % 2 == 0, 2.0 * weights, 0.0)
+    return nodes, weights, coarse
+
+
+def gauss_legendre_panels(breaks: np.ndarray, n: int = GL_NODES):
+    """Composite ``n``-point Gauss-Legendre rule on the panels ``[breaks[j], breaks[j+1]]``.
+
+    Returns
+    -------
+    nodes, weights : ndarray (n * (len(breaks) - 1),)
+    """
+    x, w = np.polynomial.legendre.leggauss(n)
+    lo, hi = np.asarray(breaks[:-1]), np.asarray(breaks[1:])
+    half = 0.5 * (hi - lo)
+    nodes = (lo + half)[:, None] + half[:, None] * x[None, :]
+    weights = half[:, None] * w[None, :]
+    return nodes.ravel(), weights.ravel()
+
+
+def oscillatory_breaks(
+    t_end: float,
+    fastest_rate: float,
+    frequency: Callable[[float], float],
+) -> np.ndarray:
+    """Panel breakpoints for a response with decay rates up to ``fastest_rate``.
+
+    The first panel is ``[0, MAX_DECAY / fastest_rate]``; panels then grow by
+    :data:`PANEL_GROWTH`, but never advance the phase of the fastest oscillation
+    still alive (``frequency(t)``, rad/s, non-increasing) by more than
+    :data:`MAX_PHASE`.
+
+    Parameters
+    ----------
+    t_end : float
+        End of the integration range, s.
+    fastest_rate : float
+        Largest decay rate (or rate sum) in the integrand, 1/s.
+    frequency : callable
+        ``t -> Omega(t)``: the largest angular frequency of the integrand at time t.
+
+    Returns
+    -------
+    ndarray
+        Ascending breakpoints from 0 to >= ``t_end``.
+    """
+    t = min(MAX_DECAY / fastest_rate, t_end)
+    omega0 = frequency(0.0)
+    if omega0 > 0.0:
+        t = min(t, MAX_PHASE / omega0)
+    breaks = [0.0, t]
+    while t < t_end:
+        width = (PANEL_GROWTH - 1.0) * t
+        omega = frequency(t)
+        if omega > 0.0:
+            width = min(width, MAX_PHASE / omega)
+        t = t + width
+        breaks.append(t)
+    return np.asarray(breaks)
