@@ -143,3 +143,32 @@ def test_noise_substeps_share_the_noise_path():
     other = simulate(system, noise, [0], dt=0.02, **kw)
     assert np.max(np.abs(coarse.variance / fine.variance - 1.0)) < 1e-3
     assert np.max(np.abs(other.variance / fine.variance - 1.0)) > 1e-2
+
+
+def test_fused_statistics_equal_batch_statistics_of_the_samples():
+    # the kernel's per-batch sums (blocks ending on batch boundaries, an unfinished
+    # last batch) give what BatchStatistics makes of the same samples, and the same
+    # bits whether or not a sample buffer (series) is written
+    from gridnoise.statistics import BatchStatistics
+
+    system = ring_system(n=5, m=1.0, d=0.5)
+    noise = LevyNoise(sigma=0.05, skewness=0.4, kurtosis=1.0, tau0=0.3)
+    kw = dict(
+        dt=0.01,
+        duration=8.0,
+        burn_in=0.5,
+        realisations=3,
+        seed=4,
+        sample_every=3,
+        batch_length=37,
+    )
+    res = simulate(system, noise, [1], observe=np.arange(5), series_every=1, **kw)
+    bare = simulate(system, noise, [1], **kw)
+    ref = BatchStatistics((5, 3), 37, realisation_axis=1)
+    ref.update(res.series)
+    expected = ref.result()
+    assert res.n_batches == bare.n_batches == expected["n_batches"]
+    for name in ("mean", "variance", "skewness", "kurtosis"):
+        for key in (name, f"{name}_stderr"):
+            assert np.array_equal(getattr(res, key), getattr(bare, key))
+            np.testing.assert_allclose(getattr(res, key), expected[key], rtol=1e-9, atol=1e-15)

@@ -295,6 +295,42 @@ def test_update_split_and_merge_across_jobs_are_consistent():
         np.testing.assert_allclose(merged[key], a[key], rtol=1e-12, atol=1e-15)
 
 
+def test_from_sums_about_a_centre_equals_two_pass():
+    """Sums about a nearby centre, shifted exactly, give the two-pass moments."""
+    rng = np.random.default_rng(11)
+    x = 1e3 + 0.01 * rng.standard_gamma(2.0, size=(500, 4, 3))
+    centre = x[0]  # within a few σ of the mean
+    d = x - centre
+    acc = MomentAccumulator.from_sums(500, centre, *(np.sum(d**p, axis=0) for p in (1, 2, 3, 4)))
+    ref = MomentAccumulator.from_block(x)
+    np.testing.assert_allclose(acc.mean, ref.mean, rtol=1e-15)
+    for name in ("m2", "m3", "m4"):
+        np.testing.assert_allclose(getattr(acc, name), getattr(ref, name), rtol=1e-9)
+    with pytest.raises(ValueError, match="count"):
+        MomentAccumulator.from_sums(0, centre, d[0], d[0], d[0], d[0])
+
+
+def test_add_batch_equals_update():
+    """Batches reduced elsewhere (finished ones, then an unfinished one) equal update()."""
+    rng = np.random.default_rng(12)
+    x = rng.standard_normal((1050, 5, 2))
+    ref = BatchStatistics((5, 2), batch_length=100, realisation_axis=1)
+    ref.update(x)
+    got = BatchStatistics((5, 2), batch_length=100, realisation_axis=1)
+    for start in range(0, 1050, 100):
+        got.add_batch(MomentAccumulator.from_block(x[start : start + 100]))
+    a, b = ref.result(), got.result()
+    assert b["n_batches"] == a["n_batches"] == 20  # 10 batches x 2 realisations
+    for key in a:
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-11, atol=1e-15)
+    with pytest.raises(ValueError, match="unfinished batch"):
+        got.add_batch(MomentAccumulator.from_block(x[:100]))
+    with pytest.raises(ValueError, match="shape"):
+        ref.add_batch(MomentAccumulator.from_block(x[:100, :3]))
+    with pytest.raises(ValueError, match="count"):
+        BatchStatistics((5, 2), 10).add_batch(MomentAccumulator.from_block(x[:11]))
+
+
 def test_batch_statistics_validation():
     """Bad layouts are refused with the parameter's name."""
     with pytest.raises(ValueError, match="batch_length"):

@@ -137,6 +137,35 @@ def record_sample(state, r0, r1, mbar, buf, slot):
 
 
 @nb.njit(cache=True)
+def accumulate_sample(state, r0, r1, mbar, moments, first):
+    """Add the sample x_i = δ_i − mbar (mbar = mean_j δ_j, computed by the caller).
+
+    ``moments`` (5, N, R) holds the centre c and the sums Σd, Σd², Σd³, Σd⁴ of
+    d = x − c over the samples of the current batch (see
+    :meth:`gridnoise.statistics.MomentAccumulator.from_sums`); with ``first`` the
+    centre is set to this sample first (the first sample of a run). One pass over the
+    state; no sample buffer.
+    """
+    c = moments[0]
+    s1 = moments[1]
+    s2 = moments[2]
+    s3 = moments[3]
+    s4 = moments[4]
+    if first:
+        for i in range(state.shape[0]):
+            for r in range(r0, r1):
+                c[i, r] = state[i, r] - mbar[r]
+    for i in range(state.shape[0]):
+        for r in range(r0, r1):
+            dd = (state[i, r] - mbar[r]) - c[i, r]
+            d2 = dd * dd
+            s1[i, r] += dd
+            s2[i, r] += d2
+            s3[i, r] += d2 * dd
+            s4[i, r] += d2 * d2
+
+
+@nb.njit(cache=True)
 def sample_slot(step_count, burn_steps, sample_every):
     """Index of the sample taken after ``step_count`` completed steps, or −1."""
     k = step_count - burn_steps

@@ -12,14 +12,62 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import line_forces, record_sample, sample_slot, subtract_noise
+from ._kernels import (
+    accumulate_sample,
+    line_forces,
+    record_sample,
+    sample_slot,
+    subtract_noise,
+)
 
 __all__: list[str] = []
 
 
 @nb.njit(cache=True)
-def _stage_first(h2, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1):
+def _stage_first(
+    h2,
+    d,
+    w,
+    ds,
+    ws,
+    acc_d,
+    acc_w,
+    force,
+    p_base,
+    damp,
+    minv,
+    dinv,
+    order2,
+    u0,
+    u1,
+    mbar,
+    moments,
+    sample,
+    first,
+):
+    """First stage of a step, optionally adding the previous step's sample.
+
+    With ``sample``, x = d − mbar (mbar from :func:`_stage_last`) is added to
+    ``moments`` row by row while d[i] is in cache: the operations of
+    :func:`~gridnoise.dynamics._kernels.accumulate_sample`, the same bits.
+    """
+    c = moments[0]
+    s1 = moments[1]
+    s2 = moments[2]
+    s3 = moments[3]
+    s4 = moments[4]
     for i in range(d.shape[0]):
+        if sample:
+            if first:
+                for r in range(u0, u1):
+                    c[i, r] = d[i, r] - mbar[r]
+            for r in range(u0, u1):
+                dd = (d[i, r] - mbar[r]) - c[i, r]
+                d2 = dd * dd
+                s1[i, r] += dd
+                s2[i, r] += d2
+                s3[i, r] += d2 * dd
+                s4[i, r] += d2 * d2
         pb = p_base[i]
         if order2[i]:
             di = damp[i]
@@ -66,7 +114,17 @@ def _stage_middle(c, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv
 
 
 @nb.njit(cache=True)
-def _stage_last(h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1):
+def _stage_last(
+    h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1, mbar, mean
+):
+    """Last stage: complete the step, optionally with the network mean of the new state.
+
+    With ``mean``, mbar[r] = mean_i d[i, r], summed in the order of
+    :func:`~gridnoise.dynamics._kernels.network_mean` (the same bits, one pass less).
+    """
+    if mean:
+        for r in range(u0, u1):
+            mbar[r] = 0.0
     for i in range(d.shape[0]):
         pb = p_base[i]
         if order2[i]:
@@ -84,10 +142,19 @@ def _stage_last(h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, ord
                 kd = (pb - force[i, r]) * di
                 force[i, r] = 0.0
                 d[i, r] += h6 * (acc_d[i, r] + kd)
+        if mean:
+            for r in range(u0, u1):
+                mbar[r] += d[i, r]
+    if mean:
+        inv = 1.0 / d.shape[0]
+        for r in range(u0, u1):
+            mbar[r] *= inv
 
 
 @nb.njit(cache=True)
-def rk4_block(d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, chunk, work):
+def rk4_block(
+    d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, moments, chunk, work
+):
     """Advance ``n_steps`` RK4 steps of ``h`` (s) in place; sample after each step.
 
     Parameters
@@ -102,11 +169,16 @@ def rk4_block(d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, 
     src, noise : ndarray
         Source node indices (M,) and held step averages δP (n_steps, M, R) (pu).
     sampling : tuple
-        ``(burn_steps, sample_every, slot0)``: a sample is taken after each step
-        whose count exceeds ``burn_steps`` by a multiple of ``sample_every``;
-        ``slot0`` is the index of the block's first sample.
+        ``(burn_steps, sample_every, slot0, store)``: a sample is taken after each
+        step whose count exceeds ``burn_steps`` by a multiple of ``sample_every``;
+        ``slot0`` is the index of the block's first sample; ``store`` (0 or 1): also
+        write the samples to ``buf``.
     buf : ndarray (n_slots, N, R)
-        Receives the block's samples x_i = δ_i − mean_j δ_j (rad).
+        Receives the block's samples x_i = δ_i − mean_j δ_j (rad) if ``store``.
+    moments : ndarray (5, N, R)
+        Centre and running sums of the current batch, updated by every sample
+        (:func:`~gridnoise.dynamics._kernels.accumulate_sample`; a step's sample is
+        added in the next step's first stage, the block's last one before return).
     chunk : int
         Realisations advanced together through the whole block.
     work : tuple
@@ -119,7 +191,7 @@ def rk4_block(d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, 
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, minv, dinv, order2 = nodes
-    burn_steps, sample_every, slot0 = sampling
+    burn_steps, sample_every, slot0, store = sampling
     ds, ws, acc_d, acc_w, force, mbar = work
     n_real = d.shape[1]
     h2 = 0.5 * h
@@ -129,13 +201,34 @@ def rk4_block(d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, 
         # LLVM vectorises the loops over realisations
         u0 = np.uint64(r0)
         u1 = np.uint64(min(r0 + chunk, n_real))
+        pending = False
+        pending_first = False
         for k in range(n_steps):
             if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, k == 0):
                 return step0 + k
             subtract_noise(force, src, noise[k], u0, u1)
             _stage_first(
-                h2, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1
+                h2,
+                d,
+                w,
+                ds,
+                ws,
+                acc_d,
+                acc_w,
+                force,
+                p_base,
+                damp,
+                minv,
+                dinv,
+                order2,
+                u0,
+                u1,
+                mbar,
+                moments,
+                pending,
+                pending_first,
             )
+            pending = False
             for c in (h2, h):
                 line_forces(ds, u0, u1, heads, tails, weight, delta0, linear, force, False, False)
                 subtract_noise(force, src, noise[k], u0, u1)
@@ -144,10 +237,33 @@ def rk4_block(d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, 
                 )
             line_forces(ds, u0, u1, heads, tails, weight, delta0, linear, force, False, False)
             subtract_noise(force, src, noise[k], u0, u1)
-            _stage_last(h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1)
             slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
+            _stage_last(
+                h6,
+                d,
+                w,
+                ws,
+                acc_d,
+                acc_w,
+                force,
+                p_base,
+                damp,
+                minv,
+                dinv,
+                order2,
+                u0,
+                u1,
+                mbar,
+                slot >= 0,
+            )
             if slot >= 0:
-                record_sample(d, u0, u1, mbar, buf, slot - slot0)
+                # added to the moments in the next step's first stage (or below)
+                pending = True
+                pending_first = slot == 0
+                if store:
+                    record_sample(d, u0, u1, mbar, buf, slot - slot0)
+        if pending:
+            accumulate_sample(d, u0, u1, mbar, moments, pending_first)
         if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):
             return step0 + n_steps
     return -1

@@ -2,12 +2,18 @@
 
 A job integrates in blocks of steps: per block, each source's noise process is
 sampled once for all R realisations (its own ``numpy.random.Generator``, spawned from
-the job's ``SeedSequence``), a compiled kernel advances the block and writes the
-sampled deviations x_i = δ_i − mean_j δ_j (δ = θ − θ⁰; the drifting zero mode drops
-out) into a small buffer, which :class:`gridnoise.statistics.BatchStatistics` folds in.
-Memory is O(N·R) plus the block buffers (≈ 32 MB: the statistics cost per sample
-falls with the block, 4.7 → 3.4 ns per node and realisation from 11 to 22 samples at
-N·R = 2869·64), never O(T·N).
+the job's ``SeedSequence``) and a compiled kernel advances the block. After each
+sampled step the kernel forms the deviations x_i = δ_i − mean_j δ_j (δ = θ − θ⁰; the
+drifting zero mode drops out) and adds them to per-element sums of (x − c)^p,
+p = 1..4, about a per-batch centre c (the previous batch's mean; the first sample for
+the first batch), with no extra pass over the state in RK4: the network mean is summed
+in the last stage and the sums are updated row by row in the next step's first stage.
+Blocks end on batch boundaries, where the sums are shifted exactly to the batch's
+central moments (:meth:`gridnoise.statistics.MomentAccumulator.from_sums`) and handed
+to :meth:`gridnoise.statistics.BatchStatistics.add_batch`. A sample buffer is written
+only for histograms and series. Statistics overhead on pegase2869 (R = 64, RK4,
+``benchmarks/integrator.py``): 30% with a 32 MB sample buffer and a second pass,
+≈ 12% fused. Memory is O(N·R), never O(T·N).
 
 Accuracy (weak order). Over step k the exact step average of δP is held, so each step
 is an autonomous problem that RK4 solves to order 4 and ROS34PW2 to order 3
@@ -45,7 +51,7 @@ logger = logging.getLogger(__name__)
 
 __all__ = ["simulate", "propagate"]
 
-#: Target size (bytes) of the sample buffer handed to the statistics per block.
+#: Target size (bytes) of the sample buffer for histograms and series, per block.
 SAMPLE_BUFFER_BYTES = 32 * 2**20
 #: Batches span this many correlation times max(τ0, slowest relaxation time), an upper
 #: estimate of the samples' integrated autocorrelation time (BatchStatistics asks for
@@ -55,6 +61,8 @@ BATCH_CORRELATION_TIMES = 20.0
 DEFAULT_CHUNK = 64
 #: Steps per block during burn-in.
 BURN_BLOCK_STEPS = 256
+#: Most steps per block while sampling without a sample buffer.
+SAMPLE_BLOCK_STEPS = 256
 
 
 @dataclass
@@ -373,6 +381,7 @@ class _Kernel:
         order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
         m, dmp = np.array(sysm.inertia), np.array(sysm.damping)
         self.buf = np.zeros((n_slots, n, r))
+        self.moments = np.zeros((5, n, r))
         mbar = np.zeros(r)
         if job.scheme is Scheme.RK4:
             minv = np.where(order2, 1.0 / np.where(order2, m, 1.0), 0.0)
@@ -401,7 +410,8 @@ class _Kernel:
         job = self.job
         src = self.inv[src]
         burn = job.burn_steps if record else np.iinfo(np.int64).max // 2
-        sampling = (np.int64(burn), np.int64(job.sample_every), np.int64(slot0))
+        store = np.int64(1 if self.buf.shape[0] > 0 else 0)
+        sampling = (np.int64(burn), np.int64(job.sample_every), np.int64(slot0), store)
         fn = rk4_block if job.scheme is Scheme.RK4 else ros_block
         return fn(
             self.d,
@@ -415,6 +425,7 @@ class _Kernel:
             noise,
             sampling,
             self.buf,
+            self.moments,
             np.int64(job.chunk),
             self.work,
             *self.extra,
@@ -423,7 +434,8 @@ class _Kernel:
 
 def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
     n, r, m = job.system.n_nodes, job.n_real, len(job.sources)
-    n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n * r), 4, 256))
+    store = bool(histogram_bins or series_every)
+    n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n * r), 4, 256)) if store else 0
     kernel = _Kernel(job, n_slots)
     noise_stream = NoiseStream(job.processes, job.seed, r, job.dt, job.noise_substeps)
     stats = BatchStatistics((n, r), batch, realisation_axis=1)
@@ -431,14 +443,18 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
     observe = kernel.inv[job.observe]
     hist = Histogram(observe, histogram_bins, histogram_range) if histogram_bins else None
     series = [] if series_every else None
+    max_sampling = n_slots * job.sample_every if store else SAMPLE_BLOCK_STEPS
+    batch_steps = batch * job.sample_every
+    flushed = 0  # samples handed to stats
     step = 0
     while step < job.n_steps:
         burning = step < job.burn_steps
-        size = (
-            min(BURN_BLOCK_STEPS, job.burn_steps - step)
-            if burning
-            else min(n_slots * job.sample_every, job.n_steps - step)
-        )
+        if burning:
+            size = min(BURN_BLOCK_STEPS, job.burn_steps - step)
+        else:
+            # end blocks on batch boundaries (after the batch's last sampled step)
+            to_batch_end = batch_steps - (step - job.burn_steps) % batch_steps
+            size = min(max_sampling, to_batch_end, job.n_steps - step)
         noise = noise_stream.take(size)
         slot0 = 0 if burning else (step - job.burn_steps) // job.sample_every
         failed = kernel.advance(size, step, job.sources, noise, slot0, not burning)
@@ -446,18 +462,30 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
             raise _failure(job, failed)
         if not burning:
             noise_acc.update(noise, axis=0)
-            k = (step + size - job.burn_steps) // job.sample_every - slot0
-            block = kernel.buf[:k]
-            stats.update(block)
-            if hist is not None:
-                hist.update(block)
-            if series is not None:
-                first = (-slot0) % series_every
-                series.append(block[first::series_every][:, observe, :].copy())
+            done = (step + size - job.burn_steps) // job.sample_every
+            pending = done - flushed
+            if pending == batch or (step + size >= job.n_steps and pending > 0):
+                _flush_batch(kernel.moments, pending, stats)
+                flushed = done
+            if store:
+                block = kernel.buf[: done - slot0]
+                if hist is not None:
+                    hist.update(block)
+                if series is not None:
+                    first = (-slot0) % series_every
+                    series.append(block[first::series_every][:, observe, :].copy())
         step += size
     out_hist = None if hist is None else hist.result()
     out_series = None if series is None else np.concatenate(series, axis=0)
     return stats, kernel.inv, noise_acc, out_hist, out_series
+
+
+def _flush_batch(moments: np.ndarray, count: int, stats: BatchStatistics) -> None:
+    """Hand the kernel's sums of one batch to ``stats``; restart them about its mean."""
+    acc = MomentAccumulator.from_sums(count, *moments)
+    stats.add_batch(acc)
+    moments[0] = acc.mean
+    moments[1:] = 0.0
 
 
 def _failure(job: _Job, steps_done: int) -> SimulationError:

@@ -36,7 +36,14 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ._kernels import line_forces, record_sample, sample_slot, subtract_noise
+from ._kernels import (
+    accumulate_sample,
+    line_forces,
+    network_mean,
+    record_sample,
+    sample_slot,
+    subtract_noise,
+)
 from ._system import SwingSystem
 
 logger = logging.getLogger(__name__)
@@ -231,7 +238,22 @@ def _complete(d, w, ud, uw, m, order2, r0, r1):
 
 @nb.njit(cache=True)
 def ros_block(
-    d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, chunk, work, tableau, factor
+    d,
+    w,
+    h,
+    n_steps,
+    step0,
+    graph,
+    nodes,
+    src,
+    noise,
+    sampling,
+    buf,
+    moments,
+    chunk,
+    work,
+    tableau,
+    factor,
 ):
     """Advance ``n_steps`` ROS34PW2 steps of ``h`` (s) in place; sample after each step.
 
@@ -242,7 +264,7 @@ def ros_block(
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, inertia, order2 = nodes
-    burn_steps, sample_every, slot0 = sampling
+    burn_steps, sample_every, slot0, store = sampling
     zd, zw, ud, uw, rhs, tmp, force, mbar = work
     a, c, m, gamma = tableau
     perm_r, perm_c, lp, li, lx, up, ui, ux, uinv = factor
@@ -273,7 +295,10 @@ def ros_block(
             _complete(d, w, ud, uw, m, order2, u0, u1)
             slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
             if slot >= 0:
-                record_sample(d, u0, u1, mbar, buf, slot - slot0)
+                network_mean(d, u0, u1, mbar)
+                accumulate_sample(d, u0, u1, mbar, moments, slot == 0)
+                if store:
+                    record_sample(d, u0, u1, mbar, buf, slot - slot0)
         if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):
             return step0 + n_steps
     return -1

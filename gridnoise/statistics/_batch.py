@@ -219,6 +219,59 @@ class BatchStatistics:
             self._current = self._current.merge(MomentAccumulator.from_block(block[start:]))
             self._current_length += block.shape[0] - start
 
+    def add_batch(self, batch: MomentAccumulator) -> None:
+        """Add one batch of samples reduced elsewhere (e.g. in a compiled kernel).
+
+        Parameters
+        ----------
+        batch : MomentAccumulator
+            Moments of ``shape`` with the same count n per element: n =
+            ``batch_length`` is a finished batch (pooled and a unit of the standard
+            errors); 0 < n < ``batch_length`` is an unfinished one, which enters the
+            pooled moments only and can be completed by :meth:`update` (or ends the
+            stream).
+
+        Raises
+        ------
+        ValueError
+            On a wrong shape or count, or while an unfinished batch is pending.
+
+        Notes
+        -----
+        Equivalent to :meth:`update` with the batch's samples, up to rounding.
+        """
+        if batch.shape != self.shape:
+            raise ValueError(f"batch must have shape {self.shape}, got {batch.shape}")
+        counts = np.unique(batch.count)
+        if counts.size != 1 or not 0 < counts[0] <= self.batch_length:
+            raise ValueError(
+                f"batch must hold the same count in 1..{self.batch_length} per element"
+            )
+        if self._current_length > 0:
+            raise ValueError("an unfinished batch is pending")
+        n = int(counts[0])
+        if self._reference is None:
+            self._reference = batch.mean.copy()
+        if n < self.batch_length:
+            self._current = MomentAccumulator(
+                batch.count.copy(),
+                batch.mean.copy(),
+                batch.m2.copy(),
+                batch.m3.copy(),
+                batch.m4.copy(),
+            )
+            self._current_length = n
+            return
+        self._finish(
+            MomentAccumulator(
+                batch.count[None],
+                batch.mean[None],
+                batch.m2[None],
+                batch.m3[None],
+                batch.m4[None],
+            )
+        )
+
     def merge(self, other: BatchStatistics) -> BatchStatistics:
         """Combine two statistics of the same layout (e.g. two jobs).
 

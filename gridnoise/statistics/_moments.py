@@ -78,6 +78,26 @@ def _block_moments(
     return mean, m2, m3, m4
 
 
+@numba.njit(cache=True)
+def _shift_sums(n, c, s1, s2, s3, s4):  # pragma: no cover - compiled
+    """Mean and central sums from sums of d^p about a centre c (1-D arrays, n > 0).
+
+    The same exact shift to the mean c + r, r = Σd/n, as :func:`_block_moments`.
+    """
+    size = c.shape[0]
+    mean = np.empty(size)
+    m2 = np.empty(size)
+    m3 = np.empty(size)
+    m4 = np.empty(size)
+    for k in range(size):
+        r = s1[k] / n
+        mean[k] = c[k] + r
+        m2[k] = max(s2[k] - n * r * r, 0.0)
+        m3[k] = s3[k] - 3.0 * r * s2[k] + 2.0 * n * r * r * r
+        m4[k] = max(s4[k] - 4.0 * r * s3[k] + 6.0 * r * r * s2[k] - 3.0 * n * r**4, 0.0)
+    return mean, m2, m3, m4
+
+
 @numba.njit(cache=True, inline="always")
 def _merge_one(na, ma, a2, a3, a4, nb, mb, b2, b3, b4):  # pragma: no cover - compiled
     """Pébay's pairwise update for one element; returns (n, mean, M2, M3, M4)."""
@@ -218,6 +238,48 @@ class MomentAccumulator:
         empty = np.zeros((0, 0))
         mean, m2, m3, m4 = (a.reshape(shape) for a in _block_moments(view, empty, True))
         return cls(float(n), mean, m2, m3, m4)
+
+    @classmethod
+    def from_sums(
+        cls,
+        count: int,
+        centre: np.ndarray,
+        s1: np.ndarray,
+        s2: np.ndarray,
+        s3: np.ndarray,
+        s4: np.ndarray,
+    ) -> MomentAccumulator:
+        """Moments of ``count`` samples per element from their sums about a centre.
+
+        Parameters
+        ----------
+        count : int
+            Number of samples n >= 1 (the same for every element).
+        centre : numpy.ndarray
+            The centre c of each element; accurate when it is within ~one standard
+            deviation of the samples' mean (e.g. the previous batch's mean).
+        s1, s2, s3, s4 : numpy.ndarray
+            Σd, Σd², Σd³, Σd⁴ of d = x − c, shape of ``centre``.
+
+        Returns
+        -------
+        MomentAccumulator
+
+        Notes
+        -----
+        The exact shift of :meth:`from_block`: with r = Σd/n the mean is c + r and
+        M2 = Σd² − n r², M3 = Σd³ − 3r Σd² + 2n r³, M4 = Σd⁴ − 4r Σd³ + 6r² Σd² − 3n r⁴.
+        """
+        if int(count) != count or count < 1:
+            raise ValueError(f"count must be an integer >= 1, got {count!r}")
+        centre = np.asarray(centre, dtype=np.float64)
+        shape = centre.shape
+        flat = [
+            np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), shape)).ravel()
+            for a in (centre, s1, s2, s3, s4)
+        ]
+        mean, m2, m3, m4 = (a.reshape(shape) for a in _shift_sums(float(count), *flat))
+        return cls(float(count), mean, m2, m3, m4)
 
     def update(self, block: np.ndarray, axis: int = 0) -> None:
         """Merge the samples of ``block`` (shape ``(B, *shape)`` for ``axis=0``) in place.
