@@ -29,8 +29,8 @@ noise:                    # feed-in fluctuations dP at every source bus
   model: levy             # levy: OU driven by a Levy process (a3, a4 independent of dt)
                           # lognormal: the paper's construction (log_std, asymmetry)
   sigma: 0.05             # stationary standard deviation of dP (pu)
-  skewness: -0.5          # standardized skewness a3 of dP
-  kurtosis: 2.0           # excess kurtosis a4 of dP; needs a3^2 <= (8/9) a4
+  skewness: -0.5          # standardized skewness a3 of dP (or a list: one per tau0)
+  kurtosis: 2.0           # excess kurtosis a4 of dP; needs a3^2 <= (8/9) a4 (or a list)
   tau0: [0.2, 5.0]        # sweep axis `tau0`: correlation times (s); the step below
                           # resolves tau0 >= 20 dt (a coarser dt is warned about)
 
@@ -49,3 +49,15 @@ simulation:               # `simulation: false` maps the space with the theory a
   duration: 500.0         # simulated time per realisation (s)
   burn_in: 20.0           # discarded initial transient (s)
   realisations: 16        # independent realisations per job, integrated together
+  # observe: [12, 40]     # buses whose angle is histogrammed (variables histogram,
+  # histogram_bins: 60    #   histogram_edges; paper Figs. 4-6)
+  # record_noise: 2000    # store this many held steps of dP per job (noise_series; Fig. S2)
+
+# theory: {green_functions: true}   # store sum_s G_p(s, i), p = 1..4 (green_g1..4; Fig. G)
+# report: {node_panels: true, map: true}   # extra report figures (Fig. 3) and the bus map
+#
+# Instead of noise and sources, a deterministic step disturbance (paper Fig. 1; sweep
+# axis `inertia` only):
+# disturbance: {bus: 69, delta_p: 900.0, at: 0.0, window: 0.5, duration: 2.5, dt: 0.002}
+#   # delta_p: MW lost at the bus (case base MVA converts it); windows of `window` s after
+#   # `at`; optional scheme (auto | rk4 | stiff) and arrival_fraction (default 0.1)

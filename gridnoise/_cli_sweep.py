@@ -47,6 +47,7 @@ def prepare_sweep(config_path: str | os.PathLike):
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from gridnoise.cli import UserError
+    from gridnoise.job import store_attrs, store_depends_on
     from sweep import TqdmProgress, run_sweep
 
     if args.workers is not None and args.scheduler is not None:
@@ -60,14 +61,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         "grid_source": ctx.grid.metadata.get("source", ""),
         "grid_licence": ctx.grid.metadata.get("licence", ""),
         "grid_citation": ctx.grid.metadata.get("citation", ""),
-        "noise_model": cfg.noise.model, "noise_sigma": cfg.noise.sigma,
-        "title": f"gridnoise sweep {cfg.name!r} on {ctx.grid.name}",
-        "conventions": "angles relative to the plain network mean; kurtosis is the excess one",
+        **store_attrs(cfg, ctx),
         "versions": versions(), "created": datetime.now(UTC).isoformat(timespec="seconds"),
     }
-    if cfg.noise.model == "levy":
-        attrs.update(noise_skewness_target=cfg.noise.skewness, noise_kurtosis_target=cfg.noise.kurtosis)
-    depends = {v: ("n_sources", "placement") for v in ("is_source", "distance", "resistance_distance")}
+    depends = store_depends_on(cfg, template)
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
     result = run_sweep(
         space, job_fn, store, template, attrs=attrs, fingerprint=_fingerprint(text),

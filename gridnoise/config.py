@@ -12,13 +12,14 @@ import enum
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 __all__ = [
     "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
     "LognormalNoiseConfig", "SourcesConfig", "SimulationConfig", "DisturbanceConfig",
-    "load_config", "parse_config",
+    "TheoryConfig", "ReportConfig", "load_config", "parse_config",
 ]
 
 
@@ -131,22 +132,37 @@ class _NoiseBase(_Frozen):
 
 
 class LevyNoiseConfig(_NoiseBase):
-    """``noise: {model: levy, ...}`` — Lévy-driven OU; σ (pu), a3, excess a4, τ0 (s)."""
+    """``noise: {model: levy, ...}`` — Lévy-driven OU; σ (pu), a3, excess a4, τ0 (s).
+
+    ``skewness`` and ``kurtosis`` are one value for every τ0, or a list with one value per
+    entry of ``tau0`` (the paper's Fig. 3 uses other a3, a4 at long and at short τ0).
+    """
 
     model: Literal["levy"]
-    skewness: float = 0.0
-    kurtosis: float = 0.0
+    skewness: float | list[float] = 0.0
+    kurtosis: float | list[float] = 0.0
 
     @model_validator(mode="after")
     def _reachable(self):
         from gridnoise.noise import LevyNoise
 
-        try:
-            LevyNoise(sigma=self.sigma, skewness=self.skewness, kurtosis=self.kurtosis,
-                      tau0=self.tau0[0])
-        except ValueError as exc:
-            raise ValueError(str(exc)) from None
+        for key in ("skewness", "kurtosis"):
+            v = getattr(self, key)
+            if isinstance(v, list) and len(v) != len(self.tau0):
+                raise ValueError(f"give {key} as one value or one per tau0 ({len(self.tau0)} "
+                                 f"values), got {len(v)}")
+        for tau0 in self.tau0:
+            try:
+                LevyNoise(tau0=tau0, **self.at(tau0))
+            except ValueError as exc:
+                raise ValueError(str(exc)) from None
         return self
+
+    def at(self, tau0: float) -> dict[str, float]:
+        """Parameters of the process at correlation time ``tau0`` (s), without ``tau0``."""
+        k = int(np.argmin(np.abs(np.asarray(self.tau0) - float(tau0))))
+        skew, kurt = (v[k] if isinstance(v, list) else v for v in (self.skewness, self.kurtosis))
+        return {"sigma": self.sigma, "skewness": skew, "kurtosis": kurt}
 
 
 class LognormalNoiseConfig(_NoiseBase):
@@ -155,6 +171,10 @@ class LognormalNoiseConfig(_NoiseBase):
     model: Literal["lognormal"]
     log_std: Annotated[float, Field(gt=0, le=3)] = 0.5
     asymmetry: Annotated[float, Field(ge=-1, le=1)] = 0.0
+
+    def at(self, tau0: float) -> dict[str, float]:
+        """Parameters of the process at correlation time ``tau0`` (s), without ``tau0``."""
+        return {"sigma": self.sigma, "log_std": self.log_std, "asymmetry": self.asymmetry}
 
 
 class SourcesConfig(_Frozen):
@@ -193,16 +213,55 @@ class SimulationConfig(_Frozen):
     realisations: Annotated[int, Field(ge=1, le=100_000)] = 16
     observe: list[int] = Field(default_factory=list)
     histogram_bins: Annotated[int, Field(ge=2, le=10_000)] = 60
+    record_noise: Annotated[int, Field(ge=0, le=1_000_000)] = 0
 
 
 class DisturbanceConfig(_Frozen):
-    """``disturbance:`` — a step loss of power at one bus (paper Fig. 1) instead of noise."""
+    """``disturbance:`` — a step loss of power at one bus (paper Fig. 1) instead of noise.
+
+    At time ``at`` (s) the injection of bus ``bus`` (a case bus number) drops by
+    ``delta_p`` MW (negative: a gain), converted to pu with the case's base MVA; the
+    nonlinear swing equations are integrated from the operating point over ``duration``
+    seconds (from t = 0), and every node's largest |d²θ/dt²| is recorded in consecutive
+    windows of ``window`` seconds starting at ``at``.
+    """
 
     bus: int
-    delta_p: float
-    at: Annotated[float, Field(ge=0)] = 0.0
+    delta_p: Annotated[float, Field(allow_inf_nan=False)]
+    at: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
     window: PositiveFloat = 0.5
     duration: PositiveFloat = 2.5
+    dt: PositiveFloat | None = None
+    scheme: Scheme = Scheme.auto
+    arrival_fraction: Annotated[float, Field(gt=0, lt=1)] = 0.1
+
+    @model_validator(mode="after")
+    def _times(self):
+        if self.delta_p == 0:
+            raise ValueError("delta_p: give a non-zero power loss (MW)")
+        if self.at >= self.duration:
+            raise ValueError("'at' must be earlier than 'duration'")
+        if self.window > self.duration - self.at:
+            raise ValueError("'window' must fit in duration - at")
+        return self
+
+    @property
+    def n_windows(self) -> int:
+        """Whole windows between ``at`` and ``duration``."""
+        return int(np.floor((self.duration - self.at) / self.window + 1e-9))
+
+
+class TheoryConfig(_Frozen):
+    """``theory:`` — extra theory stored with every job."""
+
+    green_functions: bool = False  # Σ_s G_p(s, i), p = 1..4 (paper Fig. G)
+
+
+class ReportConfig(_Frozen):
+    """``report:`` — extra figures of ``gridnoise report`` (stored with the config)."""
+
+    node_panels: bool = False  # per-node skewness and kurtosis for each M (paper Fig. 3)
+    map: bool = False          # store bus coordinates and branches; draw sources on a map
 
 
 class SweepConfig(_Frozen):
@@ -212,9 +271,12 @@ class SweepConfig(_Frozen):
     seed: Annotated[int, Field(ge=0)]
     grid: GridConfig
     inertia: list[InertiaConfig]
-    noise: Annotated[LevyNoiseConfig | LognormalNoiseConfig, Field(discriminator="model")]
-    sources: SourcesConfig
+    noise: Annotated[LevyNoiseConfig | LognormalNoiseConfig, Field(discriminator="model")] | None = None
+    sources: SourcesConfig | None = None
     simulation: SimulationConfig | Literal[False] = SimulationConfig()
+    disturbance: DisturbanceConfig | None = None
+    theory: TheoryConfig = TheoryConfig()
+    report: ReportConfig = ReportConfig()
     cluster: dict[str, Any] | None = None
 
     @field_validator("inertia", mode="before")
@@ -243,6 +305,15 @@ class SweepConfig(_Frozen):
                 check_jobqueue_spec(self.cluster)
             except (ValueError, TypeError, ImportError) as exc:
                 raise ValueError(f"cluster: {exc}") from None
+        if self.disturbance is not None:
+            noisy = [k for k in ("noise", "sources", "simulation", "theory") if k in self.model_fields_set]
+            if noisy:
+                raise ValueError(f"{noisy[0]}: not used with 'disturbance' (a disturbance job has "
+                                 "no noise; its time step and duration are disturbance keys)")
+            return self
+        for key in ("noise", "sources"):
+            if getattr(self, key) is None:
+                raise ValueError(f"{key}: required key missing (or give 'disturbance' instead)")
         sim = self.simulation
         if sim is not False and sim.burn_in >= sim.duration:
             raise ValueError("simulation.burn_in must be shorter than simulation.duration")
@@ -250,14 +321,15 @@ class SweepConfig(_Frozen):
 
     @property
     def simulate(self) -> bool:
-        return self.simulation is not False
+        return self.disturbance is None and self.simulation is not False
 
 
 def _format(exc: ValidationError) -> str:
     errors = exc.errors()
     err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])  # typos first
     def union_tag(p) -> bool:  # pydantic names union members in locations: drop them
-        return isinstance(p, str) and (p in ("levy", "lognormal") or p[:1].isupper() or "[" in p)
+        return isinstance(p, str) and (p in ("levy", "lognormal", "float", "int", "bool")
+                                       or p[:1].isupper() or "[" in p)
 
     loc = ".".join(str(p) for p in err["loc"] if not union_tag(p))
     msg = err["msg"].removeprefix("Value error, ")

@@ -20,14 +20,20 @@ from gridnoise.grids import Grid, load_grid
 from gridnoise.operating_point import OperatingPoint, solve_operating_point
 
 __all__ = ["JobContext", "context", "build_space", "job_template", "run_job", "validate_for_grid",
-           "draw_sources", "SIMULATED", "THEORY"]
+           "draw_sources", "noise_for", "store_attrs", "store_depends_on", "SIMULATED", "THEORY",
+           "GREEN"]
 
 log = logging.getLogger(__name__)
 
 SIMULATED = ("mean", "variance", "skewness", "kurtosis",
              "variance_stderr", "skewness_stderr", "kurtosis_stderr")
 THEORY = ("theory_variance", "theory_skewness", "theory_kurtosis")
-_PLACEMENT_VARS = ("is_source", "distance", "resistance_distance")
+GREEN = ("green_g1", "green_g2", "green_g3", "green_g4")
+_PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
+THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
+_MAP_VARS = ("bus_x", "bus_y", "branch_from", "branch_to")
+#: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
+_NOISE_RECORD_KEY = 0x5352
 _SCHEME = {"auto": "auto", "rk4": "rk4", "stiff": "ros34pw2"}
 
 
@@ -41,6 +47,7 @@ class JobContext:
     candidates: np.ndarray
     _profiles: dict = field(default_factory=dict)
     _theory: dict = field(default_factory=dict)
+    _modes: object = None
 
     def profile(self, label: str) -> tuple[np.ndarray, np.ndarray]:
         """``(m, d)`` arrays of the inertia entry labelled ``label``."""
@@ -58,20 +65,29 @@ class JobContext:
         m, d = self.profile(label)
         return SwingSystem.from_grid(self.grid, self.op.theta, m, d)
 
+    def modes(self):
+        """Modes of the (unweighted) Laplacian at the operating point, computed once."""
+        if self._modes is None:
+            from gridnoise.theory import laplacian_modes
+
+            self._modes = laplacian_modes(self.op.laplacian)
+        return self._modes
+
     def theory_cache(self, label: str) -> dict:
         """Reusable modal / state-space decomposition for :func:`stationary_cumulants`."""
         if label not in self._theory:
-            from gridnoise.theory import laplacian_modes
-
             m, d = self.profile(label)
             homogeneous = np.ptp(m) == 0 and np.ptp(d) == 0
-            self._theory[label] = (
-                {"modes": laplacian_modes(self.op.laplacian)} if homogeneous else {})
+            self._theory[label] = {"modes": self.modes()} if homogeneous else {}
         return self._theory[label]
 
 
+def _uniform(m: np.ndarray, d: np.ndarray) -> bool:
+    return bool(np.ptp(m) == 0 and np.ptp(d) == 0)
+
+
 def _candidates(cfg: SweepConfig, grid: Grid) -> np.ndarray:
-    kind = cfg.sources.candidates.value
+    kind = cfg.sources.candidates.value if cfg.sources is not None else "all"
     if kind == "generators":
         return np.flatnonzero(grid.is_generator | grid.is_inverter)
     if kind == "loads":
@@ -104,9 +120,17 @@ def _explicit_sources(rng, k: int, params: dict, *, sets: dict) -> tuple:
 
 
 def build_space(cfg: SweepConfig, ctx: JobContext):
-    """The parameter space: axes ``inertia``, ``tau0``, ``n_sources``, ``placement``."""
+    """The parameter space: axes ``inertia``, ``tau0``, ``n_sources``, ``placement``.
+
+    A disturbance config (``disturbance:``) has the axis ``inertia`` only
+    (:mod:`gridnoise.disturbance`).
+    """
     from sweep import Axis, ParameterSpace, RandomAxis
 
+    if cfg.disturbance is not None:
+        from gridnoise import disturbance
+
+        return disturbance.build_space(cfg)
     src = cfg.sources
     axes = [
         Axis("inertia", [i.name for i in cfg.inertia], long_name="inertia profile"),
@@ -138,6 +162,10 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     ConfigError
         Naming the key, e.g. ``sources.n_sources`` or ``simulation.dt``.
     """
+    if cfg.disturbance is not None:
+        from gridnoise import disturbance
+
+        return disturbance.validate_for_grid(cfg, ctx)
     grid, src = ctx.grid, cfg.sources
     if src.nodes is not None:
         for s in src.nodes:
@@ -184,7 +212,18 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
 
 
 def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
-    """One job's result: variables, dims, dtypes and attributes (the dataset contract)."""
+    """One job's result: variables, dims, dtypes and attributes (the dataset contract).
+
+    Optional parts: ``histogram``/``histogram_edges`` (``simulation.observe``),
+    ``noise_series``/``noise_dt`` (``simulation.record_noise``), ``green_g1``..``green_g4``
+    (``theory.green_functions``), the map ``bus_x``, ``bus_y``, ``branch_from``,
+    ``branch_to`` (``report.map``). A disturbance config has its own template
+    (:func:`gridnoise.disturbance.job_template`).
+    """
+    if cfg.disturbance is not None:
+        from gridnoise import disturbance
+
+        return disturbance.job_template(cfg, ctx)
     n = ctx.grid.n_buses
     node = xr.DataArray(ctx.grid.bus_numbers, dims="node",
                         attrs={"long_name": "bus number of the case", "units": "1"})
@@ -216,6 +255,19 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         data["histogram_edges"] = (("observer", "bin_edge"), np.full((k, b + 1), np.nan),
                                    {"units": "rad", "long_name": "histogram bin edges "
                                     "(±6 standard deviations of the node)"})
+    if cfg.simulate and cfg.simulation.record_noise:
+        k = cfg.simulation.record_noise
+        data["noise_series"] = ("step", np.full(k, np.nan),
+                                {"units": "pu", "long_name": "sample of the job's noise process dP, "
+                                 "held step values (first source's process, own random stream)"})
+        data["noise_dt"] = ((), np.nan, {"units": "s", "long_name": "time step of noise_series"})
+    if cfg.theory.green_functions:
+        for p in range(1, 5):
+            data[f"green_g{p}"] = ("node", nan.copy(), {
+                "units": "pu-1", "long_name": f"{p}-particle Green's function summed over the "
+                f"sources, sum_s G_{p}(s, i) (unweighted Laplacian modes)"})
+    if cfg.report.map:
+        data.update(_map_variables(ctx.grid))
     coords = {"node": node}
     if "histogram" in data:
         coords["observer"] = ("observer", np.asarray(cfg.simulation.observe, np.int64),
@@ -223,13 +275,55 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
     return xr.Dataset(data, coords=coords)
 
 
+def _map_variables(grid) -> dict:
+    from gridnoise.layout import bus_layout
+
+    xy = bus_layout(grid)
+    return {
+        "bus_x": ("node", xy[:, 0], {"units": "1", "long_name": "map x of the bus"}),
+        "bus_y": ("node", xy[:, 1], {"units": "1", "long_name": "map y of the bus"}),
+        "branch_from": ("branch", grid.edges[:, 0].astype(np.int64),
+                        {"long_name": "node index (position on node) of a branch's first end"}),
+        "branch_to": ("branch", grid.edges[:, 1].astype(np.int64),
+                      {"long_name": "node index (position on node) of a branch's second end"}),
+    }
+
+
+def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]:
+    """``{variable: sweep axes}`` for the variables that depend on fewer than all axes."""
+    if cfg.disturbance is not None:
+        from gridnoise import disturbance
+
+        return disturbance.depends_on(template)
+    out = {v: ("n_sources", "placement") for v in _PLACEMENT_VARS if v in template}
+    # the map depends on no axis; stored along `inertia` because the sweep writer cannot
+    # yet hold variables over no sweep dimension (depends_on=() fails in _subset_buffer)
+    out.update({v: ("inertia",) for v in _MAP_VARS if v in template})
+    return out
+
+
+def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
+    """Dataset attributes that describe the job type (noise model or disturbance)."""
+    if cfg.disturbance is not None:
+        from gridnoise import disturbance
+
+        return disturbance.store_attrs(cfg, ctx)
+    attrs = {"job": "noise", "noise_model": cfg.noise.model, "noise_sigma": cfg.noise.sigma,
+             "title": f"gridnoise sweep {cfg.name!r} on {ctx.grid.name}",
+             "conventions": "angles relative to the plain network mean; kurtosis is the excess one"}
+    if cfg.noise.model == "levy" and not isinstance(cfg.noise.skewness, list) \
+            and not isinstance(cfg.noise.kurtosis, list):
+        attrs.update(noise_skewness_target=cfg.noise.skewness,
+                     noise_kurtosis_target=cfg.noise.kurtosis)
+    return attrs
+
+
 def _theory(ctx: JobContext, label: str, sources: np.ndarray, noise, dt) -> dict[int, np.ndarray]:
     from gridnoise.theory import stationary_cumulants
 
     m, d = ctx.profile(label)
-    homogeneous = np.ptp(m) == 0 and np.ptp(d) == 0
-    mm, dd = (m[0], d[0]) if homogeneous else (m, d)
-    kw = ctx.theory_cache(label)
+    mm, dd = (m[0], d[0]) if _uniform(m, d) else (m, d)
+    kw = dict(ctx.theory_cache(label), tol=THEORY_TOL)
     if hasattr(noise, "rates"):
         return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0, noise.rates, **kw)
     return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0,
@@ -240,8 +334,7 @@ def noise_for(cfg: SweepConfig, tau0: float):
     """The config's noise process at one correlation time ``tau0`` (s)."""
     from gridnoise.noise import make_noise
 
-    params = cfg.noise.model_dump(exclude={"model", "tau0"})
-    return make_noise(cfg.noise.model, tau0=tau0, **params)
+    return make_noise(cfg.noise.model, tau0=tau0, **cfg.noise.at(tau0))
 
 
 def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> xr.Dataset:
@@ -261,6 +354,10 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
 
     ctx = context(config_text)
     cfg = ctx.cfg
+    if cfg.disturbance is not None:
+        from gridnoise import disturbance
+
+        return disturbance.run_job(params, seed, config_text=config_text)
     out = job_template(cfg, ctx)
     label, tau0 = params["inertia"], float(params["tau0"])
     sources = np.asarray(params["placement"], dtype=np.int64)
@@ -286,7 +383,29 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     if cfg.simulate and "histogram" in out:
         out["histogram"][:] = res.histogram_counts
         out["histogram_edges"][:] = res.histogram_edges
+    if "noise_series" in out:
+        out["noise_series"][:] = _noise_sample(noise, cfg.simulation.record_noise, dt, seed)
+        out["noise_dt"][()] = dt
+    if cfg.theory.green_functions:
+        from gridnoise.theory import green_functions
+
+        g = green_functions(ctx.modes(), sources, (1, 2, 3, 4))
+        for p in range(1, 5):
+            out[f"green_g{p}"][:] = g[p].sum(axis=0)
     return out
+
+
+def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.ndarray:
+    """``k`` held step values (pu) of the job's noise process, from its own stream.
+
+    A sample of the same process the job integrates (stationary start), drawn from a seed
+    derived from the job's seed and a fixed word, so the simulation's stream is untouched.
+    """
+    entropy = [int(x) for x in seed.generate_state(4)] + [_NOISE_RECORD_KEY]
+    rng = np.random.default_rng(np.random.SeedSequence(entropy))
+    state = noise.initial_state(1, rng)
+    avg, _end, _state = noise.sample_block(state, k, dt, rng)
+    return avg[:, 0]
 
 
 def _simulate(ctx, cfg, label, noise, sources, seed):

@@ -399,6 +399,8 @@ def build_report(store_or_ds) -> tuple[dict[str, Figure], str]:
         Markdown text of ``summary.md``, linking the figures by file name.
     """
     ds = open_store(store_or_ds)
+    if "max_rocof" in ds:
+        return _disturbance_report(ds)
     a3, a4 = injected_cumulants(ds)
     has_sim = _has_simulation(ds)
     m = int(ds.n_sources.min())
@@ -479,12 +481,35 @@ def build_report(store_or_ds) -> tuple[dict[str, Figure], str]:
             lambda: _scatter_figure(ds, m),
         )
 
+    from gridnoise.figures import extra_figures
+
+    for file_name, what, thunk in extra_figures(ds):
+        figure(file_name, f"{what} figure", thunk)
+
     name = ds.attrs.get("name") or _name_from_config(ds) or "store"
     lines = [f"# gridnoise report: {name}", ""] + sections
     if figures:
         lines += ["## Figures", ""] + [f"![{Path(f).stem}]({f})" for f in figures] + [""]
     if notes:
         lines += ["## Notes", ""] + [f"- {n}" for n in notes] + [""]
+    return figures, "\n".join(lines)
+
+
+def _disturbance_report(ds: xr.Dataset) -> tuple[dict[str, Figure], str]:
+    """Figures and summary of a disturbance store (paper Fig. 1)."""
+    from gridnoise.figures import disturbance_figures
+
+    ds = ds.load()
+    figures, sections = disturbance_figures(ds)
+    rows = [["grid", str(ds.attrs.get("grid", "—"))],
+            ["inertia", ", ".join(str(v) for v in ds.inertia.values)],
+            ["windows (s after the step)", ", ".join(_fmt(w) for w in ds.window.values)]]
+    if "done" in ds:
+        rows.append(["jobs", f"{int(ds.done.size)} total, {int(ds.done.sum())} done, "
+                             f"{int(ds.failed.sum()) if 'failed' in ds else 0} failed"])
+    name = _name_from_config(ds) or "store"
+    lines = [f"# gridnoise report: {name}", "", "## Store", ""] + _table(["", ""], rows) + [""]
+    lines += sections + ["## Figures", ""] + [f"![{Path(f).stem}]({f})" for f in figures] + [""]
     return figures, "\n".join(lines)
 
 
@@ -506,7 +531,11 @@ def write_report(store_or_ds, out_dir="report") -> list[Path]:
         |kurtosis| against hops for each τ0 at the smallest M, simulation with error bars
         and theory, with fitted decays), ``berry_esseen_<inertia>.png`` (log–log against M
         and against the participation number, with the −1/2 and −1 reference slopes),
-        ``theory_vs_simulation.png`` (like the paper's Fig. S1) and, last,
+        ``theory_vs_simulation.png`` (like the paper's Fig. S1), the paper figures the
+        store supports (:func:`gridnoise.figures.extra_figures`: ``node_panels_*``,
+        ``angle_distributions_*``, ``green_ratios``, ``noise_series``; for a disturbance
+        store ``rocof_maps_<inertia>.png`` and ``arrival_time.png`` instead of all the
+        above) and, last,
         ``summary.md`` (axes, job counts, agreement fractions, decay lengths with
         intervals, Berry–Esseen slopes, notes on what was skipped).
     """

@@ -1,0 +1,105 @@
+"""Paper Fig. 1: the wave after an abrupt power loss, as RoCoF maps per time window."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from matplotlib.colors import LogNorm
+from matplotlib.figure import Figure
+
+from gridnoise.analysis._common import ols
+
+from ._common import draw_map, first_job, fmt, has_map, slug, table
+
+__all__ = ["rocof_maps", "arrival_figure", "disturbance_figures"]
+
+
+def _bus_position(ds: xr.Dataset) -> int:
+    return int(np.flatnonzero(ds.node.values == int(ds.attrs["disturbance_bus"]))[0])
+
+
+def rocof_maps(ds: xr.Dataset, inertia) -> Figure:
+    """One map per window, buses coloured by their largest |RoCoF| (log scale)."""
+    sub = ds.sel(inertia=inertia)
+    rocof = sub.max_rocof.values  # (window, node)
+    windows = ds.window.values
+    width = float(ds.attrs.get("window", windows[1] - windows[0] if len(windows) > 1 else 1.0))
+    positive = rocof[np.isfinite(rocof) & (rocof > 0)]
+    hi = positive.max() if positive.size else 1.0
+    norm = LogNorm(vmin=max(hi * 1e-4, positive.min() if positive.size else hi * 1e-4), vmax=hi)
+    fig = Figure(figsize=(3.0 * len(windows) + 0.8, 3.4), layout="constrained")
+    axes = fig.subplots(1, len(windows), squeeze=False)[0]
+    bus = _bus_position(ds)
+    sc = None
+    for ax, w, values in zip(axes, windows, rocof, strict=True):
+        shown = np.where(values > 0, values, np.nan)
+        sc = draw_map(ax, ds, np.clip(shown, norm.vmin, None), cmap="inferno", norm=norm,
+                      highlight=bus, highlight_label="disturbed bus")
+        ax.set_title(f"{fmt(w)}–{fmt(w + width)} s")
+    if sc is not None:
+        fig.colorbar(sc, ax=list(axes), shrink=0.85, label="max |RoCoF| = max |d²θ/dt²| (rad/s²)")
+    axes[0].legend(fontsize=6, loc="lower left")
+    fig.suptitle(f"{fmt(ds.attrs['delta_p_mw'])} MW lost at bus {ds.attrs['disturbance_bus']} "
+                 f"(t = {fmt(ds.attrs.get('disturbance_at', 0.0))} s) on {ds.attrs.get('grid', '')}; "
+                 f"inertia: {inertia}")
+    return fig
+
+
+def arrival_figure(ds: xr.Dataset) -> Figure:
+    """Arrival time of the wave against hops from the disturbed bus, per inertia profile."""
+    hops = first_job(ds.distance).values
+    fig = Figure(figsize=(5.5, 4.0), layout="constrained")
+    ax = fig.subplots()
+    jitter = 0.1 * np.random.default_rng(0).standard_normal(hops.size)
+    for k, inertia in enumerate(ds.inertia.values):
+        t = ds.arrival_time.sel(inertia=inertia).values
+        ax.plot(hops + jitter, t, ".", ms=3, alpha=0.4, color=f"C{k}")
+        levels = np.unique(hops)
+        mean = [np.nanmean(t[hops == h]) if np.isfinite(t[hops == h]).any() else np.nan
+                for h in levels]
+        ax.plot(levels, mean, "-o", ms=3, color=f"C{k}", label=f"{inertia} (mean per hop)")
+    ax.set_xlabel("hops from the disturbed bus")
+    ax.set_ylabel("arrival time after the step (s)")
+    frac = ds.attrs.get("arrival_fraction", 0.1)
+    ax.set_title(f"Arrival: |RoCoF| first reaches {fmt(frac)} of the node's maximum", fontsize=9)
+    ax.legend(fontsize=7)
+    return fig
+
+
+def _nanmax(a) -> float:
+    a = np.asarray(a, float)
+    return float(np.max(a[np.isfinite(a)])) if np.isfinite(a).any() else np.nan
+
+
+def _summary(ds: xr.Dataset) -> list[str]:
+    bus = _bus_position(ds)
+    rows = []
+    hops = first_job(ds.distance).values
+    for inertia in ds.inertia.values:
+        sub = ds.sel(inertia=inertia)
+        t = sub.arrival_time.values
+        fit = ols(hops[hops > 0], t[hops > 0])
+        speed = 1.0 / fit["slope"] if np.isfinite(fit["slope"]) and fit["slope"] > 0 else np.nan
+        rows.append([str(inertia), fmt(sub.rocof_at_step.values[bus]),
+                     fmt(_nanmax(sub.max_rocof.values)),
+                     fmt(_nanmax(sub.max_frequency_deviation.values)),
+                     fmt(_nanmax(t)), f"{np.isfinite(t).sum()} of {t.size}", fmt(speed)])
+    head = ["inertia", "RoCoF at the bus at t = at⁺ (rad/s²)", "largest RoCoF magnitude (rad/s²)",
+            "largest frequency deviation (Hz)", "latest arrival (s)", "nodes reached",
+            "front speed (hops/s)"]
+    dp = float(ds.attrs["delta_p_pu"])
+    return ["## Disturbance", "",
+            f"{fmt(ds.attrs['delta_p_mw'])} MW = {fmt(dp)} pu (base {fmt(ds.attrs['base_mva'])} MVA) "
+            f"lost at bus {ds.attrs['disturbance_bus']} at t = {fmt(ds.attrs.get('disturbance_at', 0))} s. "
+            "Newton's law at the first instant: RoCoF = −ΔP/m at an inertial disturbed bus.", ""] \
+        + table(head, rows) + [""]
+
+
+def disturbance_figures(ds: xr.Dataset) -> tuple[dict, list[str]]:
+    """``({file name: Figure}, summary lines)`` of a disturbance store."""
+    figures = {}
+    if has_map(ds):
+        for inertia in ds.inertia.values:
+            figures[f"rocof_maps_{slug(inertia)}.png"] = rocof_maps(ds, inertia)
+    figures["arrival_time.png"] = arrival_figure(ds)
+    return figures, _summary(ds)
