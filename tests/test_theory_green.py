@@ -10,26 +10,15 @@ import pytest
 import scipy.sparse as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from theory_helpers import random_laplacian as _random_laplacian
 
 import gridnoise.theory as th
 from gridnoise.theory import _green, _quadrature
 
 
 def random_laplacian(seed: int, n: int, density: float = 0.6, spread: float = 1.0) -> np.ndarray:
-    """Connected weighted graph: a random spanning path plus random extra edges.
-
-    Edge weights are log-uniform over ``10^-spread .. 10^spread`` (``spread`` sets the
-    stiffness ``lambda_N / lambda_2``).
-    """
-    rng = np.random.default_rng(seed)
-    W = np.zeros((n, n))
-    order = rng.permutation(n)
-    for a, b in zip(order[:-1], order[1:], strict=True):
-        W[a, b] = W[b, a] = 1.0
-    W = np.maximum(W, np.triu(rng.uniform(size=(n, n)) < density, 1))
-    W = np.triu(W, 1) * 10.0 ** rng.uniform(-spread, spread, size=(n, n))
-    W = W + W.T
-    return np.diag(W.sum(axis=1)) - W
+    """A stiffer default (``spread=1``) of :func:`theory_helpers.random_laplacian`."""
+    return _random_laplacian(seed, n, density, spread)
 
 
 def brute_force_green(L: np.ndarray, source: int, p: int) -> np.ndarray:
