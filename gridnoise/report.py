@@ -77,13 +77,19 @@ def _store_section(ds: xr.Dataset, a3, a4) -> list[str]:
         done = int(ds.done.sum().compute())
         failed = int(ds.failed.sum().compute()) if "failed" in ds else 0
         rows.append(["jobs", f"{total} total, {done} done, {failed} failed"])
-    rows.append(
-        [
-            "injected noise",
-            f"a3 = {_fmt(a3.mean())}, a4 = {_fmt(a4.mean())} (from {a3.attrs['origin']})",
-        ]
-    )
+    rows.append(["injected noise", f"{_per_tau0(a3, 'a3')}; {_per_tau0(a4, 'a4')} "
+                                   f"(from {a3.attrs['origin']})"])
     return ["## Store", ""] + _table(["", ""], rows) + [""]
+
+
+def _per_tau0(a: xr.DataArray, name: str) -> str:
+    """``a3 = -0.5``, or one value per tau0 where the injected noise differs by tau0."""
+    if "tau0" in a.dims and a.sizes["tau0"] > 1:
+        a = a.mean([d for d in a.dims if d != "tau0"]) if a.ndim > 1 else a
+        if np.ptp(a.values) > 0:
+            return ", ".join(f"{name} = {_fmt(v)} at tau0 = {_fmt(t)} s"
+                             for t, v in zip(a.tau0.values, a.values, strict=True))
+    return f"{name} = {_fmt(a.mean())}"
 
 
 def _agreement_section(ag: xr.Dataset) -> list[str]:
