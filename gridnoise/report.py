@@ -77,7 +77,7 @@ def _store_section(ds: xr.Dataset, a3, a4) -> list[str]:
         done = int(ds.done.sum().compute())
         failed = int(ds.failed.sum().compute()) if "failed" in ds else 0
         rows.append(["jobs", f"{total} total, {done} done, {failed} failed"])
-    rows.append(["injected noise", f"{_per_tau0(a3, 'a3')}; {_per_tau0(a4, 'a4')} "
+    rows.append(["injected noise", f"{_per_tau0(a3, 'a3')}, {_per_tau0(a4, 'a4')} "
                                    f"(from {a3.attrs['origin']})"])
     return ["## Store", ""] + _table(["", ""], rows) + [""]
 
