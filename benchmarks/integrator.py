@@ -264,7 +264,7 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
         rate[(sampled, "wall")] = n * R * (steps - 10) / (wall - setup)
     overhead = rate[False] / rate[True] - 1.0
     # numpy baseline: one realisation, extrapolated (it is a loop over realisations)
-    base_steps = max(20, steps // 20)
+    base_steps = max(250, steps // 4)  # long enough (>= ~0.1 s) for a stable timing
     dp = 0.01 * np.random.default_rng(0).standard_normal(base_steps)
     numpy_rk4(system, dp[:2], src, DT)
     with threadpool_limits(limits=1):
