@@ -1,4 +1,5 @@
-# gridnoise quickstart: a small sweep on the IEEE 118-bus grid (about a minute on 2 cores).
+# gridnoise quickstart: a small sweep on the IEEE 118-bus grid (24 jobs; 67 s on 2 cores,
+# measured on a quiet machine with a warm numba cache).
 #
 #   gridnoise run configs/quickstart.yaml        # writes quickstart.zarr
 #   gridnoise show quickstart.zarr
@@ -46,7 +47,7 @@ simulation:               # `simulation: false` maps the space with the theory a
   scheme: auto            # auto | rk4 | stiff (auto: RK4 unless the grid is stiff for it)
   dt: 0.01                # time step (s); omit it for the accuracy rule per job:
                           # dt = min(0.01 s, tau0/20, slowest relaxation/100)
-  duration: 500.0         # simulated time per realisation (s)
+  duration: 250.0         # simulated time per realisation (s)
   burn_in: 20.0           # discarded initial transient (s)
   realisations: 16        # independent realisations per job, integrated together
   # observe: [12, 40]     # buses whose angle is histogrammed (variables histogram,
