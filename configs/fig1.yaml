@@ -1,7 +1,6 @@
-# Paper Fig. 1 (full size; not timed in full here — expect minutes on 2 cores, the reduced
-# variant on pegase2869 takes 30 s): the wave that
-# follows the abrupt loss of
-# 900 MW at one plant, on the European PEGASE grid pegase9241 (stand-in for PanTaGruEl;
+# Paper Fig. 1 (full size; about 1 minute on 2 cores, 52 s measured; the reduced variant
+# on pegase2869 takes 30 s): the wave that follows the abrupt loss of 900 MW at one
+# plant, on the European PEGASE grid pegase9241 (stand-in for PanTaGruEl;
 # bus 1889, a 1510 MW plant at the western edge of the case's map, stands in for the
 # paper's Iberian plant).
 #

@@ -1,4 +1,4 @@
-# Paper Fig. 3 (full size; takes hours on 2 cores, not timed in full here): skewness and
+# Paper Fig. 3 (full size; takes hours: about 2.5 h on 2 cores, estimated below): skewness and
 # excess kurtosis of the voltage angle per node of the GB transmission grid for 1, 40 and
 # 120 independent noise sources, at a long and at a short noise correlation time, with the
 # paper's noise: a3 = -0.15, a4 = 0.4 at long tau0; a3 = -1.4, a4 = 18.9 at short tau0.
@@ -20,7 +20,9 @@
 # accuracy step of both and within RK4's stability limit once the GB case's buses joined
 # by |x| < 1e-4 pu are merged (0.0116 s; unmerged 0.0045 s). Nested random placements:
 # the source of M = 1 is among the 40, which are among the 120; the map row shows them.
-# Runtime: not timed in full here (the reduced variant takes 11 min on 2 cores).
+# Runtime, estimated from short runs: 6 jobs x 1e6 RK4 steps x 2.9 ms (2155 nodes x 64
+# realisations, measured over 400 steps) = 4.8 h of CPU, plus ~13 min of theory (120
+# sources cost ~2.5 s each), on 2 workers: about 2.5 h. The reduced variant: 11 min.
 name: fig3
 seed: 20223
 grid: {case: gb, merge_below: 1.0e-4}

@@ -1,4 +1,4 @@
-# Paper Fig. 4, reduced (about 7 min, measured on 2 cores): configs/fig4.yaml on pegase2869,
+# Paper Fig. 4, reduced (about 6.5 min, 383 s measured on 2 cores): configs/fig4.yaml on pegase2869,
 # tau0 = 50 s (4.4x its slowest relaxation time, 11.3 s), 16 realisations of 2500 s
 # (about 400 independent samples: histograms are noisy, the shape and sign flips show).
 #

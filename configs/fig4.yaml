@@ -1,4 +1,6 @@
-# Paper Fig. 4 (full size; takes hours on 2 cores, not timed in full here): normalized
+# Paper Fig. 4 (full size; takes hours: about 2.6 h on 2 cores, one job on one core;
+# estimated from short runs: 1.2e6 RK4 steps x 7.7 ms for 9216 nodes x 32 realisations,
+# plus 2.3 min for the Laplacian modes and the theory): normalized
 # distributions of the voltage angle, dtheta / sqrt(<dtheta^2>), at five buses, for a
 # single non-Gaussian noise source with a long correlation time, homogeneous inertia and
 # damping, on the European PEGASE grid pegase9241 (stand-in for the paper's PanTaGruEl).

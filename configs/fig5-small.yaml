@@ -1,4 +1,4 @@
-# Paper Fig. 5, reduced (about 8 min, measured on 2 cores): configs/fig4-small.yaml with the
+# Paper Fig. 5, reduced (about 6 min, 357 s measured on 2 cores): configs/fig4-small.yaml with the
 # realistic inertia profile (pegase2869, ROS34PW2), 16 realisations of 1500 s.
 #
 #   gridnoise run configs/fig5-small.yaml

@@ -1,4 +1,7 @@
-# Paper Fig. 5 (full size; takes hours on 2 cores, not timed in full here): as configs/fig4.yaml
+# Paper Fig. 5 (full size; takes hours: about 3.1 h on 2 cores, one job on one core;
+# estimated from short runs: 1.2e6 ROS34PW2 steps x 8.3 ms for 9216 nodes x 16
+# realisations, plus ~15 min of theory: the state-space eigendecomposition of 10661
+# states, extrapolated as N^2.9 from pegase1354 (2.9 s) and pegase2869 (25 s)): as configs/fig4.yaml
 # (same source, observers and noise) with realistic, inhomogeneous inertia and damping
 # (generators m = 2HS/(w0 S_base), loads m = 0: first-order nodes, integrated by the
 # L-stable ROS34PW2 scheme).

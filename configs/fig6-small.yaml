@@ -1,4 +1,4 @@
-# Paper Fig. 6, reduced (about 9 min, measured on 2 cores): configs/fig5-small.yaml with 30
+# Paper Fig. 6, reduced (about 7 min, 415 s measured on 2 cores): configs/fig5-small.yaml with 30
 # random independent sources instead of 381 (on pegase2869 the theory costs ~3 s per
 # source), 16 realisations of 1000 s.
 #

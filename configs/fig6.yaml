@@ -1,4 +1,8 @@
-# Paper Fig. 6 (full size; takes hours on 2 cores, not timed in full here): as configs/fig5.yaml
+# Paper Fig. 6 (full size; takes hours: about 15 h on 2 cores, one job on one core;
+# estimated from short runs: 1.2e6 ROS34PW2 steps x 10.1 ms with 381 sources (3.4 h),
+# plus the theory: ~13 min of state-space eigendecomposition and ~107 s per source for
+# 381 sources (11 h; per-source cost extrapolated as N^2.7 from pegase1354, 0.64 s, and
+# pegase2869, 4.7 s) -- the theory dominates): as configs/fig5.yaml
 # (realistic inertia, same observation buses and noise) with 381 independent sources at
 # random buses instead of one.
 #

@@ -1,5 +1,5 @@
-# Paper Fig. G (full size; not timed in full here — expect several minutes on 2 cores: the
-# pegase9241 eigensolve alone takes 3–4 minutes): the ratios G3/G2^(3/2) and G4/G2^2 of the
+# Paper Fig. G (full size; about 4 minutes on 2 cores, 250 s measured; the pegase9241
+# eigensolve alone takes about 2 minutes): the ratios G3/G2^(3/2) and G4/G2^2 of the
 # p-particle Green's functions of the Laplacian against the hop distance to a single
 # source, on the European PEGASE grid pegase9241 (stand-in for the paper's PanTaGruEl,
 # for which the paper could not compute G4), for 20 random source buses.

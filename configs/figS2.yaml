@@ -1,6 +1,7 @@
-# Supplement Fig. S2 (seconds): sample noise sequences for a short and a long correlation
-# time, with the paper's own construction of the feed-in noise (Supplement eq:noise: the
-# OU recursion driven by partially de-symmetrized log-normal innovations).
+# Supplement Fig. S2 (about 15 s on 2 cores, 16 s measured): sample noise sequences for a
+# short and a long correlation time, with the paper's own construction of the feed-in
+# noise (Supplement eq:noise: the OU recursion driven by partially de-symmetrized
+# log-normal innovations).
 #
 #   gridnoise run configs/figS2.yaml
 #   gridnoise report figS2.zarr -o figS2-report   # noise_series.png

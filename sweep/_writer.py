@@ -161,7 +161,7 @@ class StoreWriter:
             for a, r in zip(axes, region, strict=True):
                 full_region[a] = r
             others = tuple(a for a in range(len(self._shape)) if a not in axes)
-            filled = self.done[tuple(full_region)].any(axis=others)
+            filled = np.asarray(self.done[tuple(full_region)].any(axis=others))  # 0-d for no dims
             sizes = tuple(r.stop - r.start for r in region)
             arrays = {
                 v.name: (

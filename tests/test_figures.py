@@ -38,9 +38,10 @@ def test_figure_config_parses_and_documents_itself(path):
     header = text.split("\nname:")[0]
     assert f"gridnoise run configs/{path.name}" in header and "gridnoise report" in header
     assert "RUNTIME_" not in header and "MEASURE_" not in header  # runtimes filled in
-    if not path.stem.endswith("-small") and (CONFIGS / f"{path.stem}-small.yaml").exists():
-        if "takes hours" not in header:
-            assert "minutes" in header or " s on 2 cores" in header
+    first = header.split("):")[0]  # "# Paper Fig. N (... runtime ...):"
+    assert "on 2 cores" in first and ("measured" in first or "estimated" in first)
+    if "takes hours" in first:  # a full-size variant that takes hours has a reduced one
+        assert (CONFIGS / f"{path.stem}-small.yaml").exists()
 
 
 @pytest.mark.parametrize("path", SMALL, ids=lambda p: p.stem)
