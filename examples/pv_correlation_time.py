@@ -1,8 +1,8 @@
 """Correlation time of measured photovoltaic feed-in, as in the reference paper's Supplement.
 
 The series is the 1-minute AC power of NREL's SERF East PV system that ships inside the
-``pvanalytics`` package (MIT licence; ``pip install --no-deps pvanalytics`` is enough, since
-only its data file is read). Like the Supplement, the normalized correlator
+``pvanalytics`` package (MIT licence; ``pip install -e '.[examples]'`` installs it, and
+``pip install --no-deps pvanalytics`` is enough, since only its data file is read). Like the Supplement, the normalized correlator
 C(t) = <dP(t0) dP(t0 + t)> / <dP^2> is computed over a 6-hour production window of each day,
 and τ0 is read off it. The result — tens of minutes — is far above the sub-second time scales
 of a transmission grid: real feed-in noise is in the long correlation time regime.

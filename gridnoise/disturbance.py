@@ -45,8 +45,8 @@ _SCHEME = {"auto": "auto", "rk4": "rk4", "stiff": "ros34pw2"}
 #: has not been reached by the wave within the run (its arrival time is NaN): what is left
 #: there is the operating point's residual mismatch (~1e-12 pu) and the wave's precursor.
 ARRIVAL_FLOOR = 1e-6
-#: Variables that depend on no physics axis (the map and the distances); stored along
-#: ``inertia`` since the sweep writer cannot hold variables over no sweep dimension.
+#: Variables that depend on no physics axis (the map and the distances): stored once, over
+#: ``node`` or ``branch`` only.
 LAYOUT_VARIABLES = ("bus_x", "bus_y", "branch_from", "branch_to", "distance")
 
 
@@ -276,8 +276,8 @@ def job_template(cfg: SweepConfig, ctx) -> xr.Dataset:
 
 
 def depends_on(template: xr.Dataset) -> dict[str, tuple]:
-    """Layout variables: the same for every job, stored along ``inertia``."""
-    return {v: ("inertia",) for v in LAYOUT_VARIABLES if v in template}
+    """Layout variables: the same for every job, stored once (on no sweep axis)."""
+    return {v: () for v in LAYOUT_VARIABLES if v in template}
 
 
 def store_attrs(cfg: SweepConfig, ctx) -> dict:

@@ -296,9 +296,7 @@ def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]
 
         return disturbance.depends_on(template)
     out = {v: ("n_sources", "placement") for v in _PLACEMENT_VARS if v in template}
-    # the map depends on no axis; stored along `inertia` because the sweep writer cannot
-    # yet hold variables over no sweep dimension (depends_on=() fails in _subset_buffer)
-    out.update({v: ("inertia",) for v in _MAP_VARS if v in template})
+    out.update({v: () for v in _MAP_VARS if v in template})  # the map: on no axis
     return out
 
 

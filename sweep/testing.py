@@ -32,6 +32,7 @@ __all__ = [
     "example_job",
     "example_space",
     "example_template",
+    "example_weight",
     "trivial_job",
     "trivial_template",
 ]
@@ -158,10 +159,10 @@ def example_space(
     )
 
 
-def example_template() -> xr.Dataset:
-    """Template of :func:`example_job`."""
+def example_template(constant: bool = False) -> xr.Dataset:
+    """Template of :func:`example_job` (with ``weight`` if `constant`)."""
     item = np.arange(10, 10 + N_ITEMS)
-    return xr.Dataset(
+    ds = xr.Dataset(
         {
             "mean": ("item", np.zeros(N_ITEMS), {"units": "m", "long_name": "sample mean"}),
             "spread": ((), np.float32(0), {"units": "m"}),
@@ -170,6 +171,14 @@ def example_template() -> xr.Dataset:
         },
         coords={"item": ("item", item, {"long_name": "item number"})},
     )
+    if constant:
+        ds["weight"] = ("item", np.zeros(N_ITEMS), {"long_name": "the same in every job"})
+    return ds
+
+
+def example_weight() -> np.ndarray:
+    """The ``weight`` every :func:`example_job` returns with ``constant=True``."""
+    return np.linspace(0.5, 1.5, N_ITEMS)
 
 
 def example_job(
@@ -181,6 +190,7 @@ def example_job(
     log_dir: str | None = None,
     fail_label: str | None = None,
     inconsistent: bool = False,
+    constant: bool = False,
 ) -> xr.Dataset:
     """A deterministic job of ``(params, seed)``: sample means of scaled noise.
 
@@ -199,7 +209,11 @@ def example_job(
     fail_label : str, optional
         Raise ``ValueError`` for jobs with this ``label``.
     inconsistent : bool
-        Make ``picked`` depend on ``scale`` too, breaking ``EXAMPLE_DEPENDS_ON``.
+        Make ``picked`` depend on ``scale`` too, breaking ``EXAMPLE_DEPENDS_ON`` (with
+        `constant`: make ``weight`` depend on ``scale`` instead).
+    constant : bool
+        Also return ``weight`` (:func:`example_weight`), a variable the same in every
+        job: declared to depend on no space dimension, it is stored once.
     """
     if log_dir is not None:
         name = "-".join(map(str, seed.spawn_key)) + f".{uuid.uuid4().hex[:8]}"
@@ -212,9 +226,9 @@ def example_job(
     x = params["scale"] * rng.standard_normal((N_ITEMS, n_samples))
     picked = np.zeros(N_ITEMS, dtype=bool)
     picked[params["pick"]] = True
-    if inconsistent and params["scale"] > 1:
+    if inconsistent and not constant and params["scale"] > 1:
         picked[0] = not picked[0]
-    return xr.Dataset(
+    out = xr.Dataset(
         {
             "mean": ("item", x.mean(axis=1)),
             "spread": ((), np.float32(x.std())),
@@ -223,6 +237,12 @@ def example_job(
         },
         coords={"item": np.arange(10, 10 + N_ITEMS)},
     )
+    if constant:
+        weight = example_weight()
+        if inconsistent and params["scale"] > 1:
+            weight = weight * 2.0
+        out["weight"] = ("item", weight)
+    return out
 
 
 def trivial_template() -> xr.Dataset:

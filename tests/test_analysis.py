@@ -6,7 +6,6 @@ are that truth plus Gaussian errors of the stated standard errors.
 """
 
 import doctest
-import importlib.metadata
 
 import dask
 import numpy as np
@@ -371,15 +370,6 @@ def test_correlator_is_invariant_under_affine_maps(scale, shift):
     np.testing.assert_allclose(b.correlator, a.correlator, atol=1e-9)
 
 
-def _has_pvanalytics():
-    try:
-        importlib.metadata.distribution("pvanalytics")
-    except importlib.metadata.PackageNotFoundError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _has_pvanalytics(), reason="the PV example series ship with pvanalytics")
 def test_measured_pv_feed_in_is_in_the_long_correlation_time_regime():
     series = ga.feed_in_example()
     windows = ga.production_windows(series, start="09:00", hours=6.0)

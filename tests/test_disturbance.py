@@ -111,7 +111,8 @@ def test_disturbance_sweep_store_and_report(tmp_path, capsys):
     hom = ds.sel(inertia="homogeneous(m=1.0,d=0.5)")
     assert float(hom.rocof_at_step[i]) == pytest.approx(-2.0)
     assert float(hom.max_rocof.isel(window=0)[i]) == pytest.approx(2.0)
-    assert int(ds.distance.isel(inertia=0)[i]) == 0
+    assert ds.distance.dims == ("node",) and ds.bus_x.dims == ("node",)  # stored once
+    assert int(ds.distance[i]) == 0
     out = tmp_path / "report"
     assert main(["report", str(store), "-o", str(out)]) == 0
     names = sorted(p.name for p in out.iterdir())

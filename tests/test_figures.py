@@ -137,6 +137,7 @@ def test_optional_job_outputs_are_in_the_store(tiny_store):
     assert bool(np.isfinite(ds.noise_series).all()) and float(ds.noise_dt.max()) == 0.01
     for p in (1, 2, 3, 4):
         assert ds[f"green_g{p}"].dims == ("n_sources", "placement", "node")
+    assert ds.bus_x.dims == ("node",) and ds.branch_from.dims == ("branch",)  # stored once
     assert ds.bus_x.sizes["node"] == 118 and ds.branch_from.sizes["branch"] > 118
     # the noise sample has its own stream: the simulated statistics do not depend on it
     from gridnoise._cli_sweep import prepare_sweep

@@ -38,6 +38,7 @@ from sweep.testing import (
     example_job,
     example_space,
     example_template,
+    example_weight,
     trivial_job,
 )
 
@@ -65,7 +66,7 @@ def _run(store, address, job_fn=example_job, **kwargs):
         store,
         template,
         attrs=ATTRS,
-        depends_on=EXAMPLE_DEPENDS_ON,
+        depends_on=kwargs.pop("depends_on", EXAMPLE_DEPENDS_ON),
         scheduler=address,
         **kwargs,
     )
@@ -202,6 +203,42 @@ def test_a_variable_breaking_its_declared_dependencies_fails_jobs(address, tmp_p
     )
     assert result.failed >= 8 and result.done + result.failed == N_JOBS
     assert all("'picked' depends only on ['n_pick', 'pick']" in m for _, m in result.errors)
+
+
+def _run_constant(path, address, **kwargs):
+    job = functools.partial(example_job, constant=True, **kwargs.pop("job_kwargs", {}))
+    return _run(
+        path, address, job_fn=job, template=example_template(constant=True),
+        depends_on={**EXAMPLE_DEPENDS_ON, "weight": ()}, jobs_per_chunk=5, **kwargs,
+    )
+
+
+def test_a_variable_over_no_space_dimension_is_stored_once_and_survives_resume(
+    address, reference, tmp_path
+):
+    # `weight` is the same in every job (like a grid's bus coordinates): declared to
+    # depend on no space dimension, it is stored with its own dimensions only, written by
+    # the first job, checked bitwise against every later one, and kept across a resume
+    path = tmp_path / "c.zarr"
+    first = _run_constant(path, address, job_kwargs={"fail_label": "y"})
+    assert (first.done, first.failed) == (N_JOBS // 2, N_JOBS // 2)
+    ds = xr.open_zarr(path)
+    assert ds["weight"].dims == ("item",)
+    np.testing.assert_array_equal(ds["weight"].values, example_weight())
+    second = _run_constant(path, address)
+    assert second.ok and second.computed == N_JOBS // 2
+    ds = xr.open_zarr(path).load()
+    assert ds["weight"].dims == ("item",) and ds["weight"].attrs["long_name"]
+    np.testing.assert_array_equal(ds["weight"].values, example_weight())
+    ref = xr.open_zarr(reference).load()
+    for name in ref.data_vars:
+        np.testing.assert_array_equal(ds[name].values, ref[name].values, err_msg=name)
+
+
+def test_a_variable_over_no_space_dimension_that_differs_fails_jobs(address, tmp_path):
+    result = _run_constant(tmp_path / "d.zarr", address, job_kwargs={"inconsistent": True})
+    assert result.failed >= 8 and result.done + result.failed == N_JOBS
+    assert any("'weight' depends only on []" in m for _, m in result.errors)
 
 
 def test_a_result_not_matching_the_template_is_a_failed_job(address, tmp_path):

@@ -36,7 +36,7 @@ def _data_file(filename: str) -> Path:
     except importlib.metadata.PackageNotFoundError:
         raise ImportError(
             "the example feed-in series ship with the 'pvanalytics' package: "
-            "pip install pvanalytics (its data files are enough: --no-deps works)"
+            "pip install 'gridnoise[examples]' (or pvanalytics --no-deps: its data files are enough)"
         ) from None
     path = Path(dist.locate_file(f"pvanalytics/data/{filename}"))
     if not path.is_file():

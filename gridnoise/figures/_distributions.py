@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from ._common import draw_map, fmt, has_map
+from ._common import draw_map, first_job, fmt, has_map
 
 __all__ = ["normalized_density", "distribution_figure", "suggest_observers"]
 
@@ -64,7 +64,7 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
         ax = fig.add_subplot(grid[0, 1:ncol - 1])
         few = len(sources) <= 20
         draw_map(ax, ds, highlight=sources if few else None, highlight_label="source" if few else None)
-        xy = np.column_stack([ds.bus_x.isel(inertia=0).values, ds.bus_y.isel(inertia=0).values])
+        xy = np.column_stack([first_job(ds.bus_x).values, first_job(ds.bus_y).values])
         if not few:
             ax.scatter(*xy[sources].T, s=8, color="deeppink", zorder=3, lw=0, label="sources")
         for k, p in enumerate(pos):
