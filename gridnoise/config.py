@@ -34,6 +34,8 @@ class _Frozen(BaseModel):
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
+# The config's spellings of gridnoise.dynamics.Dynamics and Scheme, kept here so that
+# reading a config does not import the numba kernels (`gridnoise grids` stays fast).
 class Dynamics(enum.StrEnum):
     nonlinear = "nonlinear"
     linear = "linear"
@@ -43,6 +45,11 @@ class Scheme(enum.StrEnum):
     auto = "auto"
     rk4 = "rk4"
     stiff = "stiff"
+
+    @property
+    def kernel(self) -> str:
+        """The :class:`gridnoise.dynamics.Scheme` value: ``stiff`` is ``ros34pw2``."""
+        return "ros34pw2" if self is Scheme.stiff else self.value
 
 
 class Candidates(enum.StrEnum):

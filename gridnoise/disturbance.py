@@ -40,7 +40,6 @@ __all__ = ["StepResponse", "step_response", "build_space", "job_template", "run_
 
 log = logging.getLogger(__name__)
 
-_SCHEME = {"auto": "auto", "rk4": "rk4", "stiff": "ros34pw2"}
 #: A node whose largest |RoCoF| stays below this fraction of the largest over all nodes
 #: has not been reached by the wave within the run (its arrival time is NaN): what is left
 #: there is the operating point's residual mismatch (~1e-12 pu) and the wave's precursor.
@@ -206,7 +205,7 @@ def _resolve(cfg: SweepConfig, ctx, label: str):
     from gridnoise.dynamics import choose_scheme
 
     dist = cfg.disturbance
-    return choose_scheme(ctx.system(label), dist.dt, _SCHEME[dist.scheme.value])
+    return choose_scheme(ctx.system(label), dist.dt, dist.scheme.kernel)
 
 
 def validate_for_grid(cfg: SweepConfig, ctx) -> None:

@@ -34,7 +34,6 @@ THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulan
 _MAP_VARS = ("bus_x", "bus_y", "branch_from", "branch_to")
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
-_SCHEME = {"auto": "auto", "rk4": "rk4", "stiff": "ros34pw2"}
 
 
 @dataclass(eq=False)
@@ -196,7 +195,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
 
     for entry in cfg.inertia:
         system = ctx.system(entry.name)
-        scheme, dt = choose_scheme(system, sim.dt, _SCHEME[sim.scheme.value])
+        scheme, dt = choose_scheme(system, sim.dt, sim.scheme.kernel)
         bound = max_stable_dt(system, scheme)
         if dt > bound:
             raise ConfigError(
@@ -415,6 +414,6 @@ def _simulate(ctx, cfg, label, noise, sources, seed):
         ctx.system(label), noise, sources, dt=sim.dt, duration=sim.duration,
         burn_in=sim.burn_in, realisations=sim.realisations,
         seed=[int(x) for x in seed.generate_state(4)], dynamics=sim.dynamics.value,
-        scheme=_SCHEME[sim.scheme.value], observe=observe,
+        scheme=sim.scheme.kernel, observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
     )

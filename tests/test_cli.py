@@ -77,6 +77,16 @@ def test_bad_config_exits_2_with_message_and_writes_nothing(tmp_path, capsys, te
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"]
 
 
+def test_config_spellings_name_the_integrators_choices():
+    # the config keeps its own enums (reading a config imports no numba kernels); every
+    # spelling must name a member of gridnoise.dynamics' enums, and `stiff` is ROS34PW2
+    from gridnoise import config, dynamics
+
+    assert {dynamics.Scheme(s.kernel) for s in config.Scheme} == set(dynamics.Scheme)
+    assert config.Scheme.stiff.kernel == dynamics.Scheme.ROS34PW2
+    assert {dynamics.Dynamics(d.value) for d in config.Dynamics} == set(dynamics.Dynamics)
+
+
 def test_missing_config_file(tmp_path, capsys):
     assert main(["run", str(tmp_path / "nope.yaml")]) == 2
     assert "cannot read config" in capsys.readouterr().err
