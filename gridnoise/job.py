@@ -238,7 +238,7 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         "theory_variance": ("rad2", "exact stationary variance of the linearised dynamics"),
         "theory_skewness": ("1", "exact stationary standardized skewness (linearised dynamics)"),
         "theory_kurtosis": ("1", "exact stationary standardized excess kurtosis (linearised)"),
-        "resistance_distance": ("1", "resistance distance to the nearest source (pu reactance)"),
+        "resistance_distance": ("1/pu", "resistance distance to the nearest source (rad per pu power)"),
     }
     data = {k: ("node", nan.copy(), {"units": u, "long_name": ln}) for k, (u, ln) in spec.items()}
     data["is_source"] = ("node", np.zeros(n, bool), {"long_name": "bus is a noise source"})

@@ -133,7 +133,7 @@ def _agreement_section(ag: xr.Dataset) -> list[str]:
 def _decay_section(decays: dict, m) -> list[str]:
     rows = []
     for (source, metric), dd in decays.items():
-        units = dd.decay_length.attrs.get("units", "")
+        units = "hops" if metric == "hops" else dd.decay_length.attrs.get("units") or "1/pu"
         for stat in dd.statistic.values:
             for inertia in dd.inertia.values:
                 for tau in dd.tau0.values:
@@ -145,17 +145,21 @@ def _decay_section(decays: dict, m) -> list[str]:
                             str(stat),
                             str(inertia),
                             _fmt(tau),
-                            f"{_fmt(s.decay_length)} {units if units != '1' else 'hops'}",
+                            f"{_fmt(s.decay_length)} {units}",
                             _ci(s.decay_length_ci_low, s.decay_length_ci_high),
+                            _fmt(s.amplitude),
+                            _fmt(s.offset),
                         ]
                     )
-    head = ["source", "metric", "statistic", "inertia", "τ0 (s)", "decay length ℓ", "95 % CI"]
+    head = ["source", "metric", "statistic", "inertia", "τ0 (s)", "decay length ℓ", "95 % CI",
+            "A", "c"]
     return (
         [
             f"## Distance decay (M = {m})",
             "",
             "Fit of |x|(r)/|a_p| ≈ A exp(−r/ℓ) + c to the per-distance means; "
-            "ℓ = ∞ means no decay.",
+            "ℓ = ∞ means no decay, and a decay is only as large as its amplitude A against "
+            "the far-field level c.",
             "",
         ]
         + _table(head, rows)

@@ -74,7 +74,10 @@ def test_summary_numbers_match_the_truth(built):
     ell = float(row[5].split()[0])
     low, high = (float(v) for v in re.findall(r"[-\d.e]+", row[6]))
     assert abs(ell - 1.5) < 0.1 and 1.2 < low <= ell <= high < 1.8
-    assert row[5].endswith("hops")
+    assert row[5].endswith("hops") and len(row) == 9
+    assert float(row[7]) > 10 * abs(float(row[8]))  # amplitude A against the offset c
+    resistance = [r for r in _rows(text, "simulation") if r[1] == "resistance"]
+    assert resistance and all(r[5].endswith("1/pu") for r in resistance)
     # Berry–Esseen rows: statistic, inertia, τ0, sim, theory, sim P, theory P, asymptotic
     be = [r for r in _rows(text, "kurtosis") if len(r) == 8]
     assert len(be) == 2 and {r[7] for r in be} == {"-1"}
