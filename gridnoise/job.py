@@ -30,6 +30,8 @@ SIMULATED = ("mean", "variance", "skewness", "kurtosis",
 THEORY = ("theory_variance", "theory_skewness", "theory_kurtosis")
 GREEN = ("green_g1", "green_g2", "green_g3", "green_g4")
 _PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
+#: Variables that depend on the sources and the damping profile, not on tau0.
+_PROFILE_VARS = ("participation_number",)
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
 _MAP_VARS = ("bus_x", "bus_y", "branch_from", "branch_to")
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
@@ -239,6 +241,8 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         "theory_skewness": ("1", "exact stationary standardized skewness (linearised dynamics)"),
         "theory_kurtosis": ("1", "exact stationary standardized excess kurtosis (linearised)"),
         "resistance_distance": ("1/pu", "resistance distance to the nearest source (rad per pu power)"),
+        "participation_number": ("1", "participation number (sum_s G1~^2)^2 / sum_s G1~^4 of "
+                                 "the sources (long-tau0 Green's functions, eq_moments)"),
     }
     data = {k: ("node", nan.copy(), {"units": u, "long_name": ln}) for k, (u, ln) in spec.items()}
     data["is_source"] = ("node", np.zeros(n, bool), {"long_name": "bus is a noise source"})
@@ -295,6 +299,7 @@ def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]
 
         return disturbance.depends_on(template)
     out = {v: ("n_sources", "placement") for v in _PLACEMENT_VARS if v in template}
+    out.update({v: ("inertia", "n_sources", "placement") for v in _PROFILE_VARS if v in template})
     out.update({v: () for v in _MAP_VARS if v in template})  # the map: on no axis
     return out
 
@@ -313,6 +318,24 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
         attrs.update(noise_skewness_target=cfg.noise.skewness,
                      noise_kurtosis_target=cfg.noise.kurtosis)
     return attrs
+
+
+def _participation_number(ctx: JobContext, label: str, sources: np.ndarray) -> np.ndarray:
+    """P_i = (Σ_s G̃1(s, i)²)² / Σ_s G̃1(s, i)⁴: the sources that count at node i.
+
+    With identical sources the long-τ0 limit of the excess kurtosis is exactly a4 / P_i
+    (``eq_moments`` summed over independent sources), so Berry–Esseen's M^-1 holds in P
+    at any M. G̃1 is the damping-weighted quasi-static response
+    (:func:`gridnoise.theory.damped_green_function`; G1 for uniform damping). NaN where
+    every G̃1(s, i) vanishes.
+    """
+    from gridnoise.theory import damped_green_function
+
+    _m, d = ctx.profile(label)
+    g1 = damped_green_function(ctx.op.laplacian, d, sources)
+    s2, s4 = (g1**2).sum(axis=0), (g1**4).sum(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s4 > 0, s2**2 / s4, np.nan)
 
 
 def _theory(ctx: JobContext, label: str, sources: np.ndarray, noise, dt) -> dict[int, np.ndarray]:
@@ -365,6 +388,7 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     out["is_source"][:] = is_src
     out["distance"][:] = nearest_source_distance(n, ctx.grid.edges, sources)
     out["resistance_distance"][:] = resistance_distance(ctx.op.laplacian, sources).min(axis=0)
+    out["participation_number"][:] = _participation_number(ctx, label, sources)
     dt = None
     if cfg.simulate:
         res = _simulate(ctx, cfg, label, noise, sources, seed)

@@ -173,6 +173,13 @@ def _slope_cell(be, source, stat, prefix="") -> str:
     return f"{_fmt(s[prefix + 'slope'])} {ci}"
 
 
+def _participation_source(be: xr.Dataset) -> str:
+    tau = float(be.attrs.get("participation_tau0", np.nan))
+    if np.isnan(tau):
+        return "stored: (Σ_s G1²)²/Σ_s G1⁴ from the long-τ0 Green's functions"
+    return f"a4 / theory kurtosis at τ0 = {_fmt(tau)} s"
+
+
 def _berry_esseen_section(be: xr.Dataset) -> list[str]:
     rows = []
     for stat in be.statistic.values:
@@ -206,8 +213,8 @@ def _berry_esseen_section(be: xr.Dataset) -> list[str]:
             f"## Berry–Esseen slopes (node class: {be.attrs['node_class']})",
             "",
             "Log–log slopes of |skewness| and excess kurtosis against the number of sources M "
-            "and against the participation number P (from the theory at "
-            f"τ0 = {_fmt(be.attrs['participation_tau0'])} s), with 95 % intervals.",
+            "and against the participation number P "
+            f"({_participation_source(be)}), with 95 % intervals.",
             "",
         ]
         + _table(head, rows)

@@ -44,8 +44,9 @@ _SLOPE_NAMES = ("slope", "slope_stderr", "slope_ci_low", "slope_ci_high", "inter
 def participation_number(ds: xr.Dataset, tau0: float | None = None) -> xr.DataArray:
     """Participation number P_i of the sources at each node, from the long-τ0 theory.
 
-    If the dataset carries a ``participation_number`` variable it is returned. Otherwise
-    P_i = a4 / theory_kurtosis_i at the largest τ0 of the store (or `tau0`): in the
+    If the dataset carries a ``participation_number`` variable (every sweep store since it
+    was added: computed from the long-τ0 Green's functions, exact) it is returned.
+    Otherwise P_i = a4 / theory_kurtosis_i at the largest τ0 of the store (or `tau0`): in the
     long-τ0 limit the excess kurtosis is a4 Σ_s G1⁴ / (Σ_s G1²)² = a4 / P_i (Eq.
     (eq_moments) summed over independent sources), so this is exact only where the largest
     τ0 is long compared with the grid's time scales.
