@@ -13,6 +13,6 @@ seed: 300
 grid: {case: case300}
 inertia:
   - {profile: homogeneous, m: 1.0, d: 0.5}
-noise: {model: levy, sigma: 0.01, skewness: -0.5, kurtosis: 2.0, tau0: [1000.0]}
+noise: {model: levy, sigma: 0.01, skewness: -1.5, kurtosis: 6.0, tau0: [1000.0]}
 sources: {n_sources: [1, 2, 4, 8, 16, 32, 64], placements: 8, nested: true}
 simulation: false

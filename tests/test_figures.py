@@ -55,6 +55,29 @@ def test_small_figure_config_validates_against_its_grid(path):
         assert set(cfg.simulation.observe) <= set(ctx.grid.bus_numbers.tolist())
 
 
+#: Every sweep config shipped (the cluster sample is a section to merge, not a sweep).
+SWEEPS = sorted(p for p in CONFIGS.glob("*.yaml") if p.stem != "cluster-slurm")
+#: Sweeps outside the figure set that run in minutes, or map the theory alone.
+QUICK = [p for p in SWEEPS if not p.stem.startswith("fig")
+         and (p.stem.endswith(("-small", "-theory")) or p.stem == "quickstart")]
+
+
+@pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.stem)
+def test_every_shipped_sweep_parses_and_says_how_to_run_it(path):
+    cfg, text = load_config(path)
+    assert cfg.name == path.stem
+    header = text.split("\nname:")[0]
+    assert f"gridnoise run configs/{path.name}" in header
+
+
+@pytest.mark.parametrize("path", QUICK, ids=lambda p: p.stem)
+def test_quick_sweep_validates_against_its_grid(path):
+    from gridnoise._cli_sweep import prepare_sweep
+
+    _cfg, _text, _ctx, space, _template, _job = prepare_sweep(path)
+    assert space.size >= 1
+
+
 def test_noise_parameters_per_tau0():
     base = textwrap.dedent("""\
         name: x
