@@ -180,26 +180,31 @@ def _participation_source(be: xr.Dataset) -> str:
     return f"a4 / theory kurtosis at τ0 = {_fmt(tau)} s"
 
 
-def _berry_esseen_section(be: xr.Dataset) -> list[str]:
+def _berry_esseen_section(bes: dict[str, xr.Dataset]) -> list[str]:
+    """Slope table: one row per statistic, node class, inertia and τ0."""
     rows = []
+    be = bes["all"]
     for stat in be.statistic.values:
-        for inertia in be.inertia.values:
-            for tau in be.tau0.values:
-                b = be.sel(inertia=inertia, tau0=tau)
-                rows.append(
-                    [
-                        str(stat),
-                        str(inertia),
-                        _fmt(tau),
-                        _slope_cell(b, "simulation", stat),
-                        _slope_cell(b, "theory", stat),
-                        _slope_cell(b, "simulation", stat, "participation_"),
-                        _slope_cell(b, "theory", stat, "participation_"),
-                        _fmt(be.reference_slope.sel(statistic=stat)),
-                    ]
-                )
+        for cls, b_cls in bes.items():
+            for inertia in be.inertia.values:
+                for tau in be.tau0.values:
+                    b = b_cls.sel(inertia=inertia, tau0=tau)
+                    rows.append(
+                        [
+                            str(stat),
+                            cls,
+                            str(inertia),
+                            _fmt(tau),
+                            _slope_cell(b, "simulation", stat),
+                            _slope_cell(b, "theory", stat),
+                            _slope_cell(b, "simulation", stat, "participation_"),
+                            _slope_cell(b, "theory", stat, "participation_"),
+                            _fmt(be.reference_slope.sel(statistic=stat)),
+                        ]
+                    )
     head = [
         "statistic",
+        "nodes",
         "inertia",
         "τ0 (s)",
         "simulation slope in M",
@@ -210,11 +215,13 @@ def _berry_esseen_section(be: xr.Dataset) -> list[str]:
     ]
     return (
         [
-            f"## Berry–Esseen slopes (node class: {be.attrs['node_class']})",
+            "## Berry–Esseen slopes",
             "",
             "Log–log slopes of |skewness| and excess kurtosis against the number of sources M "
             "and against the participation number P "
-            f"({_participation_source(be)}), with 95 % intervals.",
+            f"({_participation_source(be)}), with 95 % intervals; nodes: all, the sources, "
+            "the other nodes. Over a modest range of M the slopes in M are pre-asymptotic; "
+            "the asymptotic rates apply in P.",
             "",
         ]
         + _table(head, rows)
@@ -483,7 +490,13 @@ def build_report(store_or_ds) -> tuple[dict[str, Figure], str]:
     else:
         be = attempt("Berry–Esseen analysis", lambda: berry_esseen(ds))
         if be is not None:
-            sections += _berry_esseen_section(be)
+            bes = {"all": be}
+            for cls in ("source", "nonsource"):
+                b = attempt(f"Berry–Esseen analysis ({cls} nodes)",
+                            lambda c=cls: berry_esseen(ds, node_class=c))
+                if b is not None:
+                    bes[cls] = b
+            sections += _berry_esseen_section(bes)
             for inertia in ds.inertia.values:
                 figure(
                     f"berry_esseen_{_slug(inertia)}.png",

@@ -78,10 +78,12 @@ def test_summary_numbers_match_the_truth(built):
     assert float(row[7]) > 10 * abs(float(row[8]))  # amplitude A against the offset c
     resistance = [r for r in _rows(text, "simulation") if r[1] == "resistance"]
     assert resistance and all(r[5].endswith("1/pu") for r in resistance)
-    # Berry–Esseen rows: statistic, inertia, τ0, sim, theory, sim P, theory P, asymptotic
-    be = [r for r in _rows(text, "kurtosis") if len(r) == 8]
-    assert len(be) == 2 and {r[7] for r in be} == {"-1"}
-    assert all(r[3] != "—" and "[" in r[3] for r in be)
+    # Berry–Esseen rows: statistic, nodes, inertia, τ0, sim, theory, sim P, theory P,
+    # asymptotic; one per node class and τ0
+    be = [r for r in _rows(text, "kurtosis") if len(r) == 9]
+    assert len(be) == 6 and {r[8] for r in be} == {"-1"}
+    assert sorted({r[1] for r in be}) == ["all", "nonsource", "source"]
+    assert all(r[4] != "—" and "[" in r[4] for r in be)
 
 
 def test_figures_have_labelled_axes_and_legends(built):
