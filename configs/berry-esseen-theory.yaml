@@ -1,13 +1,15 @@
-# Berry–Esseen convergence on the IEEE 300-bus grid, theory only (issue 6).
+# Berry–Esseen convergence on the IEEE 300-bus grid, theory only (issue 6): 40 s on 2
+# cores (measured).
 #
 #   gridnoise run configs/berry-esseen-theory.yaml && gridnoise report berry-esseen-theory.zarr
 #
-# The space of configs/berry-esseen.yaml mapped by the exact engine (simulation: false):
-# 56 jobs in about two minutes on 2 cores (most of it the jobs with many sources), in
-# the long-τ0 limit (τ0 = 1000 s). Measured slopes (8 nested placements, seed 300):
-# |skewness| against M −0.50 (95% CI −0.55 … −0.45), excess kurtosis against M −0.80
-# (−1.17 … −0.44): pre-asymptotic; against the participation number (Σ_s G1²)²/Σ_s G1⁴
-# −0.56 (−0.62 … −0.49) and −1.0007 (−1.002 … −0.999).
+# The space of configs/berry-esseen.yaml (same seed, so the same placements) mapped by the
+# exact engine (simulation: false) in the long-τ0 limit (τ0 = 1000 s). Measured slopes of
+# the typical node (median over the nodes of each placement, averaged over 8 placements):
+# |skewness| against M −0.576 (95% CI −0.65 … −0.50), excess kurtosis −0.648
+# (−0.74 … −0.56): pre-asymptotic. Against the participation number (Σ_s G1²)²/Σ_s G1⁴
+# the kurtosis falls as P^−1.01 (−1.02 … −1.00), the asymptotic rate; |skewness| is not a
+# function of P alone (−0.82, −1.12 … −0.52).
 name: berry-esseen-theory
 seed: 300
 grid: {case: case300}

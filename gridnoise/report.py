@@ -220,7 +220,11 @@ def _berry_esseen_section(bes: dict[str, xr.Dataset]) -> list[str]:
             "Log–log slopes of |skewness| and excess kurtosis against the number of sources M "
             "and against the participation number P "
             f"({_participation_source(be)}), with 95 % intervals; nodes: all, the sources, "
-            "the other nodes. Over a modest range of M the slopes in M are pre-asymptotic; "
+            "the other nodes, summarized by "
+            + ("the median over the nodes of each placement, averaged over placements "
+               "(in P bins: the median)" if be.attrs.get("average") == "median"
+               else "the mean over nodes and placements")
+            + ". Over a modest range of M the slopes in M are pre-asymptotic; "
             "the asymptotic rates apply in P.",
             "",
         ]

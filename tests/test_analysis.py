@@ -232,6 +232,25 @@ def test_exact_power_laws_give_exact_slopes(ds):
         assert float(be.reference_slope.sel(statistic=stat)) == slope
 
 
+def test_median_is_robust_to_nodes_near_a_sign_change_of_g1(ds):
+    # at finite τ0 a node near a sign change of G1 carries a huge standardized cumulant
+    # (Sec. IV); one such node per single-source job must not move the typical-node slope,
+    # while it drags the mean over nodes
+    exact = _power_law(ds)
+    spike = xr.zeros_like(exact.kurtosis).where(
+        (exact.n_sources != 1) | (exact.node != exact.node[0]), 1000.0 * A4
+    )
+    spiked = exact.assign(theory_kurtosis=exact.theory_kurtosis + spike.fillna(0.0))
+    median = berry_esseen(spiked).sel(source="theory", statistic="kurtosis")
+    np.testing.assert_allclose(median.slope, -1.0, atol=1e-10)
+    mean = berry_esseen(spiked, average="mean").sel(source="theory", statistic="kurtosis")
+    assert bool((mean.slope < -1.5).all())
+    plain = spiked.theory_kurtosis.mean(("placement", "node"))
+    np.testing.assert_allclose(mean.value, abs(plain).transpose(*mean.value.dims))
+    with pytest.raises(ValueError, match="average"):
+        berry_esseen(ds, average="mode")
+
+
 def test_participation_slopes_in_long_tau0_theory():
     # with ℓ = ∞ the synthetic theory is the long-τ0 limit: kurtosis = a4 / P exactly
     ds = synthetic_dataset(decay_length=np.inf, n_sources=(1, 2, 4, 8, 16), seed=2)

@@ -13,11 +13,21 @@ for which the long-τ0 limit gives exactly kurtosis_i = a4 / P_i and
 skewness_i = a3 Σ_s G1³ / (Σ_s G1²)^(3/2). Over a modest range of M the slopes in M are
 pre-asymptotic; against P the asymptotic −1 (kurtosis) and, on average, −1/2 (|skewness|)
 apply. :func:`berry_esseen` measures both.
+
+The value at each M describes the typical node: by default the median over the nodes of a
+placement, averaged over placements. A mean over nodes is dominated by the few nodes near
+a sign change of G1, where at finite τ0 the standardized cumulants grow without bound
+(Sec. IV): on case300 with one source at τ0 = 1000 s one node has excess kurtosis ~2,000
+against a4 = 6, the node mean is 38, and the mean gives a kurtosis slope of −0.80 where
+the exact long-τ0 limit has −0.51 (mean) or −0.64 (median). ``average="mean"`` keeps the
+plain mean.
 """
 
 from __future__ import annotations
 
+import enum
 import logging
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -25,6 +35,7 @@ import xarray as xr
 from ._common import (
     Source,
     binned_moments,
+    choice,
     injected_cumulants,
     mean_and_stderr,
     node_class_mask,
@@ -39,6 +50,15 @@ logger = logging.getLogger(__name__)
 _STATISTICS = ("skewness", "kurtosis")
 _REFERENCE = {"skewness": -0.5, "kurtosis": -1.0}
 _SLOPE_NAMES = ("slope", "slope_stderr", "slope_ci_low", "slope_ci_high", "intercept")
+#: Standard error of a sample median over that of the mean, for normal data (√(π/2)).
+_MEDIAN_EFFICIENCY = float(np.sqrt(np.pi / 2))
+
+
+class Average(enum.StrEnum):
+    """How the nodes of a placement are summarized: their median or their mean."""
+
+    MEDIAN = "median"
+    MEAN = "mean"
 
 
 def participation_number(ds: xr.Dataset, tau0: float | None = None) -> xr.DataArray:
@@ -78,20 +98,39 @@ def participation_number(ds: xr.Dataset, tau0: float | None = None) -> xr.DataAr
     return p.rename("participation_number")
 
 
-def _per_m(x: xr.DataArray, statistic: str) -> xr.Dataset:
-    """Mean over (placement, node): of |skewness|, and |mean| of the excess kurtosis."""
-    dims = [d for d in ("placement", "node") if d in x.dims]
-    y = abs(x) if statistic == "skewness" else x
+def _mean_over(y: xr.DataArray, dims) -> tuple[xr.DataArray, xr.DataArray, xr.DataArray]:
+    """Mean, its standard error and the count over `dims` (sums: empty slices stay quiet)."""
     n = y.notnull().sum(dims)
-    mean = y.sum(dims) / n.where(n > 0)  # sums, not nanmean: empty slices stay quiet
+    mean = y.sum(dims) / n.where(n > 0)
     var = ((y - mean) ** 2).sum(dims) / (n.where(n > 1) - 1)
-    return xr.Dataset({"value": abs(mean), "stderr": np.sqrt(var / n.where(n > 1)), "n_points": n})
+    return mean, np.sqrt(var / n.where(n > 1)), n
 
 
-def _per_participation(x, statistic, logp, onehot):
+def _per_m(x: xr.DataArray, statistic: str, average: Average) -> xr.Dataset:
+    """|skewness| and excess kurtosis at each M, over (placement, node).
+
+    ``mean``: the mean over all points, with its standard error. ``median``: the median
+    over the nodes of each placement, then the mean over placements, whose spread gives
+    the standard error (NaN with one placement).
+    """
+    y = abs(x) if statistic == "skewness" else x
+    n_points = y.notnull().sum([d for d in ("placement", "node") if d in y.dims])
+    if average is Average.MEAN:
+        mean, stderr, _ = _mean_over(y, [d for d in ("placement", "node") if d in y.dims])
+    else:
+        if y.chunks is not None:
+            y = y.chunk({"node": -1})
+        typical = y.median("node")  # NaN for a job not done (All-NaN warning silenced)
+        mean, stderr, _ = _mean_over(typical, [d for d in ("placement",) if d in y.dims])
+    return xr.Dataset({"value": abs(mean), "stderr": stderr, "n_points": n_points})
+
+
+def _per_participation(x, statistic, logp, onehot, edges, average: Average):
     dims = [d for d in ("n_sources", "placement", "node") if d in x.dims]
     y = abs(x) if statistic == "skewness" else x
     y = y.where(logp.notnull())
+    if average is Average.MEDIAN:
+        return _binned_medians(y, logp, edges, dims)
     moments = binned_moments(y, onehot, dims, {"logp": logp})
     mean, stderr = mean_and_stderr(moments)
     n = moments["n_points"]
@@ -102,6 +141,45 @@ def _per_participation(x, statistic, logp, onehot):
             "participation_n_points": n,
             "participation": np.exp(moments["sum_logp"] / n.where(n > 0)),
         }
+    )
+
+
+def _binned_medians(y: xr.DataArray, logp: xr.DataArray, edges: np.ndarray, dims) -> xr.Dataset:
+    """Median of `y` in each log-P bin, pooling `dims`; one leading slice in memory at once."""
+    y, logp = xr.broadcast(y, logp)
+    lead = [d for d in y.dims if d not in dims]
+    y, logp = y.transpose(*lead, *dims), logp.transpose(*lead, *dims)
+    n_bins = edges.size - 1
+    shape = tuple(y.sizes[d] for d in lead)
+    out = {k: np.full(shape + (n_bins,), np.nan) for k in ("value", "stderr", "n", "p")}
+    for idx in np.ndindex(shape):
+        sel = dict(zip(lead, idx, strict=True))
+        yv = np.asarray(y.isel(sel).values, float).ravel()
+        lv = np.asarray(logp.isel(sel).values, float).ravel()
+        ok = np.isfinite(yv) & np.isfinite(lv)
+        yv, lv = yv[ok], lv[ok]
+        which = np.clip(np.searchsorted(edges, lv, side="right") - 1, 0, n_bins - 1)
+        for b in range(n_bins):
+            in_bin = which == b
+            k = int(in_bin.sum())
+            out["n"][idx + (b,)] = k
+            if k == 0:
+                continue
+            out["value"][idx + (b,)] = abs(np.median(yv[in_bin]))
+            out["p"][idx + (b,)] = np.exp(lv[in_bin].mean())
+            if k > 1:
+                sd = np.std(yv[in_bin], ddof=1)
+                out["stderr"][idx + (b,)] = _MEDIAN_EFFICIENCY * sd / np.sqrt(k)
+    dims_out = (*lead, "participation_bin")
+    coords = {d: y[d] for d in lead}
+    return xr.Dataset(
+        {
+            "participation_value": (dims_out, out["value"]),
+            "participation_stderr": (dims_out, out["stderr"]),
+            "participation_n_points": (dims_out, out["n"]),
+            "participation": (dims_out, out["p"]),
+        },
+        coords=coords,
     )
 
 
@@ -125,15 +203,18 @@ def berry_esseen(
     ds: xr.Dataset,
     *,
     node_class: str | xr.DataArray = "all",
+    average: str = "median",
     participation_tau0: float | None = None,
     participation_bins: int = 12,
     confidence: float = 0.95,
 ) -> xr.Dataset:
     """|Skewness| and excess kurtosis against the number of sources M, with log–log slopes.
 
-    For the simulation and the theory, each statistic is averaged over placements and the
-    nodes of `node_class` at every M: the mean of |skewness| (its sign changes across the
-    grid, Sec. IV) and the absolute value of the mean excess kurtosis. The slopes of
+    For the simulation and the theory, each statistic is summarized over the nodes of
+    `node_class` and the placements at every M: |skewness| (its sign changes across the
+    grid, Sec. IV) and the excess kurtosis (absolute value of the summary), by default the
+    median over the nodes of each placement averaged over placements (see the module
+    docstring for why not the mean). The slopes of
     log(value) against log(M) (OLS; Student-t interval on the regression standard error)
     are compared with the Berry–Esseen rates −1/2 and −1. The same values are also binned
     (log-spaced) in the participation number P_i (:func:`participation_number`), pooling
@@ -145,6 +226,10 @@ def berry_esseen(
         A dataset of the sweep contract, in memory or dask-backed.
     node_class : {"all", "source", "nonsource"} or xarray.DataArray
         Nodes entering the averages, or a boolean mask over (n_sources, placement, node).
+    average : {"median", "mean"}
+        Node summary: ``median`` (default; per placement, then the mean over placements,
+        whose spread gives ``stderr``; in P bins the median of the pooled points) or
+        ``mean`` (over all points, with its standard error).
     participation_tau0 : float, optional
         τ0 (s) whose theory gives P_i; default the largest in the store.
     participation_bins : int
@@ -165,25 +250,31 @@ def berry_esseen(
         (numpy-backed). Slopes are NaN with fewer than two usable points; their intervals
         with fewer than three.
     """
+    average = choice(Average, average, "average")
     mask = node_class_mask(ds, node_class)
     p = participation_number(ds, participation_tau0)
     if mask is not None:
         p = p.where(mask)
-    onehot, logp = _participation_bins(p, participation_bins)
+    onehot, logp, edges = _participation_bins(p, participation_bins)
     per_source = []
-    for src in Source:
-        per_stat = []
-        for stat in _STATISTICS:
-            x = _values_or_nan(ds, stat, src)
-            if mask is not None:
-                x = x.where(mask)
-            per_stat.append(xr.merge([_per_m(x, stat), _per_participation(x, stat, logp, onehot)]))
-        per_source.append(xr.concat(per_stat, "statistic"))
-    curves = (
-        xr.concat(per_source, "source")
-        .assign_coords(source=[s.value for s in Source], statistic=list(_STATISTICS))
-        .compute()
-    )
+    with warnings.catch_warnings():  # medians of jobs not done: NaN, as intended
+        warnings.filterwarnings("ignore", "All-NaN slice encountered", RuntimeWarning)
+        for src in Source:
+            per_stat = []
+            for stat in _STATISTICS:
+                x = _values_or_nan(ds, stat, src)
+                if mask is not None:
+                    x = x.where(mask)
+                per_stat.append(xr.merge([
+                    _per_m(x, stat, average),
+                    _per_participation(x, stat, logp, onehot, edges, average),
+                ]))
+            per_source.append(xr.concat(per_stat, "statistic"))
+        curves = (
+            xr.concat(per_source, "source")
+            .assign_coords(source=[s.value for s in Source], statistic=list(_STATISTICS))
+            .compute()
+        )
     curves = curves.assign_coords(n_sources=curves.n_sources.astype(float))
     in_m = _slopes(
         curves.n_sources.where(curves.n_sources > 0), curves["value"], "n_sources", confidence
@@ -196,6 +287,7 @@ def berry_esseen(
     out["reference_slope"] = ("statistic", [_REFERENCE[s] for s in _STATISTICS])
     out.attrs = {
         "node_class": node_class if isinstance(node_class, str) else "custom mask",
+        "average": average.value,
         "participation_tau0": float(p.attrs.get("tau0", np.nan)),
         "confidence": confidence,
     }
@@ -227,4 +319,4 @@ def _participation_bins(p: xr.DataArray, n_bins: int):
     b = xr.DataArray(np.arange(n_bins), dims="participation_bin")
     lo_e = xr.DataArray(edges[:-1], dims="participation_bin", coords={"participation_bin": b})
     hi_e = xr.DataArray(edges[1:], dims="participation_bin", coords={"participation_bin": b})
-    return (logp >= lo_e) & (logp < hi_e), logp
+    return (logp >= lo_e) & (logp < hi_e), logp, edges
