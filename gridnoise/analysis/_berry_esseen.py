@@ -231,7 +231,8 @@ def berry_esseen(
         whose spread gives ``stderr``; in P bins the median of the pooled points) or
         ``mean`` (over all points, with its standard error).
     participation_tau0 : float, optional
-        τ0 (s) whose theory gives P_i; default the largest in the store.
+        For a store without ``participation_number`` only: τ0 (s) whose theory gives P_i;
+        default the largest in the store.
     participation_bins : int
         Number of log-spaced bins in P.
     confidence : float
