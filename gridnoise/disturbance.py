@@ -34,6 +34,7 @@ import numpy as np
 import xarray as xr
 
 from gridnoise.config import ConfigError, SweepConfig
+from gridnoise.layout import MAP_VARIABLES
 
 __all__ = ["StepResponse", "step_response", "build_space", "job_template", "run_job",
            "validate_for_grid", "store_attrs", "depends_on", "LAYOUT_VARIABLES"]
@@ -46,7 +47,7 @@ log = logging.getLogger(__name__)
 ARRIVAL_FLOOR = 1e-6
 #: Variables that depend on no physics axis (the map and the distances): stored once, over
 #: ``node`` or ``branch`` only.
-LAYOUT_VARIABLES = ("bus_x", "bus_y", "branch_from", "branch_to", "distance")
+LAYOUT_VARIABLES = (*MAP_VARIABLES, "distance")
 
 
 @dataclass(frozen=True, eq=False)
@@ -238,13 +239,12 @@ def validate_for_grid(cfg: SweepConfig, ctx) -> None:
 
 def job_template(cfg: SweepConfig, ctx) -> xr.Dataset:
     """One disturbance job's result (and the map of the grid, stored once)."""
-    from gridnoise.layout import bus_layout
+    from gridnoise.layout import map_variables
     from gridnoise.network import nearest_source_distance
 
     grid, dist = ctx.grid, cfg.disturbance
     n, w = grid.n_buses, dist.n_windows
     bus = int(grid.index_of([dist.bus])[0])
-    xy = bus_layout(grid)
     nan = np.full(n, np.nan)
     data = {
         "max_rocof": (("window", "node"), np.full((w, n), np.nan),
@@ -257,15 +257,10 @@ def job_template(cfg: SweepConfig, ctx) -> xr.Dataset:
         "rocof_at_step": ("node", nan.copy(),
                           {"units": "rad s-2", "long_name": "d2theta/dt2 just after the step "
                            "(inertial nodes; NaN at first-order nodes)"}),
-        "bus_x": ("node", xy[:, 0], {"units": "1", "long_name": "map x of the bus"}),
-        "bus_y": ("node", xy[:, 1], {"units": "1", "long_name": "map y of the bus"}),
-        "branch_from": ("branch", grid.edges[:, 0].astype(np.int64),
-                        {"long_name": "node index (position on node) of a branch's first end"}),
-        "branch_to": ("branch", grid.edges[:, 1].astype(np.int64),
-                      {"long_name": "node index (position on node) of a branch's second end"}),
         "distance": ("node", nearest_source_distance(n, grid.edges, np.array([bus])).astype(np.int64),
                      {"units": "1", "long_name": "hops to the disturbed bus"}),
     }
+    data.update(map_variables(grid))
     coords = {
         "node": ("node", grid.bus_numbers, {"long_name": "bus number of the case", "units": "1"}),
         "window": ("window", np.arange(w) * dist.window,

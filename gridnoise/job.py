@@ -33,7 +33,6 @@ _PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
 #: Variables that depend on the sources and the damping profile, not on tau0.
 _PROFILE_VARS = ("participation_number",)
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
-_MAP_VARS = ("bus_x", "bus_y", "branch_from", "branch_to")
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
 
@@ -270,26 +269,14 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
                 "units": "pu-1", "long_name": f"{p}-particle Green's function summed over the "
                 f"sources, sum_s G_{p}(s, i) (unweighted Laplacian modes)"})
     if cfg.report.map:
-        data.update(_map_variables(ctx.grid))
+        from gridnoise.layout import map_variables
+
+        data.update(map_variables(ctx.grid))
     coords = {"node": node}
     if "histogram" in data:
         coords["observer"] = ("observer", np.asarray(cfg.simulation.observe, np.int64),
                               {"long_name": "observation bus number"})
     return xr.Dataset(data, coords=coords)
-
-
-def _map_variables(grid) -> dict:
-    from gridnoise.layout import bus_layout
-
-    xy = bus_layout(grid)
-    return {
-        "bus_x": ("node", xy[:, 0], {"units": "1", "long_name": "map x of the bus"}),
-        "bus_y": ("node", xy[:, 1], {"units": "1", "long_name": "map y of the bus"}),
-        "branch_from": ("branch", grid.edges[:, 0].astype(np.int64),
-                        {"long_name": "node index (position on node) of a branch's first end"}),
-        "branch_to": ("branch", grid.edges[:, 1].astype(np.int64),
-                      {"long_name": "node index (position on node) of a branch's second end"}),
-    }
 
 
 def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]:
@@ -300,7 +287,9 @@ def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]
         return disturbance.depends_on(template)
     out = {v: ("n_sources", "placement") for v in _PLACEMENT_VARS if v in template}
     out.update({v: ("inertia", "n_sources", "placement") for v in _PROFILE_VARS if v in template})
-    out.update({v: () for v in _MAP_VARS if v in template})  # the map: on no axis
+    from gridnoise.layout import MAP_VARIABLES
+
+    out.update({v: () for v in MAP_VARIABLES if v in template})  # the map: on no axis
     return out
 
 

@@ -14,7 +14,10 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["bus_layout", "spectral_layout"]
+__all__ = ["MAP_VARIABLES", "bus_layout", "map_variables", "spectral_layout"]
+
+#: Store variables that draw a grid: bus positions and branch ends (see :func:`map_variables`).
+MAP_VARIABLES = ("bus_x", "bus_y", "branch_from", "branch_to")
 
 
 def spectral_layout(n: int, edges) -> np.ndarray:
@@ -67,3 +70,20 @@ def bus_layout(grid) -> np.ndarray:
     if xy is not None and np.shape(xy) == (grid.n_buses, 2) and np.all(np.isfinite(xy)):
         return np.asarray(xy, dtype=float)
     return spectral_layout(grid.n_buses, grid.edges)
+
+
+def map_variables(grid) -> dict:
+    """The map of a grid as store variables ``{name: (dims, values, attrs)}``.
+
+    ``bus_x``, ``bus_y`` over ``node`` (:func:`bus_layout`; unitless), ``branch_from``,
+    ``branch_to`` over ``branch`` (positions on ``node`` of each branch's ends).
+    """
+    xy = bus_layout(grid)
+    return {
+        "bus_x": ("node", xy[:, 0], {"units": "1", "long_name": "map x of the bus"}),
+        "bus_y": ("node", xy[:, 1], {"units": "1", "long_name": "map y of the bus"}),
+        "branch_from": ("branch", grid.edges[:, 0].astype(np.int64),
+                        {"long_name": "node index (position on node) of a branch's first end"}),
+        "branch_to": ("branch", grid.edges[:, 1].astype(np.int64),
+                      {"long_name": "node index (position on node) of a branch's second end"}),
+    }
