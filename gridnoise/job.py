@@ -48,6 +48,7 @@ class JobContext:
     _profiles: dict = field(default_factory=dict)
     _theory: dict = field(default_factory=dict)
     _modes: object = None
+    _solver: object = None
 
     def profile(self, label: str) -> tuple[np.ndarray, np.ndarray]:
         """``(m, d)`` arrays of the inertia entry labelled ``label``."""
@@ -72,6 +73,14 @@ class JobContext:
 
             self._modes = laplacian_modes(self.op.laplacian)
         return self._modes
+
+    def solver(self):
+        """The factorised Laplacian at the operating point (:class:`LaplacianSolver`), once."""
+        if self._solver is None:
+            from gridnoise.network import LaplacianSolver
+
+            self._solver = LaplacianSolver(self.op.laplacian)
+        return self._solver
 
     def theory_cache(self, label: str) -> dict:
         """Reusable modal / state-space decomposition for :func:`stationary_cumulants`."""
@@ -321,7 +330,7 @@ def _participation_number(ctx: JobContext, label: str, sources: np.ndarray) -> n
     from gridnoise.theory import damped_green_function
 
     _m, d = ctx.profile(label)
-    g1 = damped_green_function(ctx.op.laplacian, d, sources)
+    g1 = damped_green_function(ctx.op.laplacian, d, sources, solve=ctx.solver().apply)
     s2, s4 = (g1**2).sum(axis=0), (g1**4).sum(axis=0)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(s4 > 0, s2**2 / s4, np.nan)
@@ -358,7 +367,7 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     config_text : str
         The YAML text of the sweep.
     """
-    from gridnoise.network import nearest_source_distance, resistance_distance
+    from gridnoise.network import nearest_source_distance
     from gridnoise.theory import standardize
 
     ctx = context(config_text)
@@ -376,7 +385,7 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     is_src[sources] = True
     out["is_source"][:] = is_src
     out["distance"][:] = nearest_source_distance(n, ctx.grid.edges, sources)
-    out["resistance_distance"][:] = resistance_distance(ctx.op.laplacian, sources).min(axis=0)
+    out["resistance_distance"][:] = ctx.solver().resistance_rows(sources).min(axis=0)
     out["participation_number"][:] = _participation_number(ctx, label, sources)
     dt = None
     if cfg.simulate:

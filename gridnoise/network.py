@@ -25,6 +25,7 @@ import scipy.sparse.csgraph as csgraph
 import scipy.sparse.linalg as spla
 
 __all__ = [
+    "LaplacianSolver",
     "connected_components",
     "count_negative_eigenvalues",
     "edge_list",
@@ -482,6 +483,50 @@ def laplacian_pseudoinverse(L) -> np.ndarray:
     return inv
 
 
+class LaplacianSolver:
+    """A factorised Laplacian for repeated products with ``L^+``.
+
+    One sparse LU of the grounded Laplacian serves :meth:`apply`, :attr:`diagonal`
+    (computed on first use, then kept) and :meth:`resistance_rows`: build it once per
+    grid and reuse it for every set of sources.
+
+    Parameters
+    ----------
+    L : sparse or dense array, shape (N, N)
+        Laplacian of a connected graph, pu.
+    what : str
+        Name used in the error for a Laplacian that is not one of a connected graph.
+    """
+
+    def __init__(self, L, what: str = "LaplacianSolver"):
+        self._A = _as_connected_laplacian(L, what)
+        self._lu = _grounded_lu(self._A)
+        self._diagonal: np.ndarray | None = None
+
+    @property
+    def n_nodes(self) -> int:
+        return self._A.shape[0]
+
+    def apply(self, rhs) -> np.ndarray:
+        """``L^+ @ rhs`` for a vector (N,) or a block of columns (N, K), pu^-1."""
+        b = np.asarray(rhs, dtype=float)
+        if b.ndim == 1:
+            return _apply_pseudoinverse(self._lu, b[:, None])[:, 0]
+        return _apply_pseudoinverse(self._lu, b)
+
+    @property
+    def diagonal(self) -> np.ndarray:
+        """``L^+_ii`` (N,), pu^-1 (see :func:`pseudoinverse_diagonal`)."""
+        if self._diagonal is None:
+            self._diagonal = _pinv_diagonal(self._A, self._lu)
+        return self._diagonal
+
+    def resistance_rows(self, sources) -> np.ndarray:
+        """Rows ``Omega[sources, :]`` of the resistance distance (S, N), pu^-1."""
+        src = _as_indices(self.n_nodes, sources, "sources")
+        return _resistance_rows(self._lu, src, self.diagonal)
+
+
 def pseudoinverse_diagonal(L) -> np.ndarray:
     """Diagonal of ``L^+`` without forming it, by blocked sparse solves.
 
@@ -495,8 +540,7 @@ def pseudoinverse_diagonal(L) -> np.ndarray:
     ndarray, shape (N,)
         ``L^+_ii`` in pu^-1.
     """
-    A = _as_connected_laplacian(L, "pseudoinverse_diagonal")
-    return _pinv_diagonal(A, _grounded_lu(A))
+    return LaplacianSolver(L, "pseudoinverse_diagonal").diagonal
 
 
 def resistance_distance(L, sources=None) -> np.ndarray:
@@ -522,9 +566,7 @@ def resistance_distance(L, sources=None) -> np.ndarray:
         omega = diag[:, None] + diag[None, :] - 2.0 * pinv
         np.fill_diagonal(omega, 0.0)
         return omega
-    A = _as_connected_laplacian(L, "resistance_distance")
-    src = _as_indices(A.shape[0], sources, "sources")
-    return _resistance_rows(A, _grounded_lu(A), src)[0]
+    return LaplacianSolver(L, "resistance_distance").resistance_rows(sources)
 
 
 def resistance_centrality(L) -> np.ndarray:
@@ -537,9 +579,8 @@ def resistance_centrality(L) -> np.ndarray:
     ndarray, shape (N,)
         ``C_1`` in pu.
     """
-    A = _as_connected_laplacian(L, "resistance_centrality")
-    diag = _pinv_diagonal(A, _grounded_lu(A))
-    return 1.0 / (diag + diag.sum() / A.shape[0])
+    diag = LaplacianSolver(L, "resistance_centrality").diagonal
+    return 1.0 / (diag + diag.sum() / diag.size)
 
 
 def kirchhoff_index(L) -> float:
@@ -550,8 +591,8 @@ def kirchhoff_index(L) -> float:
     float
         In pu^-1. Unit-weight complete graph ``K_N``: ``N - 1``; ring ``C_N``: ``(N^3 - N)/12``.
     """
-    A = _as_connected_laplacian(L, "kirchhoff_index")
-    return float(A.shape[0] * _pinv_diagonal(A, _grounded_lu(A)).sum())
+    diag = LaplacianSolver(L, "kirchhoff_index").diagonal
+    return float(diag.size * diag.sum())
 
 
 def green_from_metrics(L, source: int) -> np.ndarray:
@@ -573,25 +614,25 @@ def green_from_metrics(L, source: int) -> np.ndarray:
     ndarray, shape (N,)
         ``G(i0, i)`` for every bus ``i``, pu^-1.
     """
-    A = _as_connected_laplacian(L, "green_from_metrics")
-    n = A.shape[0]
+    solver = LaplacianSolver(L, "green_from_metrics")
+    n = solver.n_nodes
     src = _as_indices(n, [source], "source")
-    omega, diag = _resistance_rows(A, _grounded_lu(A), src)
+    diag = solver.diagonal
+    omega = solver.resistance_rows(src)
     inv_c1 = diag + diag.sum() / n
     kf = n * diag.sum()
     return -0.5 * (omega[0] - inv_c1[src[0]] - inv_c1 + 2.0 * kf / n**2)
 
 
-def _resistance_rows(A, lu, src) -> tuple[np.ndarray, np.ndarray]:
-    """Rows ``Omega[src, :]`` and ``diag(L^+)`` by grounded solves."""
-    n = A.shape[0]
-    diag = _pinv_diagonal(A, lu)
+def _resistance_rows(lu, src, diag) -> np.ndarray:
+    """Rows ``Omega[src, :]`` by grounded solves, given ``diag(L^+)``."""
+    n = diag.size
     rhs = np.zeros((n, src.size))
     rhs[src, np.arange(src.size)] = 1.0
     columns = _apply_pseudoinverse(lu, rhs)
     omega = diag[src][:, None] + diag[None, :] - 2.0 * columns.T
     omega[np.arange(src.size), src] = 0.0
-    return omega, diag
+    return omega
 
 
 def _grounded_lu(A: sp.csr_matrix):

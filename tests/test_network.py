@@ -319,6 +319,20 @@ def test_pseudoinverse_of_an_indefinite_laplacian_uses_lu():
     np.testing.assert_allclose(laplacian_pseudoinverse(L), np.linalg.pinv(L.toarray()), atol=1e-10)
 
 
+def test_laplacian_solver_reuses_one_factorisation_for_every_product():
+    L, _ = random_laplacian(60, 90, seed=6)
+    pinv = laplacian_pseudoinverse(L)
+    solver = network.LaplacianSolver(L)
+    rng = np.random.default_rng(3)
+    block = rng.standard_normal((60, 4))
+    np.testing.assert_allclose(solver.apply(block), pinv @ block, atol=1e-10)
+    np.testing.assert_allclose(solver.apply(block[:, 0]), pinv @ block[:, 0], atol=1e-10)
+    np.testing.assert_allclose(solver.diagonal, np.diag(pinv), atol=1e-12)
+    for sources in ([7], [0, 31, 59]):
+        np.testing.assert_allclose(solver.resistance_rows(sources),
+                                   resistance_distance(L)[sources], atol=1e-11)
+
+
 def test_resistance_distance_by_linear_solves_equals_the_pseudoinverse_route(monkeypatch):
     monkeypatch.setattr(network, "SOLVE_BLOCK", 7)  # exercise the blocked diagonal solves
     L, _ = random_laplacian(80, 100, seed=5)

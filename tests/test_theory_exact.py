@@ -179,6 +179,10 @@ def test_inhomogeneous_damping_long_tau_uses_damped_green_function():
     m = np.where(np.arange(n) < 3, 0.4, 0.0)
     stationary = {2: SIGMA**2, 3: A3 * SIGMA**3}
     g = th.damped_green_function(L, d, [4])[0]
+    from gridnoise.network import LaplacianSolver
+
+    reused = th.damped_green_function(L, d, [4], solve=LaplacianSolver(L).apply)[0]
+    np.testing.assert_allclose(reused, g, atol=1e-12 * np.abs(g).max())
     k = th.stationary_cumulants(L, m, d, 4, 1e5, source_cumulants=stationary, orders=(2, 3))
     np.testing.assert_allclose(k[2], SIGMA**2 * g**2, rtol=1e-3)
     np.testing.assert_allclose(

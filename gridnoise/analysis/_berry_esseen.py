@@ -98,12 +98,12 @@ def participation_number(ds: xr.Dataset, tau0: float | None = None) -> xr.DataAr
     return p.rename("participation_number")
 
 
-def _mean_over(y: xr.DataArray, dims) -> tuple[xr.DataArray, xr.DataArray, xr.DataArray]:
-    """Mean, its standard error and the count over `dims` (sums: empty slices stay quiet)."""
+def _mean_over(y: xr.DataArray, dims) -> tuple[xr.DataArray, xr.DataArray]:
+    """Mean and its standard error over `dims` (sums: empty slices stay quiet)."""
     n = y.notnull().sum(dims)
     mean = y.sum(dims) / n.where(n > 0)
     var = ((y - mean) ** 2).sum(dims) / (n.where(n > 1) - 1)
-    return mean, np.sqrt(var / n.where(n > 1)), n
+    return mean, np.sqrt(var / n.where(n > 1))
 
 
 def _per_m(x: xr.DataArray, statistic: str, average: Average) -> xr.Dataset:
@@ -114,14 +114,15 @@ def _per_m(x: xr.DataArray, statistic: str, average: Average) -> xr.Dataset:
     the standard error (NaN with one placement).
     """
     y = abs(x) if statistic == "skewness" else x
-    n_points = y.notnull().sum([d for d in ("placement", "node") if d in y.dims])
+    dims = [d for d in ("placement", "node") if d in y.dims]
+    n_points = y.notnull().sum(dims)
     if average is Average.MEAN:
-        mean, stderr, _ = _mean_over(y, [d for d in ("placement", "node") if d in y.dims])
+        mean, stderr = _mean_over(y, dims)
     else:
         if y.chunks is not None:
             y = y.chunk({"node": -1})
         typical = y.median("node")  # NaN for a job not done (All-NaN warning silenced)
-        mean, stderr, _ = _mean_over(typical, [d for d in ("placement",) if d in y.dims])
+        mean, stderr = _mean_over(typical, [d for d in dims if d != "node"])
     return xr.Dataset({"value": abs(mean), "stderr": stderr, "n_points": n_points})
 
 

@@ -183,7 +183,7 @@ def standardize(cumulants: Mapping[int, np.ndarray]):
     return k2, np.asarray(cumulants[3]) / k2**1.5, np.asarray(cumulants[4]) / k2**2
 
 
-def damped_green_function(L, d, sources) -> np.ndarray:
+def damped_green_function(L, d, sources, *, solve=None) -> np.ndarray:
     """Quasi-static response ``G~_1(s, i) = [L^+ (e_s - d / sum_j d_j)]_i``.
 
     A constant feed-in ``P`` at s makes the whole grid drift at ``omega = P / sum d``
@@ -199,6 +199,10 @@ def damped_green_function(L, d, sources) -> np.ndarray:
         Damping, pu s.
     sources : array_like of int
         Source nodes.
+    solve : callable, optional
+        ``rhs (N, K) -> L^+ rhs`` from an existing factorisation (e.g.
+        :meth:`gridnoise.network.LaplacianSolver.apply`), to reuse it across calls;
+        default a fresh sparse LU of the grounded `L`.
 
     Returns
     -------
@@ -212,6 +216,8 @@ def damped_green_function(L, d, sources) -> np.ndarray:
     rhs = np.zeros((n, src.size))
     rhs[src, np.arange(src.size)] = 1.0
     rhs -= (d_arr / d_arr.sum())[:, None]
+    if solve is not None:
+        return np.asarray(solve(rhs)).T
     csc = sp.csc_matrix(A)
     lu = spla.splu(csc[:-1, :-1].tocsc())  # grounded at the last node; rhs sums to zero
     x = np.zeros((n, src.size))
