@@ -32,9 +32,9 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     except ImportError:
         pass
     try:
-        from sweep import StoreMismatchError
+        from sweep import StoreLockedError, StoreMismatchError
 
-        errors.append(StoreMismatchError)
+        errors += [StoreMismatchError, StoreLockedError]
     except ImportError:
         pass
     return tuple(errors)

@@ -12,10 +12,12 @@ configuration only.
 from __future__ import annotations
 
 import datetime as dt
+import glob
 import json
 import logging
 import os
 import platform
+import re
 import shutil
 import uuid
 import warnings
@@ -237,16 +239,40 @@ def _is_sweep_store(path: Path) -> bool:
         meta = json.loads((path / "zarr.json").read_text())
     except (OSError, ValueError):
         return False
-    return meta.get("attributes", {}).get("sweep_format") == FORMAT
+    return isinstance(meta, dict) and meta.get("attributes", {}).get("sweep_format") == FORMAT
+
+
+#: zarr's temporary chunk files (``<key>.<uuid4 hex>.partial``, renamed into place when whole)
+_ZARR_PARTIAL = re.compile(r"\.[0-9a-f]{32}\.partial$")
+#: our temporary stores beside ``path`` (:func:`create_store`)
+_OUR_TEMPS = re.compile(r"\.(creating|old)-[0-9a-f]{8}$")
 
 
 def _remove_debris(path: Path) -> None:
-    """Remove files a killed writer left: zarr's temporary chunks, our temp stores."""
-    for partial in path.rglob("*.partial") if path.is_dir() else ():
-        partial.unlink(missing_ok=True)
-    for pattern in (f".{path.name}.creating-*", f".{path.name}.old-*"):
-        for debris in path.parent.glob(pattern):
+    """Remove what a killed writer left, and nothing else.
+
+    Only inside a verified sweep store (``path``), only zarr's temporary chunk files
+    (``*.<32 hex digits>.partial``) in the store's own variable folders; beside it, only
+    this module's temporary stores ``.<name>.creating-<8 hex>`` / ``.<name>.old-<8 hex>``.
+    """
+    if _is_sweep_store(path):
+        for folder in [path, *(p for p in path.iterdir() if (p / "zarr.json").is_file())]:
+            for partial in folder.rglob("*.partial"):
+                if _ZARR_PARTIAL.search(partial.name) and partial.is_file():
+                    partial.unlink(missing_ok=True)
+    prefix = f".{path.name}"
+    for debris in path.parent.glob(f"{glob.escape(prefix)}.*"):
+        if _OUR_TEMPS.fullmatch(debris.name[len(prefix) :]) and debris.is_dir():
             shutil.rmtree(debris, ignore_errors=True)
+
+
+def _kind(path: Path) -> str:
+    """``"new"`` (missing or an empty folder), ``"store"`` (a sweep store) or ``"other"``."""
+    if not path.exists() and not path.is_symlink():
+        return "new"
+    if path.is_dir() and not any(path.iterdir()):
+        return "new"
+    return "store" if _is_sweep_store(path) else "other"
 
 
 def prepare_store(
@@ -262,17 +288,30 @@ def prepare_store(
 ) -> zarr.Group:
     """Create, restart or reopen the store of a sweep (the caller holds its lock).
 
+    Nothing at ``path`` is touched before it is known to be a sweep store (or
+    missing, or an empty folder): anything else is refused as it is.
+
     Returns
     -------
     zarr.Group
         The root group, open for writing.
+
+    Raises
+    ------
+    StoreMismatchError
+        If ``path`` exists and is not a sweep store, or (unless ``overwrite``)
+        holds another sweep.
     """
+    kind = _kind(path)
+    if kind == "other":
+        what = "a file, not a sweep store" if path.is_file() else "not a sweep store"
+        raise StoreMismatchError(
+            f"{path} exists and is {what}; nothing was changed: remove it or choose another path"
+        )
     _remove_debris(path)
-    if path.exists() and overwrite:
-        if not (_is_sweep_store(path) or (path.is_dir() and not any(path.iterdir()))):
-            raise StoreMismatchError(f"refusing to overwrite {path}: it is not a sweep store")
+    if kind == "store" and overwrite:
         logger.info("overwriting store %s", path)
-    if overwrite or not path.exists() or (path.is_dir() and not any(path.iterdir())):
+    if overwrite or kind == "new":
         if path.is_dir() and not any(path.iterdir()):
             path.rmdir()
         create_store(
@@ -311,8 +350,8 @@ def write_run(path: Path, record: Mapping[str, Any], index: int | None = None) -
 
 
 def store_path(store: str | os.PathLike[str]) -> Path:
-    """Absolute path of a local store."""
+    """Absolute path of a local store, symbolic links resolved (one store, one name)."""
     text = os.fspath(store)
     if "://" in text:
         raise ValueError(f"only local stores are supported, got {text!r}")
-    return Path(text).expanduser().absolute()
+    return Path(text).expanduser().resolve()

@@ -1,0 +1,174 @@
+"""What the store guarantees: nothing outside a store is touched, one writer per store
+(whatever its name), every job marked done has readable data, jobs past their limits fail.
+
+Real stores on disk, real dask.distributed workers and real processes (the lock holder,
+the ``gridnoise`` CLI).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import pytest
+from distributed import LocalCluster
+
+import sweep
+from sweep import StoreLockedError, StoreMismatchError, run_sweep
+from sweep.testing import (
+    EXAMPLE_DEPENDS_ON,
+    assert_stores_equal,
+    example_job,
+    example_space,
+    example_template,
+)
+
+REPO = Path(sweep.__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
+QUICK = textwrap.dedent("""\
+    name: quick
+    seed: 7
+    grid: {case: case118}
+    inertia:
+      - {profile: homogeneous, m: 1.0, d: 0.5}
+    noise: {model: levy, sigma: 0.05, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}
+    sources: {n_sources: [1, 2], placements: 1}
+    simulation: false
+    """)
+
+
+@pytest.fixture(scope="module")
+def address():
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+    ) as cluster:
+        yield cluster.scheduler_address
+
+
+def _run(store, address, **kwargs):
+    return run_sweep(
+        example_space(),
+        kwargs.pop("job_fn", example_job),
+        store,
+        example_template(),
+        fingerprint="cfg-1",
+        depends_on=EXAMPLE_DEPENDS_ON,
+        scheduler=address,
+        **kwargs,
+    )
+
+
+def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "gridnoise.cli", *args],
+        capture_output=True, text=True, env=ENV, cwd=cwd, timeout=600,
+    )
+
+
+@pytest.fixture(scope="module")
+def reference(address, tmp_path_factory):
+    path = tmp_path_factory.mktemp("ref") / "reference.zarr"
+    assert _run(path, address).ok
+    return path
+
+
+# ---------------------------------------------------------------------------- item 1
+
+
+def test_a_folder_with_partial_files_is_refused_and_left_as_it_was(tmp_path):
+    """The reproduction: ``-o x`` on a user's folder holding ``*.partial`` files."""
+    x = tmp_path / "x"
+    (x / "sub").mkdir(parents=True)
+    (x / "a.partial").write_text("mine")
+    (x / "sub" / "b.partial").write_text("mine too")
+    (tmp_path / ".x.creating-notours").mkdir()
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(QUICK)
+    out = _cli("run", str(cfg), "-o", str(x), "--workers", "1", "--no-progress", cwd=tmp_path)
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gridnoise: error: ")
+    assert "is not a sweep store; nothing was changed" in lines[0]
+    assert (x / "a.partial").read_text() == "mine"
+    assert (x / "sub" / "b.partial").read_text() == "mine too"
+    assert (tmp_path / ".x.creating-notours").is_dir()
+    assert sorted(p.name for p in x.rglob("*")) == ["a.partial", "b.partial", "sub"]
+
+
+def test_resume_removes_only_zarr_temporaries_inside_the_store(address, reference, tmp_path):
+    path = tmp_path / "d.zarr"
+    assert _run(path, address).ok
+    temp = path / "mean" / "c" / "0" / f"0.{'ab' * 16}.partial"  # as zarr names them
+    temp.parent.mkdir(parents=True, exist_ok=True)
+    temp.write_bytes(b"half a chunk")
+    user = path / "notes.partial"
+    user.write_text("not zarr's")
+    stale = tmp_path / ".d.zarr.creating-0123abcd"  # a killed create_store's temporary
+    stale.mkdir()
+    assert _run(path, address).ok
+    assert not temp.exists() and not stale.exists()
+    assert user.read_text() == "not zarr's"
+    assert_stores_equal(path, reference)
+
+
+def test_a_file_is_refused_with_or_without_overwrite(address, tmp_path):
+    path = tmp_path / "f.zarr"
+    path.write_text("precious")
+    for overwrite in (False, True):
+        with pytest.raises(StoreMismatchError, match="is a file, not a sweep store"):
+            _run(path, address, overwrite=overwrite)
+    assert path.read_text() == "precious"
+
+
+# ---------------------------------------------------------------------------- item 5
+
+
+@contextmanager
+def _lock_held(store: Path) -> Iterator[subprocess.Popen]:
+    """A real process holding the lock of ``store`` until the block ends (then SIGKILLed)."""
+    code = (
+        "import sys, time; from sweep._driver import store_path; from sweep._lock import "
+        "StoreLock; StoreLock(store_path(sys.argv[1])).acquire(); print('locked', flush=True); "
+        "time.sleep(120)"
+    )
+    with subprocess.Popen(
+        [sys.executable, "-c", code, str(store)], stdout=subprocess.PIPE, text=True, env=ENV
+    ) as holder:
+        try:
+            assert holder.stdout.readline().strip() == "locked"
+            yield holder
+        finally:
+            holder.kill()
+            holder.wait()
+
+
+def test_the_lock_holds_through_a_symbolic_link(address, tmp_path):
+    real = tmp_path / "a.zarr"
+    assert _run(real, address).ok
+    link = tmp_path / "b.zarr"
+    link.symlink_to(real)
+    with _lock_held(link) as holder:
+        with pytest.raises(StoreLockedError, match=f"in use by pid {holder.pid} on "):
+            _run(real, address)
+        with pytest.raises(StoreLockedError, match=f"in use by pid {holder.pid} on "):
+            _run(link, address)
+    assert _run(link, address).ok  # the dead holder's lock is taken over
+
+
+def test_a_locked_store_is_one_line_and_exit_2_naming_the_holder(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(QUICK)
+    store = tmp_path / "q.zarr"
+    with _lock_held(store) as holder:
+        out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress",
+                   cwd=tmp_path)
+    assert out.returncode == 2, out.stderr
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gridnoise: error: store ")
+    assert f"in use by pid {holder.pid} on {os.uname().nodename} since 20" in lines[0]
+    assert not store.exists()
