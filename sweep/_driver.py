@@ -26,6 +26,7 @@ from distributed import Client, Future, KilledWorker
 
 from ._cluster import check_placement, connect, dashboard_link
 from ._errors import SweepError
+from ._integrity import IntegrityReport, verify_store
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
 from ._lock import StoreLock
 from ._progress import ProgressHook
@@ -66,6 +67,9 @@ class SweepResult:
         Labels and message of the first failures of this run.
     dashboard : str or None
         Dask dashboard address, if there was one.
+    repaired : int
+        Jobs marked done or failed whose chunks were missing, unreadable or never
+        written (:func:`sweep._integrity.verify_store`), run again by this call.
     """
 
     store: Path
@@ -77,6 +81,7 @@ class SweepResult:
     wall_seconds: float
     errors: tuple[tuple[dict[str, Any], str], ...] = ()
     dashboard: str | None = None
+    repaired: int = 0
 
     @property
     def ok(self) -> bool:
@@ -85,9 +90,12 @@ class SweepResult:
 
     def summary(self) -> str:
         """One line: done / failed / total, computed and skipped, wall time."""
+        repaired = (
+            f"; {self.repaired} of them were done but damaged in the store" if self.repaired else ""
+        )
         return (
             f"{self.done}/{self.total} jobs done, {self.failed} failed "
-            f"({self.computed} computed, {self.skipped} already done) "
+            f"({self.computed} computed, {self.skipped} already done{repaired}) "
             f"in {self.wall_seconds:.1f} s -> {self.store}"
         )
 
@@ -277,6 +285,7 @@ def _run_record(
     d: _Dispatcher | None,
     wall: float,
     writer: StoreWriter,
+    check: IntegrityReport,
 ) -> dict[str, Any]:
     record: dict[str, Any] = {
         "status": status,
@@ -292,6 +301,10 @@ def _run_record(
         "failed_in_store": writer.n_failed,
         "flush_seconds": round(writer.flush_seconds, 3),
         "n_flushes": writer.n_flushes,
+        "verified_chunks": check.chunks_read,
+        "verify_seconds": round(check.seconds, 3),
+        "bad_chunks": list(check.bad_chunks[:_MAX_ERRORS_KEPT]),
+        "repaired": check.n_damaged,
     }
     if d is not None:
         seconds = np.asarray(d.job_seconds)
@@ -413,11 +426,19 @@ def run_sweep(
             overwrite=overwrite,
         )
         chunks = tuple(group["done"].chunks)
-        writer = StoreWriter(group, space.dims, space.shape, chunks, schema)
+        check = verify_store(path)
+        writer = StoreWriter(
+            group, space.dims, space.shape, chunks, schema, masks=(check.done, check.failed)
+        )
         todo = np.flatnonzero(~writer.done.ravel())
         skipped = space.size - len(todo)
         logger.info(
-            "sweep %s: %d jobs, %d already done, %d to run", path, space.size, skipped, len(todo)
+            "sweep %s: %d jobs, %d already done, %d to run (%d of them damaged in the store)",
+            path,
+            space.size,
+            skipped,
+            len(todo),
+            check.n_damaged,
         )
         dispatcher, link = None, None
         if not len(todo) and progress is not None:
@@ -433,7 +454,8 @@ def run_sweep(
                     link, address = dashboard_link(live), live.scheduler.address
                     logger.info("dask dashboard: %s", link or "unavailable (bokeh not installed)")
                     index = write_run(
-                        path, _run_record("running", started, address, None, 0.0, writer)
+                        path,
+                        _run_record("running", started, address, None, 0.0, writer, check),
                     )
                     dispatcher = _Dispatcher(
                         live,
@@ -462,6 +484,7 @@ def run_sweep(
                             dispatcher,
                             time.perf_counter() - start,
                             writer,
+                            check,
                         ),
                         index,
                     )
@@ -477,6 +500,7 @@ def run_sweep(
         wall_seconds=time.perf_counter() - start,
         errors=tuple(dispatcher.errors) if dispatcher else (),
         dashboard=link,
+        repaired=check.n_damaged,
     )
     (logger.warning if result.failed else logger.info)("sweep %s", result.summary())
     return result

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from zarr.codecs import ZstdCodec
 
 from ._errors import TemplateError
 from ._hashing import identity
@@ -25,6 +26,12 @@ __all__ = ["ResultSchema", "VariableSpec", "choose_chunks", "extract_result", "m
 #: Target size of one chunk of one variable (bytes) and cap on jobs per chunk.
 TARGET_CHUNK_BYTES = 1 << 20
 MAX_JOBS_PER_CHUNK = 4096
+#: Compressors of every array of a new store: zstd with its frame checksum (xxhash64 of
+#: the content, checked on every read), so a damaged chunk fails to read.
+CHUNK_COMPRESSORS = (ZstdCodec(level=0, checksum=True),)
+#: Root attribute of stores in which every chunk holding a resolved job is written, all-fill
+#: ones included (so a missing chunk is damage, not one zarr skipped as empty).
+COMPLETE_CHUNKS = ("sweep_chunks", "complete")
 
 
 @dataclass(frozen=True)

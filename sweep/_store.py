@@ -34,7 +34,7 @@ import zarr
 
 from ._errors import StoreMismatchError
 from ._hashing import digest, to_builtin
-from ._layout import ResultSchema
+from ._layout import CHUNK_COMPRESSORS, COMPLETE_CHUNKS, ResultSchema
 from ._space import ParameterSpace
 
 __all__ = [
@@ -107,6 +107,7 @@ def _root_attrs(
         sweep_created=dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         sweep_versions=_versions(),
     )
+    root[COMPLETE_CHUNKS[0]] = COMPLETE_CHUNKS[1]
     return root
 
 
@@ -144,7 +145,10 @@ def _skeleton(
         )
         encoding[name] = {"chunks": chunks}
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
-    return ds.assign_coords(template.coords.to_dataset().coords), encoding
+    ds = ds.assign_coords(template.coords.to_dataset().coords)
+    for name in ds.variables:  # checksummed chunks (verified on every read)
+        encoding.setdefault(str(name), {})["compressors"] = CHUNK_COMPRESSORS
+    return ds, encoding
 
 
 def create_store(

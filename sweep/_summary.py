@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ._integrity import IntegrityReport, verify_store
 from ._store import quiet_zarr, read_runs
 
 __all__ = ["AxisSummary", "StoreSummary", "open_store", "summarize_store"]
@@ -68,6 +69,7 @@ class StoreSummary:
     attrs: dict[str, Any] = field(repr=False)
     errors: tuple[tuple[dict[str, Any], str], ...] = ()
     runs: tuple[dict[str, Any], ...] = field(default=(), repr=False)
+    integrity: IntegrityReport | None = field(default=None, repr=False)
 
     @property
     def pending(self) -> int:
@@ -85,6 +87,14 @@ class StoreSummary:
         lines += [f"  {a}" for a in self.axes]
         lines.append("variables:")
         lines += [f"  {name} ({', '.join(dims)})" for name, dims in self.variables.items()]
+        if self.integrity is not None:
+            lines.append(f"integrity: {self.integrity.summary()}")
+            shown = self.integrity.bad_chunks[:_MAX_ERRORS]
+            lines += [f"  corrupt chunk {line}" for line in shown]
+            if len(self.integrity.bad_chunks) > len(shown):
+                lines.append(f"  ... and {len(self.integrity.bad_chunks) - len(shown)} more")
+            if not self.integrity.ok:
+                lines.append("  (a resume, e.g. `gridnoise run` again, recomputes those jobs)")
         if self.errors:
             lines.append(f"failures (first {len(self.errors)} of {self.failed}):")
             for labels, message in self.errors:
@@ -119,13 +129,16 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
     store : path
         A store written by :func:`sweep.run_sweep`.
 
+    Every chunk holding a finished job's data is read once and its checksum verified
+    (:func:`sweep._integrity.verify_store`); the summary names the corrupt chunks.
+
     Returns
     -------
     StoreSummary
     """
     ds = open_store(store)
-    done = np.asarray(ds["done"].values, dtype=bool)
-    failed = np.asarray(ds["failed"].values, dtype=bool)
+    integrity = verify_store(store)
+    done, failed = integrity.done, integrity.failed  # damaged jobs count as pending
     dims = tuple(ds["done"].dims)
     axes = tuple(
         AxisSummary(
@@ -139,10 +152,10 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
     )
     errors = []
     if failed.any():
-        messages = ds["error"].values
         for index in np.argwhere(failed)[:_MAX_ERRORS]:
             labels = {d: _builtin(ds[d].values[i]) for d, i in zip(dims, index, strict=True)}
-            errors.append((labels, str(messages[tuple(index)])))
+            message = ds["error"][tuple(int(i) for i in index)].values  # reads one chunk
+            errors.append((labels, str(message)))
     user = {k: v for k, v in ds.attrs.items() if not k.startswith("sweep_")}
     return StoreSummary(
         path=Path(os.fspath(store)).absolute(),
@@ -156,4 +169,5 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
         attrs=user,
         errors=tuple(errors),
         runs=tuple(read_runs(Path(os.fspath(store)))),
+        integrity=integrity,
     )

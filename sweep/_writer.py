@@ -83,6 +83,10 @@ class StoreWriter:
         Space dimensions, their lengths and the chunk shape along them.
     schema : ResultSchema
         The result variables.
+    masks : (done, failed), optional
+        The store's masks as verified (:func:`sweep._integrity.verify_store`): jobs
+        not marked done here are run again and their chunks rewritten from scratch;
+        default: read from the store.
 
     Attributes
     ----------
@@ -101,13 +105,20 @@ class StoreWriter:
         space_shape: tuple[int, ...],
         chunks: tuple[int, ...],
         schema: ResultSchema,
+        masks: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         _check_zarr_writes_atomically()
         self._group = group
         self._dims, self._shape, self._chunks = space_dims, space_shape, chunks
-        self._arrays = {name: group[name] for name in (*schema.names, "done", "failed", "error")}
-        self.done = np.asarray(self._arrays["done"][...], dtype=bool).reshape(space_shape)
-        self.failed = np.asarray(self._arrays["failed"][...], dtype=bool).reshape(space_shape)
+        # every chunk is written, all-fill ones too: a missing chunk is damage (_integrity)
+        self._arrays = {
+            name: group[name].with_config({"write_empty_chunks": True})
+            for name in (*schema.names, "done", "failed", "error")
+        }
+        if masks is None:
+            masks = (self._arrays["done"][...], self._arrays["failed"][...])
+        self.done = np.array(masks[0], dtype=bool).reshape(space_shape)
+        self.failed = np.array(masks[1], dtype=bool).reshape(space_shape)
         self.n_done, self.n_failed = int(self.done.sum()), int(self.failed.sum())
         self._full = [v for v in schema.variables if v.space_dims == space_dims]
         subsets: dict[tuple[str, ...], list[VariableSpec]] = {}

@@ -7,6 +7,8 @@ the ``gridnoise`` CLI).
 
 from __future__ import annotations
 
+import functools
+import json
 import os
 import subprocess
 import sys
@@ -16,10 +18,12 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+import zarr
 from distributed import LocalCluster
 
 import sweep
-from sweep import StoreLockedError, StoreMismatchError, run_sweep
+from sweep import StoreLockedError, StoreMismatchError, run_sweep, summarize_store
+from sweep._integrity import verify_store
 from sweep.testing import (
     EXAMPLE_DEPENDS_ON,
     assert_stores_equal,
@@ -29,6 +33,7 @@ from sweep.testing import (
 )
 
 REPO = Path(sweep.__file__).resolve().parents[1]
+N_JOBS = example_space().size  # 24
 ENV = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
 QUICK = textwrap.dedent("""\
     name: quick
@@ -172,3 +177,101 @@ def test_a_locked_store_is_one_line_and_exit_2_naming_the_holder(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("gridnoise: error: store ")
     assert f"in use by pid {holder.pid} on {os.uname().nodename} since 20" in lines[0]
     assert not store.exists()
+
+
+# ---------------------------------------------------------------------------- item 4
+
+
+def _executions(log_dir: Path) -> list[tuple[int, ...]]:
+    """Indices of the jobs executed (one file per execution, named by spawn key)."""
+    return sorted(
+        tuple(int(i) for i in p.name.split(".")[0].split("-")[1:]) for p in log_dir.iterdir()
+    )
+
+
+@pytest.fixture
+def chunked(address, tmp_path):
+    """A finished store of 12 chunks of 2 jobs (along ``pick``), and a log folder."""
+    path = tmp_path / "c.zarr"
+    assert _run(path, address, jobs_per_chunk=3).ok
+    log = tmp_path / "log"
+    log.mkdir()
+    return path, log
+
+
+def _rerun(path, address, log):
+    return _run(path, address, job_fn=functools.partial(example_job, log_dir=str(log)))
+
+
+def test_chunks_are_checksummed(chunked):
+    path, _ = chunked
+    meta = json.loads((path / "mean" / "zarr.json").read_text())
+    assert {"name": "zstd", "configuration": {"level": 0, "checksum": True}} in meta["codecs"]
+
+
+@pytest.mark.parametrize("damage", ["delete", "truncate", "flip one byte"])
+def test_a_damaged_chunk_is_named_by_show_and_recomputed_on_resume(
+    address, reference, chunked, damage
+):
+    path, log = chunked
+    chunk = path / "mean" / "c" / "1" / "0" / "1" / "0" / "0"  # jobs (1, 0, 1, 0..1)
+    data = chunk.read_bytes()
+    if damage == "delete":
+        chunk.unlink()
+    elif damage == "truncate":
+        chunk.write_bytes(data[: len(data) // 2])
+    else:
+        chunk.write_bytes(data[:-5] + bytes([data[-5] ^ 0x01]) + data[-4:])
+    text = str(summarize_store(path))
+    assert "mean/c/1/0/1/0/0: " + ("missing" if damage == "delete" else "unreadable") in text
+    assert "1 bad chunks, 0 jobs marked done without data; 2 jobs to recompute" in text
+    result = _rerun(path, address, log)
+    assert _executions(log) == [(1, 0, 1, 0), (1, 0, 1, 1)]
+    assert result.ok and (result.computed, result.repaired) == (2, 2)
+    assert "2 computed, 22 already done; 2 of them were done but damaged" in result.summary()
+    assert_stores_equal(path, reference)
+    assert "all present and readable" in str(summarize_store(path))
+
+
+def test_a_damaged_chunk_of_a_variable_over_fewer_dims_recomputes_its_jobs(
+    address, reference, chunked
+):
+    path, log = chunked
+    (path / "picked" / "c" / "1" / "0" / "0").unlink()  # n_pick = 1, pick = 0..1
+    _rerun(path, address, log)
+    assert _executions(log) == [(s, lab, 1, p) for s in range(3) for lab in range(2)
+                                for p in range(2)]
+    assert_stores_equal(path, reference)
+
+
+def test_done_forced_true_without_data_is_recomputed(address, reference, tmp_path):
+    """A mask set without its data: the jobs' cells hold only fill values."""
+    path, log = tmp_path / "k.zarr", tmp_path / "log"
+    log.mkdir()
+    result = _run(path, address, jobs_per_chunk=3,
+                  job_fn=functools.partial(example_job, fail_label="y"))
+    assert result.failed == N_JOBS // 2
+    group = zarr.open_group(str(path), mode="r+")
+    group["done"][...] = True  # as if the masks had been written before the data
+    group["failed"][...] = False
+    check = verify_store(path)
+    assert (check.unwritten, check.n_damaged, check.bad_chunks) == (N_JOBS // 2, N_JOBS // 2, ())
+    _rerun(path, address, log)
+    assert _executions(log) == [(s, 1, n, p) for s in range(3) for n in range(2) for p in range(2)]
+    assert_stores_equal(path, reference)
+
+
+def test_a_damaged_mask_chunk_reruns_its_jobs(address, reference, chunked):
+    path, log = chunked
+    chunk = path / "done" / "c" / "2" / "1" / "0" / "0"
+    chunk.write_bytes(chunk.read_bytes()[:3])
+    _rerun(path, address, log)
+    assert _executions(log) == [(2, 1, 0, 0), (2, 1, 0, 1)]
+    assert_stores_equal(path, reference)
+
+
+def test_verification_reads_a_quickstart_sized_store_quickly(chunked):
+    path, _ = chunked
+    check = verify_store(path)
+    assert check.ok and check.chunks_read > 12 * 3
+    assert check.seconds < 2.0

@@ -1,0 +1,242 @@
+"""Verification of a store's chunks: every job marked done has its data on disk, readable.
+
+A store's chunks carry a checksum (zstd frame checksums, :data:`sweep._layout.CHUNK_COMPRESSORS`) and
+every chunk of a job's results is written, even one holding fill values only (stores
+with the root attribute ``sweep_chunks: "complete"``). :func:`verify_store` reads every
+chunk that holds a finished job's data once and finds
+
+- chunks that are missing, truncated or fail their checksum (named in the report);
+- jobs marked done whose cells hold the fill value in every variable over all space
+  dimensions: ``done`` set while the data never reached the disk (a forced mask).
+
+The jobs touched by either lose their ``done`` (or ``failed``) mark, so that a resume
+recomputes exactly them, and only them.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import logging
+import math
+import os
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import zarr
+
+from ._layout import COMPLETE_CHUNKS
+from ._store import quiet_zarr
+
+__all__ = ["IntegrityReport", "verify_store"]
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class IntegrityReport:
+    """What :func:`verify_store` found.
+
+    Attributes
+    ----------
+    done, failed : numpy.ndarray of bool
+        The store's masks over the space dimensions, without the damaged jobs.
+    damaged : numpy.ndarray of bool
+        Jobs marked done or failed whose results cannot be trusted (to recompute).
+    bad_chunks : tuple of str
+        ``"<array>/<chunk key>: <what is wrong>"`` for every bad chunk.
+    unwritten : int
+        Jobs marked done whose data cells all hold the fill value.
+    chunks_read : int
+        Chunks read and decoded.
+    seconds : float
+        Wall time of the verification (s).
+    """
+
+    done: np.ndarray
+    failed: np.ndarray
+    damaged: np.ndarray
+    bad_chunks: tuple[str, ...]
+    unwritten: int
+    chunks_read: int
+    seconds: float
+
+    @property
+    def n_damaged(self) -> int:
+        """Number of jobs to recompute."""
+        return int(self.damaged.sum())
+
+    @property
+    def ok(self) -> bool:
+        return not self.bad_chunks and not self.damaged.any()
+
+    def summary(self) -> str:
+        """One line: chunks read, bad chunks, jobs to recompute."""
+        head = f"{self.chunks_read} chunks verified in {self.seconds:.2f} s"
+        if self.ok:
+            return f"{head}: all present and readable"
+        return (
+            f"{head}: {len(self.bad_chunks)} bad chunks, {self.unwritten} jobs marked done "
+            f"without data; {self.n_damaged} jobs to recompute"
+        )
+
+
+def _grid(shape: tuple[int, ...], chunks: tuple[int, ...]) -> Iterator[tuple[int, ...]]:
+    return itertools.product(*(range(math.ceil(n / c)) for n, c in zip(shape, chunks, strict=True)))
+
+
+def _region(cid: tuple[int, ...], chunks: tuple[int, ...], shape: tuple[int, ...]) -> tuple:
+    return tuple(
+        slice(i * c, min((i + 1) * c, n)) for i, c, n in zip(cid, chunks, shape, strict=True)
+    )
+
+
+def _chunk_files(folder: Path) -> set[str]:
+    """Keys (``c/0/1``) of the chunk files of one array, from one walk of its folder."""
+    found = set()
+    top = folder / "c"
+    for root, _dirs, files in os.walk(top):
+        rel = Path(root).relative_to(folder).as_posix()
+        found.update(f"{rel}/{f}" for f in files if not f.endswith(".partial"))
+    return found
+
+
+def _is_fill(values: np.ndarray, fill, own_axes: int) -> np.ndarray:
+    """Per job: every cell equals the fill value (NaN fills NaN)."""
+    if values.dtype.kind in "fc" and np.isnan(fill):
+        same = np.isnan(values)
+    else:
+        same = values == fill
+    return same.reshape(same.shape[: same.ndim - own_axes] + (-1,)).all(axis=-1)
+
+
+class _Verifier:
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        with quiet_zarr():
+            self.group = zarr.open_group(str(path), mode="r")
+        attrs = self.group.attrs.asdict()
+        self.complete = attrs.get(COMPLETE_CHUNKS[0]) == COMPLETE_CHUNKS[1]
+        done = self.group["done"]
+        self.dims = tuple(done.metadata.dimension_names)
+        self.shape = tuple(done.shape)
+        self.depends = json.loads(attrs.get("sweep_depends_on", "{}") or "{}")
+        self.bad: list[str] = []
+        self.read = 0
+
+    def _chunks(self, arr: zarr.Array, name: str, need: np.ndarray):
+        """``(region, values or None)`` for every stored unit of ``arr`` where ``need``."""
+        unit = tuple(getattr(arr, "shards", None) or arr.chunks)
+        k = need.ndim
+        files = _chunk_files(self.path / name)
+        encode = arr.metadata.chunk_key_encoding.encode_chunk_key
+        for cid in _grid(need.shape, unit[:k]):
+            region = _region(cid, unit[:k], need.shape)
+            if not need[region].any():
+                continue
+            key = encode(cid + (0,) * (arr.ndim - k))
+            if key not in files:
+                if self.complete:
+                    self.bad.append(f"{name}/{key}: missing")
+                    yield region, None
+                else:
+                    yield region, np.full(
+                        tuple(s.stop - s.start for s in region) + arr.shape[k:], arr.fill_value
+                    )
+                continue
+            try:
+                values = np.asarray(arr[region])
+            except Exception as exc:  # truncated, checksum mismatch, undecodable
+                self.bad.append(f"{name}/{key}: unreadable ({type(exc).__name__}: {exc})")
+                yield region, None
+                continue
+            self.read += 1
+            yield region, values
+
+    def _mask(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """A mask over the space, and the jobs of its unreadable chunks."""
+        arr = self.group[name]
+        out = np.zeros(self.shape, dtype=bool)
+        lost = np.zeros(self.shape, dtype=bool)
+        files = _chunk_files(self.path / name)
+        encode = arr.metadata.chunk_key_encoding.encode_chunk_key
+        unit = tuple(getattr(arr, "shards", None) or arr.chunks)
+        for cid in _grid(self.shape, unit):
+            if encode(cid) not in files:
+                continue  # nothing resolved there (or the mask is lost: all pending)
+            region = _region(cid, unit, self.shape)
+            try:
+                out[region] = np.asarray(arr[region], dtype=bool)
+                self.read += 1
+            except Exception as exc:
+                self.bad.append(f"{name}/{encode(cid)}: unreadable ({type(exc).__name__}: {exc})")
+                lost[region] = True
+        return out, lost
+
+    def run(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        # a lost mask chunk leaves its jobs unmarked: pending, so run again
+        done, lost_done = self._mask("done")
+        failed, lost_failed = self._mask("failed")
+        damaged = lost_done | lost_failed
+        if failed.any():  # the messages of failed jobs must be readable
+            for region, values in self._chunks(self.group["error"], "error", failed):
+                if values is None:
+                    damaged[region] |= failed[region]
+        all_fill = done.copy()
+        for name, space_dims in self.depends.items():
+            axes = tuple(self.dims.index(d) for d in space_dims)
+            others = tuple(a for a in range(len(self.dims)) if a not in axes)
+            need = done.any(axis=others) if others else done
+            arr = self.group[name]
+            full = len(axes) == len(self.dims)
+            for region, values in self._chunks(arr, name, np.asarray(need)):
+                where = [slice(None)] * len(self.dims)
+                for a, r in zip(axes, region, strict=True):
+                    where[a] = r
+                where = tuple(where)
+                if values is None:
+                    damaged[where] |= done[where]
+                elif full:
+                    all_fill[where] &= _is_fill(values, arr.fill_value, arr.ndim - len(axes))
+        if not any(len(d) == len(self.dims) for d in self.depends.values()):
+            all_fill[...] = False  # no variable over every dimension: nothing to tell by
+        unwritten = int((all_fill & ~damaged).sum())
+        damaged |= all_fill
+        return done & ~damaged, failed & ~damaged, damaged, unwritten
+
+
+def verify_store(store: str | os.PathLike[str]) -> IntegrityReport:
+    """Check that every job marked done (or failed) in a store has readable results.
+
+    Reads each chunk holding a resolved job's data once (so its checksum is verified)
+    and checks that the chunks of done jobs exist and that their data is not all fill.
+
+    Parameters
+    ----------
+    store : path
+        A store written by :func:`sweep.run_sweep`.
+
+    Returns
+    -------
+    IntegrityReport
+        The masks without the damaged jobs, the bad chunks and the damaged jobs.
+    """
+    start = time.perf_counter()
+    v = _Verifier(Path(os.fspath(store)))
+    done, failed, damaged, unwritten = v.run()
+    report = IntegrityReport(
+        done=done,
+        failed=failed,
+        damaged=damaged,
+        bad_chunks=tuple(v.bad),
+        unwritten=unwritten,
+        chunks_read=v.read,
+        seconds=time.perf_counter() - start,
+    )
+    (logger.info if report.ok else logger.warning)("store %s: %s", store, report.summary())
+    for line in report.bad_chunks[:20]:
+        logger.warning("store %s: %s", store, line)
+    return report
