@@ -7,6 +7,7 @@ import functools
 import logging
 import os
 import platform
+import sys
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -104,8 +105,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
     if not Path(args.store).exists():
         raise UserError(f"{args.store}: no such store")
     out = Path(args.output) if args.output else Path(f"{Path(args.store).stem}-report")
-    for p in write_report(args.store, out):
+    failures: list[str] = []
+    for p in write_report(args.store, out, failures):
         print(p)
+    if failures:
+        print(f"gridnoise: report incomplete, {len(failures)} sections failed: "
+              + "; ".join(failures), file=sys.stderr)
+        return 1
     return 0
 
 

@@ -411,13 +411,16 @@ def _scatter_figure(ds, m) -> Figure:
     return fig
 
 
-def build_report(store_or_ds) -> tuple[dict[str, Figure], str]:
+def build_report(store_or_ds, failures: list[str] | None = None) -> tuple[dict[str, Figure], str]:
     """The report's figures and Markdown summary, without writing anything.
 
     Parameters
     ----------
     store_or_ds : str, os.PathLike or xarray.Dataset
         A Zarr store of the dataset contract or the dataset.
+    failures : list, optional
+        Receives one ``"<section> failed: <error>"`` line per section or figure that
+        raised (each is also noted in the summary; the rest of the report goes on).
 
     Returns
     -------
@@ -440,8 +443,12 @@ def build_report(store_or_ds) -> tuple[dict[str, Figure], str]:
         try:
             return fn()
         except Exception as err:  # a report section never kills the report
-            logger.exception("report: %s failed", what)
-            notes.append(f"{what} failed: {type(err).__name__}: {err}")
+            note = f"{what} failed: {type(err).__name__}: {err}"
+            logger.error("report: %s", note)
+            logger.debug("report: %s failed", what, exc_info=True)
+            notes.append(note)
+            if failures is not None:
+                failures.append(note)
             return None
 
     def figure(name, what, fn):
@@ -547,7 +554,7 @@ def _disturbance_report(ds: xr.Dataset) -> tuple[dict[str, Figure], str]:
     return figures, "\n".join(lines)
 
 
-def write_report(store_or_ds, out_dir="report") -> list[Path]:
+def write_report(store_or_ds, out_dir="report", failures: list[str] | None = None) -> list[Path]:
     """Write the report of a sweep store: PNG figures and ``summary.md``.
 
     Parameters
@@ -557,6 +564,9 @@ def write_report(store_or_ds, out_dir="report") -> list[Path]:
         dataset.
     out_dir : str or os.PathLike
         Output folder, created if missing.
+    failures : list, optional
+        Receives the sections and figures that failed (see :func:`build_report`);
+        ``gridnoise report`` exits with code 1 if there are any.
 
     Returns
     -------
@@ -573,7 +583,7 @@ def write_report(store_or_ds, out_dir="report") -> list[Path]:
         ``summary.md`` (axes, job counts, agreement fractions, decay lengths with
         intervals, Berry–Esseen slopes, notes on what was skipped).
     """
-    figures, summary = build_report(store_or_ds)
+    figures, summary = build_report(store_or_ds, failures)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []

@@ -18,6 +18,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+import xarray as xr
 import zarr
 from distributed import LocalCluster
 
@@ -275,3 +276,25 @@ def test_verification_reads_a_quickstart_sized_store_quickly(chunked):
     check = verify_store(path)
     assert check.ok and check.chunks_read > 12 * 3
     assert check.seconds < 2.0
+
+
+def test_the_cli_names_a_corrupt_chunk_fails_the_report_and_repairs_on_resume(tmp_path):
+    cfg, store = tmp_path / "c.yaml", tmp_path / "q.zarr"
+    cfg.write_text(QUICK)
+    run = ("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress")
+    assert _cli(*run, cwd=tmp_path).returncode == 0
+    before = xr.open_zarr(store).load()
+    chunk = next(p for p in sorted((store / "theory_kurtosis" / "c").rglob("*")) if p.is_file())
+    chunk.write_bytes(chunk.read_bytes()[:-8])
+    key = chunk.relative_to(store).as_posix()
+    show = _cli("show", str(store), cwd=tmp_path)
+    assert show.returncode == 0 and f"corrupt chunk {key}: unreadable" in show.stdout
+    assert "jobs: 2 total, 0 done, 0 failed, 2 pending" in show.stdout
+    report = _cli("report", str(store), "-o", str(tmp_path / "r"), cwd=tmp_path)
+    assert report.returncode == 1
+    assert "gridnoise: report incomplete" in report.stderr and "Traceback" not in report.stderr
+    again = _cli(*run, cwd=tmp_path)
+    assert again.returncode == 0
+    assert "2 computed, 0 already done; 2 of them were done but damaged" in again.stdout
+    xr.testing.assert_identical(xr.open_zarr(store).load(), before)
+    assert _cli("report", str(store), "-o", str(tmp_path / "r"), cwd=tmp_path).returncode == 0
