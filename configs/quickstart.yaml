@@ -54,6 +54,12 @@ simulation:               # `simulation: false` maps the space with the theory a
   # histogram_bins: 60    #   histogram_edges; paper Figs. 4-6)
   # record_noise: 2000    # store this many held steps of dP per job (noise_series; Fig. S2)
 
+# limits: {job_seconds: 172800, job_memory: 80%}   # the defaults: wall time (s) and
+#   # resident memory of ONE job, enforced on the workers (each job runs in a child process
+#   # of its worker); a job past either is killed, recorded failed (`error` names the limit)
+#   # and the sweep goes on. job_memory: a size ("4 GiB", "500 MB") or a share of the
+#   # worker host's physical memory ("80%"). Not part of the store's identity: a store
+#   # resumes under other limits.
 # theory: {green_functions: true}   # store sum_s G_p(s, i), p = 1..4 (green_g1..4; Fig. G)
 # report: {node_panels: true, map: true}   # extra report figures (Fig. 3) and the bus map
 #

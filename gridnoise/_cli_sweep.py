@@ -72,6 +72,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         depends_on=depends, workers=args.workers, scheduler=args.scheduler,
         cluster=None if (args.workers or args.scheduler) else cfg.cluster, overwrite=args.overwrite,
         progress=None if args.no_progress else TqdmProgress(desc=cfg.name),
+        limits=cfg.limits.job_limits(),
     )
     print(result.summary())
     return 0 if result.ok else 1

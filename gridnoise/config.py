@@ -19,7 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 __all__ = [
     "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
     "LognormalNoiseConfig", "SourcesConfig", "SimulationConfig", "DisturbanceConfig",
-    "TheoryConfig", "ReportConfig", "load_config", "parse_config",
+    "TheoryConfig", "ReportConfig", "LimitsConfig", "load_config", "parse_config",
 ]
 
 
@@ -271,6 +271,56 @@ class ReportConfig(_Frozen):
     map: bool = False          # store bus coordinates and branches; draw sources on a map
 
 
+_SIZE_UNITS = {"b": 1, "kb": 10**3, "mb": 10**6, "gb": 10**9, "tb": 10**12,
+               "kib": 2**10, "mib": 2**20, "gib": 2**30, "tib": 2**40}
+
+
+class LimitsConfig(_Frozen):
+    """``limits:`` — wall time and memory of one job, enforced on the workers.
+
+    A job past either is stopped (its process killed), recorded failed with a message
+    naming the limit, and the sweep goes on. Execution-only: not part of the store's
+    identity, so a store can be resumed with other limits. The defaults are far above
+    any shipped config's jobs (the largest, ``configs/fig6.yaml``, ~15 h per job on one
+    core) so that only a runaway job meets them.
+    """
+
+    job_seconds: PositiveFloat = 172_800.0  # s (48 h)
+    job_memory: str = "80%"  # of the worker host's physical memory, or a size: "4 GiB"
+
+    @field_validator("job_memory", mode="before")
+    @classmethod
+    def _size(cls, v):
+        if isinstance(v, str) and _parse_size(v) is not None:
+            return v.strip()
+        raise ValueError("give a size with its unit, e.g. '4 GiB' or '500 MB', or a share of "
+                         f"the host's memory, e.g. '80%'; got {v!r}")
+
+    def job_limits(self):
+        """The :class:`sweep.JobLimits` of this section."""
+        from sweep import JobLimits
+
+        size = _parse_size(self.job_memory)
+        kind = "job_memory_fraction" if self.job_memory.endswith("%") else "job_memory"
+        return JobLimits(job_seconds=self.job_seconds, **{kind: size},
+                         names=("limits.job_seconds", "limits.job_memory"))
+
+
+def _parse_size(text: str) -> float | int | None:
+    """``"80%"`` -> 0.8 (a share), ``"4 GiB"`` -> bytes; None if neither."""
+    import re
+
+    m = re.fullmatch(r"\s*([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*([A-Za-z%]*)\s*", text)
+    if m is None:
+        return None
+    value, unit = float(m.group(1)), m.group(2).lower()
+    if unit == "%":
+        return value / 100 if 0 < value <= 100 else None
+    if unit not in _SIZE_UNITS or value <= 0 or value * _SIZE_UNITS[unit] < 2**20:
+        return None  # below 1 MiB no Python job runs: a missing unit, not a limit
+    return int(value * _SIZE_UNITS[unit])
+
+
 class SweepConfig(_Frozen):
     """A whole sweep: the validated form of one YAML file."""
 
@@ -284,6 +334,7 @@ class SweepConfig(_Frozen):
     disturbance: DisturbanceConfig | None = None
     theory: TheoryConfig = TheoryConfig()
     report: ReportConfig = ReportConfig()
+    limits: LimitsConfig = LimitsConfig()
     cluster: dict[str, Any] | None = None
 
     @field_validator("inertia", mode="before")

@@ -22,6 +22,7 @@ from ._cluster import JOBQUEUE_KINDS, check_jobqueue_spec, make_jobqueue_cluster
 from ._driver import SweepResult, run_sweep
 from ._errors import StoreLockedError, StoreMismatchError, SweepError, TemplateError
 from ._layout import ResultSchema, VariableSpec, choose_chunks, extract_result, make_schema
+from ._limits import JobLimits
 from ._progress import ProgressHook, TqdmProgress
 from ._space import Axis, Job, ParameterSpace, RandomAxis
 from ._store import read_runs
@@ -32,6 +33,7 @@ __all__ = [
     "Axis",
     "AxisSummary",
     "Job",
+    "JobLimits",
     "ParameterSpace",
     "ProgressHook",
     "RandomAxis",

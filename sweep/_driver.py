@@ -28,6 +28,7 @@ from ._cluster import check_placement, connect, dashboard_link
 from ._errors import SweepError
 from ._integrity import IntegrityReport, verify_store
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
+from ._limits import JobLimits
 from ._lock import StoreLock
 from ._progress import ProgressHook
 from ._space import ParameterSpace
@@ -143,11 +144,12 @@ class _Dispatcher:
         retries: int,
         flush_interval: float,
         progress: ProgressHook | None,
+        limits: JobLimits | None = None,
     ) -> None:
         self.client, self.space, self.job_fn, self.schema = client, space, job_fn, schema
         self.writer, self.todo = writer, todo
         self.max_in_flight, self.batch_size, self.retries = max_in_flight, batch_size, retries
-        self.flush_interval, self.progress = flush_interval, progress
+        self.flush_interval, self.progress, self.limits = flush_interval, progress, limits
         self._queue: queue.SimpleQueue[Future] = queue.SimpleQueue()
         self._inflight: dict[Future, list[int]] = {}
         self._next = map(int, todo)
@@ -197,6 +199,7 @@ class _Dispatcher:
                 self.job_fn,
                 self.schema,
                 jobs,
+                self.limits,
                 key=f"sweep-{self._token}-{flats[0]}",
                 pure=False,
                 retries=self.retries,
@@ -340,6 +343,7 @@ def run_sweep(
     retries: int = 2,
     flush_interval: float = 5.0,
     jobs_per_chunk: int | None = None,
+    limits: JobLimits | None = None,
 ) -> SweepResult:
     """Run every job of a parameter space not yet done, streaming results into a Zarr store.
 
@@ -386,6 +390,10 @@ def run_sweep(
     jobs_per_chunk : int, optional
         Jobs per store chunk (default: ~1 MiB per chunk of the largest variable).
         Ignored when resuming: the store keeps its chunks.
+    limits : JobLimits, optional
+        Wall time and memory of one job, enforced on the workers: each job then runs
+        in a child process of its worker thread, killed past a limit; the job is
+        recorded failed (its message names the limit) and the sweep goes on.
 
     Returns
     -------
@@ -469,6 +477,7 @@ def run_sweep(
                         retries=retries,
                         flush_interval=flush_interval,
                         progress=progress,
+                        limits=limits,
                     )
                     dispatcher.run()
                     status = "finished"

@@ -10,6 +10,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ._layout import ResultSchema, extract_result
+from ._limits import JobLimits, run_limited
 
 __all__ = ["JobOutcome", "format_error", "run_batch"]
 
@@ -43,8 +44,12 @@ def run_batch(
     job_fn: Callable[[dict[str, Any], np.random.SeedSequence], Any],
     schema: ResultSchema,
     jobs: Sequence[tuple[int, dict[str, Any], np.random.SeedSequence]],
+    limits: JobLimits | None = None,
 ) -> tuple[list[JobOutcome], str]:
     """Run jobs one after the other, with BLAS pinned to one thread.
+
+    With ``limits``, each job runs in this thread's child process and is stopped
+    (the process killed) past its wall time or memory limit (:mod:`sweep._limits`).
 
     Parameters
     ----------
@@ -53,16 +58,25 @@ def run_batch(
     schema : ResultSchema
         What each result must look like.
     jobs : sequence of (flat position, params, seed)
+    limits : JobLimits, optional
+        Per-job wall time and memory limits.
 
     Returns
     -------
     outcomes : list of JobOutcome
         One per job: its arrays (cast to the template's dtypes), or the error
-        message if the job raised or returned something not matching the schema.
+        message if the job raised, returned something not matching the schema,
+        or ran past a limit.
     worker : str
         Name of the worker that ran the batch.
     """
     outcomes: list[JobOutcome] = []
+    if limits is not None:
+        for flat, params, seed in jobs:
+            start = time.perf_counter()
+            arrays, error = run_limited(job_fn, schema, params, seed, limits)
+            outcomes.append((flat, arrays, error, time.perf_counter() - start))
+        return outcomes, _worker_name()
     with threadpool_limits(limits=1):
         for flat, params, seed in jobs:
             start = time.perf_counter()

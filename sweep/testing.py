@@ -191,6 +191,8 @@ def example_job(
     fail_label: str | None = None,
     inconsistent: bool = False,
     constant: bool = False,
+    runaway: tuple[float, str] | None = None,
+    pid_dir: str | None = None,
 ) -> xr.Dataset:
     """A deterministic job of ``(params, seed)``: sample means of scaled noise.
 
@@ -218,6 +220,10 @@ def example_job(
     if log_dir is not None:
         name = "-".join(map(str, seed.spawn_key)) + f".{uuid.uuid4().hex[:8]}"
         Path(log_dir, name).touch()
+    if pid_dir is not None:
+        Path(pid_dir, str(os.getpid())).touch()
+    if runaway is not None and params["scale"] == runaway[0]:
+        _run_away(runaway[1])
     if sleep:
         time.sleep(sleep)
     if params["label"] == fail_label:
@@ -243,6 +249,16 @@ def example_job(
             weight = weight * 2.0
         out["weight"] = ("item", weight)
     return out
+
+
+def _run_away(kind: str) -> None:
+    if kind == "exit":
+        os._exit(7)
+    held = []
+    while True:
+        if kind == "memory":
+            held.append(np.ones(20 * 2**17))  # 20 MiB, touched
+            time.sleep(0.01)
 
 
 def trivial_template() -> xr.Dataset:

@@ -10,20 +10,23 @@ from __future__ import annotations
 import functools
 import json
 import os
+import re
 import subprocess
 import sys
 import textwrap
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+import psutil
 import pytest
 import xarray as xr
 import zarr
 from distributed import LocalCluster
 
 import sweep
-from sweep import StoreLockedError, StoreMismatchError, run_sweep, summarize_store
+from sweep import JobLimits, StoreLockedError, StoreMismatchError, run_sweep, summarize_store
 from sweep._integrity import verify_store
 from sweep.testing import (
     EXAMPLE_DEPENDS_ON,
@@ -298,3 +301,80 @@ def test_the_cli_names_a_corrupt_chunk_fails_the_report_and_repairs_on_resume(tm
     assert "2 computed, 0 already done; 2 of them were done but damaged" in again.stdout
     xr.testing.assert_identical(xr.open_zarr(store).load(), before)
     assert _cli("report", str(store), "-o", str(tmp_path / "r"), cwd=tmp_path).returncode == 0
+
+
+# ---------------------------------------------------------------------------- item 2
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+@pytest.mark.parametrize(
+    "runaway, limits, message",
+    [
+        ((2.0, "cpu"), JobLimits(job_seconds=1.5),
+         r"JobLimitError: job stopped after 1\.\d+ s, past its limit job_seconds = 1.5 s"),
+        ((2.0, "memory"), JobLimits(job_memory=600 * 2**20),
+         r"JobLimitError: job stopped at 0\.\d+ GiB of resident memory, past its limit "
+         r"job_memory = 0.586 GiB"),
+    ],
+    ids=["time", "memory"],
+)
+def test_a_job_past_its_limit_is_killed_recorded_failed_and_the_sweep_goes_on(
+    address, reference, tmp_path, runaway, limits, message
+):
+    path, pids = tmp_path / "t.zarr", tmp_path / "pids"
+    pids.mkdir()
+    job = functools.partial(example_job, runaway=runaway, pid_dir=str(pids))
+    start = time.perf_counter()
+    result = _run(path, address, job_fn=job, limits=limits)
+    wall = time.perf_counter() - start
+    ds = xr.open_zarr(path).load()
+    runaways = ds["scale"] == runaway[0]
+    assert result.failed == N_JOBS // 3 and result.done == N_JOBS - N_JOBS // 3
+    assert bool((ds["failed"] == runaways.broadcast_like(ds["failed"])).all())
+    for text in ds["error"].values[ds["failed"].values].tolist():
+        assert re.fullmatch(message, text), text
+    assert wall < 60  # 8 runaways, 2 workers: ~4 limits' worth each, plus start-up
+    assert not any(_alive(int(p.name)) for p in pids.iterdir())  # the computation is gone
+    names = ["mean", "spread", "picked"]
+    good = ds[names].sel(scale=ds["scale"] != runaway[0])
+    ref = xr.open_zarr(reference)[names].load().sel(scale=ds["scale"] != runaway[0])
+    xr.testing.assert_equal(good, ref)  # same values, coords and dims (attrs: created)
+
+
+def test_jobs_under_their_limits_give_the_same_bits(address, reference, tmp_path):
+    path = tmp_path / "u.zarr"
+    limits = JobLimits(job_seconds=600.0, job_memory_fraction=0.8)
+    assert _run(path, address, limits=limits).ok
+    assert_stores_equal(path, reference)
+
+
+def test_a_job_whose_process_dies_is_recorded_failed(address, tmp_path):
+    path = tmp_path / "x.zarr"
+    result = _run(path, address, job_fn=functools.partial(example_job, runaway=(1.0, "exit")),
+                  limits=JobLimits(job_seconds=60.0))
+    assert result.failed == N_JOBS // 3
+    assert "JobProcessError: the job's process died (exit code 7)" in result.errors[0][1]
+
+
+def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
+    cfg, store = tmp_path / "c.yaml", tmp_path / "q.zarr"
+    cfg.write_text(QUICK.replace("sources: {n_sources: [1, 2], placements: 1}",
+                                 "sources: {n_sources: [1], placements: 1}")
+                   .replace("simulation: false",
+                            "simulation: {dt: 0.01, duration: 1.0e+7, realisations: 2}\n"
+                            "limits: {job_seconds: 30, job_memory: 4 GiB}"))
+    start = time.perf_counter()
+    out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress",
+               cwd=tmp_path)
+    assert out.returncode == 1, out.stderr
+    assert time.perf_counter() - start < 120
+    assert "0/1 jobs done, 1 failed" in out.stdout
+    (error,) = xr.open_zarr(store)["error"].values.ravel().tolist()
+    assert re.fullmatch(r"JobLimitError: job stopped after 3\d\.\d+ s, past its limit "
+                        r"limits\.job_seconds = 30 s", error), error

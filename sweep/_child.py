@@ -1,0 +1,60 @@
+"""The child process of :mod:`sweep._limits`: runs the jobs its worker thread sends.
+
+Started as ``python -m sweep._child JOB_FD RESULT_FD PARENT_PID``. Reads pickled
+``(job_fn, schema, params, seed)`` from ``JOB_FD``, answers ``b"started"`` once the
+job is unpickled, then the pickled ``(arrays, error)``; exits at end of input, or
+when its parent (the worker) is gone.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import sys
+import threading
+import time
+from multiprocessing.connection import Connection
+
+import cloudpickle
+from threadpoolctl import threadpool_limits
+
+from ._layout import extract_result
+from ._worker import format_error
+
+
+def _exit_with_parent(parent: int) -> None:
+    """A job of a dead worker must not run on: exit as soon as the parent is gone."""
+    while True:
+        time.sleep(1.0)
+        if os.getppid() != parent:
+            os._exit(3)
+
+
+def main(job_fd: int, result_fd: int, parent: int) -> None:
+    """Serve jobs until the input ends."""
+    jobs = Connection(job_fd, writable=False)
+    results = Connection(result_fd, readable=False)
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+    with threadpool_limits(limits=1):
+        while True:
+            try:
+                payload = jobs.recv_bytes()
+            except EOFError:
+                return
+            try:
+                job_fn, schema, params, seed = cloudpickle.loads(payload)
+            except Exception as exc:  # e.g. the job's module does not import here
+                job_fn, error = None, format_error(exc)
+            results.send_bytes(b"started")  # the job's clock starts now
+            if job_fn is None:
+                outcome = (None, error)
+            else:
+                try:
+                    outcome = (extract_result(job_fn(params, seed), schema), None)
+                except Exception as exc:  # a failing job is data, not a crash
+                    outcome = (None, format_error(exc))
+            results.send_bytes(pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+if __name__ == "__main__":
+    main(*(int(a) for a in sys.argv[1:4]))
