@@ -4,7 +4,8 @@ Run ``python benchmarks/sweep.py`` (``--help`` for options). Prints
 
 - the per-job overhead: wall time per job minus the job's own compute (divided
   among the workers), on >= 2,000 trivial jobs, with one job per task and with
-  adaptive batching (target <= 20 ms per job); one chunk per job for comparison;
+  adaptive batching (target <= 20 ms per job), without and with per-job limits
+  (each job in a child process of its worker thread); one chunk per job for comparison;
 - the speedup of 2 workers over 1 on a CPU-bound sweep (target >= 1.8).
 
 Clusters are started before timing; each figure is the median of ``--repeats``
@@ -25,7 +26,7 @@ from distributed import Client, LocalCluster
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sweep import Axis, ParameterSpace, read_runs, run_sweep  # noqa: E402
+from sweep import Axis, JobLimits, ParameterSpace, read_runs, run_sweep  # noqa: E402
 from sweep.testing import busy_job, trivial_job, trivial_template  # noqa: E402
 
 
@@ -47,12 +48,16 @@ def _timed(
 
 
 def overhead(client: Client, root: Path, n: int, repeats: int, n_workers: int, **options) -> str:
-    per_job = []
+    per_job, walls = [], []
     for _ in range(repeats):
         wall, compute = _timed(client, root, n, **options)
         per_job.append((wall - compute / n_workers) / n)
+        walls.append(wall / n)
     median = statistics.median(per_job)
-    return f"{median * 1e3:7.2f} ms/job  (runs: {', '.join(f'{x * 1e3:.2f}' for x in per_job)})"
+    return (
+        f"{median * 1e3:7.2f} ms/job  (runs: {', '.join(f'{x * 1e3:.2f}' for x in per_job)}; "
+        f"wall {statistics.median(walls) * 1e3:.2f} ms/job)"
+    )
 
 
 def _iterations_for(seconds: float) -> int:
@@ -87,6 +92,16 @@ def main() -> None:
                 overhead(client, root, args.jobs, args.repeats, 2, batch_size=1),
             )
             print("  adaptive batching  ", overhead(client, root, args.jobs, args.repeats, 2))
+            limits = JobLimits(job_seconds=3600.0, job_memory_fraction=0.8)
+            _timed(client, root, 50, limits=limits)  # warm-up: start the job processes
+            print(
+                "  one job per task, with job limits (child process per worker thread)",
+                overhead(client, root, args.jobs, args.repeats, 2, batch_size=1, limits=limits),
+            )
+            print(
+                "  adaptive batching, with job limits",
+                overhead(client, root, args.jobs, args.repeats, 2, limits=limits),
+            )
             n_small = min(args.jobs, 300)
             print(
                 "  one chunk per job  ",
