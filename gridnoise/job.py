@@ -193,6 +193,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
         if too_many:
             raise ConfigError(f"sources.n_sources: {too_many[0]} exceeds the {len(ctx.candidates)} "
                               f"candidate buses (candidates: {src.candidates.value})")
+    _check_theory_cost(cfg, ctx)
     if not cfg.simulate:
         return
     sim = cfg.simulation
@@ -218,6 +219,32 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                         "inertia %r at tau0 = %g s: expect percent-level errors in the "
                         "variance (omit dt to use the accuracy rule per job)",
                         dt, fine, entry.name, min(cfg.noise.tau0))
+
+
+def _check_theory_cost(cfg: SweepConfig, ctx: JobContext) -> None:
+    """Refuse uniform profiles so weakly damped that the exact theory's cost is unbounded.
+
+    The theory's quadrature needs panels in proportion to the quality factor of the
+    slowest-decaying oscillation (:func:`gridnoise.theory.quadrature_panels_bound`) and
+    stops past :data:`~gridnoise.theory._quadrature.MAX_PANELS`; other profiles meet that
+    limit in the job (recorded failed with the reason).
+    """
+    from gridnoise.theory import quadrature_panels_bound
+    from gridnoise.theory._quadrature import MAX_PANELS
+
+    for k, entry in enumerate(cfg.inertia):
+        m, d = ctx.profile(entry.name)
+        if not (_uniform(m, d) and m[0] > 0):
+            continue
+        bound = quadrature_panels_bound(ctx.op.laplacian, m[0], d[0], THEORY_TOL)
+        if bound > MAX_PANELS:
+            d_min = d[0] * bound / MAX_PANELS
+            raise ConfigError(
+                f"inertia.{k}: damping d = {d[0]:g} pu s with m = {m[0]:g} pu s^2 is too weak "
+                f"for the exact theory on {ctx.grid.name}: its oscillations live ~"
+                f"{2 * m[0] / d[0] * np.log(1 / THEORY_TOL):.2g} s, which needs up to "
+                f"{bound:.2g} quadrature panels (at most {MAX_PANELS}); use d >= {d_min:.2g} "
+                "pu s at this m")
 
 
 def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:

@@ -11,7 +11,12 @@
   printed ones differ (``docs/theory.md``).
 """
 
-from ._exact import damped_green_function, standardize, stationary_cumulants
+from ._exact import (
+    damped_green_function,
+    quadrature_panels_bound,
+    standardize,
+    stationary_cumulants,
+)
 from ._green import green_function, green_functions
 from ._limits import multisource_moments, paper_kernel_prefactor, short_tau_cumulant
 from ._modes import Modes, laplacian_modes
@@ -50,6 +55,7 @@ __all__ = [
     "laplacian_modes",
     "multisource_moments",
     "paper_kernel_prefactor",
+    "quadrature_panels_bound",
     "short_tau_cumulant",
     "standardize",
     "state_space_modes",

@@ -25,6 +25,8 @@ from ._cache import cached
 from ._modes import Modes, as_laplacian, laplacian_modes
 from ._quadrature import (
     GL_NODES,
+    MAX_PHASE,
+    QuadratureCostError,
     gauss_legendre_panels,
     log_trapezoid,
     oscillatory_breaks,
@@ -38,7 +40,13 @@ from ._response import (
     state_space_modes,
 )
 
-__all__ = ["DEFAULT_TOL", "damped_green_function", "standardize", "stationary_cumulants"]
+__all__ = [
+    "DEFAULT_TOL",
+    "damped_green_function",
+    "quadrature_panels_bound",
+    "standardize",
+    "stationary_cumulants",
+]
 
 logger = logging.getLogger(__name__)
 
@@ -226,6 +234,42 @@ def damped_green_function(L, d, sources, *, solve=None) -> np.ndarray:
     return x.T
 
 
+def quadrature_panels_bound(L, m: float, d: float, tol: float = DEFAULT_TOL, p_max: int = 4) -> float:
+    """Upper bound on the Gauss-Legendre panels of :func:`stationary_cumulants` (uniform m, d).
+
+    With uniform ``m > 0`` and ``d`` every underdamped mode decays at ``gamma = d / 2m``
+    and oscillates at ``omega_k = sqrt(lambda_k / m - gamma^2) <= sqrt(lambda_max / m)``,
+    ``lambda_max <= 2 max_i L_ii`` (Gershgorin); it lives until at most
+    ``ln(1/tol) / gamma`` and the panels advance its phase, times ``p_max``, by
+    :data:`~gridnoise.theory._quadrature.MAX_PHASE`. So the panels number at most
+    ``p_max omega_max ln(1/tol) / (gamma MAX_PHASE)`` (about 1.7 times the count for
+    case118). Cheap: no eigendecomposition.
+
+    Parameters
+    ----------
+    L : ndarray or sparse (N, N)
+        Laplacian, pu.
+    m, d : float
+        Uniform inertia (pu s^2) and damping (pu s).
+    tol : float
+        Relative accuracy of the quadrature.
+    p_max : int
+        Highest cumulant order.
+
+    Returns
+    -------
+    float
+        The bound; 0 if nothing oscillates (``m = 0`` or every mode overdamped).
+    """
+    A = as_laplacian(L)
+    lam_max = 2.0 * float(np.max(A.diagonal()))
+    gamma = 0.5 * d / m if m > 0 else math.inf
+    if not m > 0 or lam_max / m <= gamma**2:
+        return 0.0
+    omega = math.sqrt(lam_max / m - gamma**2)
+    return p_max * omega * math.log(1.0 / tol) / (gamma * MAX_PHASE)
+
+
 # ------------------------------------------------------------------------------ inputs
 
 
@@ -350,7 +394,17 @@ def _rule(family, amp, orders, tol):
             alive = int(np.searchsorted(-sorted_death, -t, side="left"))
             return float(running[alive - 1]) if alive else 0.0
 
-        breaks = oscillatory_breaks(t_end, fastest, frequency)
+        try:
+            breaks = oscillatory_breaks(t_end, fastest, frequency)
+        except QuadratureCostError as exc:
+            oscillating = live & (family.frequency > 0)
+            slowest = float(np.min(family.decay[oscillating]))
+            quality = float(np.max(family.frequency[oscillating] / family.decay[oscillating]))
+            raise QuadratureCostError(
+                f"exact theory: {exc}; the slowest oscillating mode decays at {slowest:.3g} "
+                f"1/s (quality factor up to {quality:.3g}): the damping is too small for "
+                "the exact quadrature (raise d, or d/m)"
+            ) from None
         nodes, weights = gauss_legendre_panels(breaks, GL_NODES)
     return nodes, weights, coarse, death
 

@@ -22,7 +22,9 @@ import numpy as np
 
 __all__ = [
     "GL_NODES",
+    "MAX_PANELS",
     "MAX_PHASE",
+    "QuadratureCostError",
     "gauss_legendre_panels",
     "log_trapezoid",
     "oscillatory_breaks",
@@ -40,6 +42,14 @@ MAX_PHASE = 28.0
 MAX_DECAY = 40.0
 #: Geometric growth of the panels where nothing oscillates.
 PANEL_GROWTH = 3.0
+#: Most panels of one oscillatory rule (4e6 nodes, 64 MB of nodes and weights). The count
+#: grows as the quality factor omega/decay of the slowest-decaying oscillation (1/d for
+#: homogeneous damping): about 130 for case118 at m = 1, d = 0.5; 200,000 at d ~ 5e-4.
+MAX_PANELS = 200_000
+
+
+class QuadratureCostError(ValueError):
+    """A rule would need more than :data:`MAX_PANELS` panels (an oscillation too weakly damped)."""
 
 
 def trapezoid_step(tol: float, strip: float = STRIP_HALF_WIDTH) -> float:
@@ -137,6 +147,12 @@ def oscillatory_breaks(
     -------
     ndarray
         Ascending breakpoints from 0 to >= ``t_end``.
+
+    Raises
+    ------
+    QuadratureCostError
+        If more than :data:`MAX_PANELS` panels would be needed (found after at most
+        that many steps, so the cost of finding out is bounded too).
     """
     t = min(MAX_DECAY / fastest_rate, t_end)
     omega0 = frequency(0.0)
@@ -150,4 +166,11 @@ def oscillatory_breaks(
             width = min(width, MAX_PHASE / omega)
         t = t + width
         breaks.append(t)
+        if len(breaks) > MAX_PANELS:
+            left = (t_end - t) * omega / MAX_PHASE  # panels still to come, at most
+            raise QuadratureCostError(
+                f"the response still oscillates at {omega:.3g} rad/s after {t:.3g} s and lives "
+                f"until {t_end:.3g} s: about {len(breaks) + left:.2g} quadrature panels, "
+                f"more than the {MAX_PANELS} allowed"
+            )
     return np.asarray(breaks)
