@@ -6,6 +6,7 @@ Run ``python benchmarks/sweep.py`` (``--help`` for options). Prints
   among the workers), on >= 2,000 trivial jobs, with one job per task and with
   adaptive batching (target <= 20 ms per job), without and with per-job limits
   (each job in a child process of its worker thread); one chunk per job for comparison;
+- the cost of the integrity check of a resume (every chunk read once), per chunk;
 - the speedup of 2 workers over 1 on a CPU-bound sweep (target >= 1.8).
 
 Clusters are started before timing; each figure is the median of ``--repeats``
@@ -27,6 +28,7 @@ from distributed import Client, LocalCluster
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sweep import Axis, JobLimits, ParameterSpace, read_runs, run_sweep  # noqa: E402
+from sweep._integrity import verify_store  # noqa: E402
 from sweep.testing import busy_job, trivial_job, trivial_template  # noqa: E402
 
 
@@ -57,6 +59,19 @@ def overhead(client: Client, root: Path, n: int, repeats: int, n_workers: int, *
     return (
         f"{median * 1e3:7.2f} ms/job  (runs: {', '.join(f'{x * 1e3:.2f}' for x in per_job)}; "
         f"wall {statistics.median(walls) * 1e3:.2f} ms/job)"
+    )
+
+
+def verification(client: Client, root: Path, n: int) -> str:
+    """Time of :func:`sweep._integrity.verify_store` on a store of 4 jobs per chunk."""
+    store = Path(tempfile.mkdtemp(dir=root)) / "verify.zarr"
+    run_sweep(_space(n), trivial_job, store, trivial_template(), client=client, jobs_per_chunk=4)
+    checks = [verify_store(store) for _ in range(3)]
+    seconds = statistics.median(c.seconds for c in checks)
+    chunks = checks[0].chunks_read
+    return (
+        f"{seconds * 1e3 / chunks:7.2f} ms/chunk  ({chunks} chunks of {n} jobs read in "
+        f"{seconds:.2f} s; {seconds * 1e3 / n:.3f} ms/job)"
     )
 
 
@@ -102,6 +117,7 @@ def main() -> None:
                 "  adaptive batching, with job limits",
                 overhead(client, root, args.jobs, args.repeats, 2, limits=limits),
             )
+            print("  resume verification", verification(client, root, args.jobs))
             n_small = min(args.jobs, 300)
             print(
                 "  one chunk per job  ",

@@ -24,6 +24,7 @@ import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import zarr
@@ -113,6 +114,41 @@ def _is_fill(values: np.ndarray, fill, own_axes: int) -> np.ndarray:
     return same.reshape(same.shape[: same.ndim - own_axes] + (-1,)).all(axis=-1)
 
 
+#: Largest read of one array at a time (bytes): chunks are fetched a slab of chunk rows
+#: per call (zarr reads and decodes those concurrently), one by one only after an error.
+_SLAB_BYTES = 64 * 2**20
+
+
+class _SlabReader:
+    """Values of one array's storage units, read a slab of unit rows at a time."""
+
+    def __init__(self, arr: zarr.Array, unit: tuple[int, ...], k: int) -> None:
+        self.arr, self.k = arr, k
+        self.rows = unit[0] if k else 1
+        row_bytes = self.rows * math.prod(arr.shape[1:]) * max(arr.dtype.itemsize, 16)
+        self.per_slab = max(1, _SLAB_BYTES // max(row_bytes, 1))
+        self._slab: tuple[int, Any, int] | None = None
+
+    def read(self, cid: tuple[int, ...], region: tuple[slice, ...]) -> np.ndarray:
+        """The unit's values; raises if they do not decode."""
+        if not self.k:
+            return np.asarray(self.arr[...])
+        index = cid[0] // self.per_slab
+        if self._slab is None or self._slab[0] != index:
+            start = index * self.per_slab * self.rows
+            stop = min(start + self.per_slab * self.rows, self.arr.shape[0])
+            try:
+                values: Any = np.asarray(self.arr[start:stop])
+            except Exception as exc:  # some unit of the slab is bad: read one by one
+                values = exc
+            self._slab = (index, values, start)
+        _, values, start = self._slab
+        if isinstance(values, Exception):
+            return np.asarray(self.arr[region])
+        local = (slice(region[0].start - start, region[0].stop - start), *region[1:])
+        return values[local]
+
+
 class _Verifier:
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -133,6 +169,7 @@ class _Verifier:
         k = need.ndim
         files = _chunk_files(self.path / name)
         encode = arr.metadata.chunk_key_encoding.encode_chunk_key
+        reader = _SlabReader(arr, unit, k)
         for cid in _grid(need.shape, unit[:k]):
             region = _region(cid, unit[:k], need.shape)
             if not need[region].any():
@@ -148,7 +185,7 @@ class _Verifier:
                     )
                 continue
             try:
-                values = np.asarray(arr[region])
+                values = reader.read(cid, region)
             except Exception as exc:  # truncated, checksum mismatch, undecodable
                 self.bad.append(f"{name}/{key}: unreadable ({type(exc).__name__}: {exc})")
                 yield region, None
@@ -164,12 +201,13 @@ class _Verifier:
         files = _chunk_files(self.path / name)
         encode = arr.metadata.chunk_key_encoding.encode_chunk_key
         unit = tuple(getattr(arr, "shards", None) or arr.chunks)
+        reader = _SlabReader(arr, unit, len(self.shape))
         for cid in _grid(self.shape, unit):
             if encode(cid) not in files:
                 continue  # nothing resolved there (or the mask is lost: all pending)
             region = _region(cid, unit, self.shape)
             try:
-                out[region] = np.asarray(arr[region], dtype=bool)
+                out[region] = np.asarray(reader.read(cid, region), dtype=bool)
                 self.read += 1
             except Exception as exc:
                 self.bad.append(f"{name}/{encode(cid)}: unreadable ({type(exc).__name__}: {exc})")
