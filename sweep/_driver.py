@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import array
+import dataclasses
 import datetime as dt
 import itertools
 import logging
@@ -319,6 +320,7 @@ def _run_record(
             job_seconds_total=float(seconds.sum()),
             job_seconds_median=float(np.median(seconds)) if seconds.size else None,
             job_seconds_max=float(seconds.max()) if seconds.size else None,
+            limits=dataclasses.asdict(d.limits) if d.limits is not None else None,
         )
     return record
 
@@ -416,6 +418,8 @@ def run_sweep(
         raise TypeError(f"space must be a ParameterSpace, got {type(space).__name__}")
     if not callable(job_fn):
         raise TypeError("job_fn must be callable")
+    if limits is not None and not isinstance(limits, JobLimits):
+        raise TypeError(f"limits must be a sweep.JobLimits, got {type(limits).__name__}")
     if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
         raise ValueError(f"batch_size must be a positive integer, got {batch_size!r}")
     check_placement(workers=workers, scheduler=scheduler, cluster=cluster, client=client)

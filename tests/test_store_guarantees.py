@@ -26,6 +26,7 @@ import zarr
 from distributed import LocalCluster
 
 import sweep
+from gridnoise.config import ConfigError, parse_config
 from sweep import JobLimits, StoreLockedError, StoreMismatchError, run_sweep, summarize_store
 from sweep._integrity import verify_store
 from sweep.testing import (
@@ -362,13 +363,14 @@ def test_a_job_whose_process_dies_is_recorded_failed(address, tmp_path):
     assert "JobProcessError: the job's process died (exit code 7)" in result.errors[0][1]
 
 
+@pytest.mark.slow  # 35 s; the engine's enforcement is tested above, the config's below
 def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
     cfg, store = tmp_path / "c.yaml", tmp_path / "q.zarr"
     cfg.write_text(QUICK.replace("sources: {n_sources: [1, 2], placements: 1}",
                                  "sources: {n_sources: [1], placements: 1}")
                    .replace("simulation: false",
                             "simulation: {dt: 0.01, duration: 1.0e+7, realisations: 2}\n"
-                            "limits: {job_seconds: 30, job_memory: 4 GiB}"))
+                            "limits: {job_seconds: 8, job_memory: 4 GiB}"))
     start = time.perf_counter()
     out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress",
                cwd=tmp_path)
@@ -376,5 +378,40 @@ def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
     assert time.perf_counter() - start < 120
     assert "0/1 jobs done, 1 failed" in out.stdout
     (error,) = xr.open_zarr(store)["error"].values.ravel().tolist()
-    assert re.fullmatch(r"JobLimitError: job stopped after 3\d\.\d+ s, past its limit "
-                        r"limits\.job_seconds = 30 s", error), error
+    assert re.fullmatch(r"JobLimitError: job stopped after \d+\.\d s, past its limit "
+                        r"limits\.job_seconds = 8 s", error), error
+    record = sweep.read_runs(store)[-1]
+    assert record["limits"]["job_seconds"] == 8.0
+    assert record["limits"]["job_memory"] == 4 * 2**30
+
+
+@pytest.mark.parametrize(
+    "section, seconds, memory, fraction",
+    [
+        ("", 172_800.0, None, 0.8),
+        ("limits: {job_seconds: 60, job_memory: 4 GiB}\n", 60.0, 4 * 2**30, None),
+        ("limits: {job_memory: 500 MB}\n", 172_800.0, 500 * 10**6, None),
+        ("limits: {job_memory: 25%}\n", 172_800.0, None, 0.25),
+    ],
+)
+def test_the_limits_section_becomes_the_engines_limits(section, seconds, memory, fraction):
+    limits = parse_config(QUICK + section).limits.job_limits()
+    assert (limits.job_seconds, limits.job_memory, limits.job_memory_fraction) == (
+        seconds, memory, fraction)
+    assert limits.names == ("limits.job_seconds", "limits.job_memory")
+
+
+@pytest.mark.parametrize(
+    "section, message",
+    [
+        ("limits: {job_seconds: 0}", "limits.job_seconds: Input should be greater than 0"),
+        ("limits: {job_memory: 4}", "limits.job_memory: give a size with its unit"),
+        ("limits: {job_memory: 150%}", "limits.job_memory: give a size with its unit"),
+        ("limits: {job_memory: 4 parsecs}", "limits.job_memory: give a size with its unit"),
+        ("limits: {wall: 3}", "limits.wall: unknown key"),
+    ],
+)
+def test_a_bad_limits_section_is_one_line_naming_the_key(section, message):
+    with pytest.raises(ConfigError) as info:
+        parse_config(QUICK + section + "\n")
+    assert message in str(info.value) and "\n" not in str(info.value)
