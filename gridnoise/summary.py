@@ -45,8 +45,7 @@ def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None
         + (f", merged below |x| < {merge_below} pu" if merge_below else "") + ")",
         f"branches    {grid.n_branches} (parallel branches summed)",
         f"generators  {grid.n_generators} synchronous, {int(grid.is_inverter.sum())} inverter buses",
-        f"balancing   mismatch {meta.get('balanced_mismatch_pu', 0):.4g} pu "
-        f"({100 * meta.get('balanced_mismatch_fraction_of_load', 0):.1f}% of load) spread over generators",
+        *_dispatch_lines(grid),
         f"negative eigenvalues of the susceptance Laplacian: raw "
         f"{count_negative_eigenvalues(raw.susceptance_laplacian())}, prepared "
         f"{count_negative_eigenvalues(grid.susceptance_laplacian())}",
@@ -61,6 +60,29 @@ def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None
         lines.append(f"time scale  {k}: {lo:.3g} .. {hi:.3g} s")
     lines.append(f"RK4 step    largest stable dt = {_rk4_limit(grid, op, m, d):.3g} s")
     return "\n".join(lines)
+
+
+def _dispatch_lines(grid, listed: int = 12) -> list[str]:
+    """The dispatch the grid was read with, the mismatch balanced, and the generators' P."""
+    meta = grid.metadata
+    mismatch = meta.get("balanced_mismatch_pu", 0.0)
+    mismatch = 0.0 if abs(mismatch) < 1e-12 else mismatch
+    lines = []
+    if "generation_mw" in meta:
+        lines.append(f"dispatch    generation {meta['generation_mw']:.6g} MW, demand "
+                     f"{meta['demand_mw']:.6g} MW ({meta.get('dispatch_source', '')})")
+    lines.append(f"balancing   mismatch {mismatch:.4g} pu "
+                 f"({100 * meta.get('balanced_mismatch_fraction_of_load', 0):.1f}% of load) "
+                 "spread over generators in proportion to their rating")
+    gens = np.flatnonzero(grid.is_generator)
+    p = grid.power[gens] * grid.base_mva
+    if 0 < len(gens) <= listed:
+        lines.append("generators  net injection at generator buses (MW): " + ", ".join(
+            f"bus {b} {v:.6g}" for b, v in zip(grid.bus_numbers[gens], p, strict=True)))
+    elif len(gens):
+        lines.append(f"generators  net injection {p.sum():.6g} MW at {len(gens)} buses, "
+                     f"{p.min():.4g} .. {p.max():.4g} MW per bus")
+    return lines
 
 
 def _rk4_limit(grid, op, m, d) -> float:

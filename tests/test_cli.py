@@ -114,6 +114,15 @@ def test_grid_summary_reports_spectrum_and_rk4_step(capsys):
     assert "largest stable dt" in out and "lambda_N/lambda_2" in out
 
 
+def test_grid_prints_the_dispatch_of_a_users_case_file(capsys):
+    """The balanced six-bus file is reported balanced, with the slack's 100 MW kept."""
+    assert main(["grid", str(DATA / "case6_balanced.m")]) == 0
+    out = capsys.readouterr().out
+    assert "dispatch    generation 280 MW, demand 280 MW" in out
+    assert "mismatch 0 pu (0.0% of load)" in out
+    assert "net injection at generator buses (MW): bus 1 100, bus 2 70, bus 3 90" in out
+
+
 def test_run_show_resume_and_refuse_other_config(tmp_path, capsys):
     """A small real sweep: the store opens in plain xarray, a rerun computes nothing,
     a different config on the same store is refused with exit code 2."""

@@ -23,9 +23,33 @@ def test_file_case_traps_match_hand_computed_dc_model():
     assert b == pytest.approx({(0, 1): 1 / 0.1 + 1 / 0.2, (1, 2): 1 / (0.25 * 1.05),
                                (2, 3): 1 / 0.2, (3, 4): 1 / 0.1, (0, 4): 1 / 0.3})
     shift = np.deg2rad(3.0) * 10.0  # b·shift of branch 40-50
-    expected = np.array([0.0, -0.6, 0.6 - 0.4, -0.5 - 0.05 + shift, -0.3 - shift])
+    expected = np.array([1.0, -0.6, 0.6 - 0.4, -0.5 - 0.05 + shift, -0.3 - shift])
     np.testing.assert_allclose(g.power, expected, atol=1e-12)
     assert g.metadata["n_phase_shifters"] == 1
+
+
+def test_balanced_file_keeps_every_generators_dispatch_slack_included():
+    """case6_balanced: PG 100 (slack) + 70 + 110 MW = load 280 MW. By hand, on 100 MVA:
+    P = (PG - PD)/100 = [1.0, 0.7, 0.9, -1.0, -0.9, -0.7] pu, nothing to balance."""
+    raw, _ = load_raw(DATA / "case6_balanced.m")
+    g = load_grid(DATA / "case6_balanced.m")
+    expected = [1.0, 0.7, 0.9, -1.0, -0.9, -0.7]
+    np.testing.assert_allclose(raw.power, expected, atol=1e-12)
+    np.testing.assert_allclose(g.power, expected, atol=1e-12)
+    assert abs(g.metadata["balanced_mismatch_pu"]) < 1e-12
+    assert g.metadata["generation_mw"] == pytest.approx(280.0)
+    assert g.metadata["demand_mw"] == pytest.approx(280.0)
+
+
+def test_file_mismatch_is_the_true_one_and_spread_by_rating():
+    """case6_mismatch: generation 280 MW (the out-of-service 50 MW unit does not count),
+    load 300 MW: mismatch -0.2 pu, spread over PMAX 200:150:150 → +0.08, +0.06, +0.06 pu."""
+    raw, _ = load_raw(DATA / "case6_mismatch.m")
+    g = load_grid(DATA / "case6_mismatch.m")
+    np.testing.assert_allclose(raw.power, [1.0, 0.7, 0.9, -1.0, -0.9, -0.9], atol=1e-12)
+    assert g.metadata["balanced_mismatch_pu"] == pytest.approx(-0.2)
+    assert g.metadata["balanced_mismatch_fraction_of_load"] == pytest.approx(0.2 / 3.0)
+    np.testing.assert_allclose(g.power, [1.08, 0.76, 0.96, -1.0, -0.9, -0.9], atol=1e-12)
 
 
 def test_balancing_spreads_mismatch_over_generators_by_rating():

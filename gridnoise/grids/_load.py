@@ -25,9 +25,9 @@ def load_raw(spec: str | Path) -> tuple[Grid, dict]:
     spec_s = str(spec)
     if spec_s.lower().endswith(".m") or Path(spec_s).suffix:
         path = Path(spec_s)
-        net = net_from_matpower_file(path)
+        net, dispatch = net_from_matpower_file(path)
         meta = dict(source=f"MATPOWER file {path}", licence="user data", citation="")
-        return grid_from_net(net, path.stem, meta)
+        return grid_from_net(net, path.stem, meta, dispatch)
     info = case_info(spec_s)
     net = net_from_case(info.loader)
     meta = dict(source=info.source, licence=info.licence, citation=info.citation,

@@ -5,13 +5,15 @@ from __future__ import annotations
 import json
 import logging
 import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ._model import Grid, GridError
 
-__all__ = ["net_from_case", "net_from_matpower_file", "grid_from_net", "aggregate_edges"]
+__all__ = ["net_from_case", "net_from_matpower_file", "grid_from_net", "aggregate_edges",
+           "FileDispatch"]
 
 log = logging.getLogger(__name__)
 
@@ -37,10 +39,58 @@ def net_from_case(loader: str):
         return getattr(pn, loader)()
 
 
+@dataclass(frozen=True)
+class FileDispatch:
+    """Active-power balance of a MATPOWER file, per bus in the file's bus order (MW).
+
+    Read from the file's own ``gen`` and ``bus`` tables, because pandapower's converter turns
+    the slack generator into an external grid without a set-point (its ``PG`` is lost) and
+    generators at PQ buses into static generators folded into the load.
+
+    Attributes
+    ----------
+    generation_mw : ndarray, shape (N,)
+        Summed ``PG`` of the in-service generators (``GEN_STATUS > 0``) at each bus, the
+        slack's included (MW).
+    demand_mw : ndarray, shape (N,)
+        ``PD + GS`` at each bus: load plus shunt conductance at 1 pu voltage (MW).
+    n_generators : int
+        In-service generators in the file.
+    """
+
+    generation_mw: np.ndarray
+    demand_mw: np.ndarray
+    n_generators: int
+
+
+def _file_dispatch(frames, path: Path) -> FileDispatch:
+    bus_i = np.asarray(frames.bus.index, dtype=np.int64)
+    position = {int(b): k for k, b in enumerate(bus_i)}
+    gen = frames.gen
+    on = np.asarray(gen["GEN_STATUS"], dtype=float) > 0
+    g_bus = np.asarray(gen["GEN_BUS"], dtype=np.int64)[on]
+    unknown = sorted({int(b) for b in g_bus} - set(position))
+    if unknown:
+        raise GridError(f"case file {str(path)!r}: mpc.gen names bus {unknown[0]}, "
+                        "which mpc.bus does not list")
+    pos = np.array([position[int(b)] for b in g_bus], dtype=np.int64)
+    pg = np.bincount(pos, weights=np.asarray(gen["PG"], dtype=float)[on], minlength=len(bus_i))
+    demand = np.asarray(frames.bus["PD"], dtype=float) + np.asarray(frames.bus["GS"], dtype=float)
+    return FileDispatch(generation_mw=pg, demand_mw=demand, n_generators=int(on.sum()))
+
+
 def net_from_matpower_file(path: Path):
     """Read a user's MATPOWER ``.m`` case file with pandapower's converter.
 
-    pandapower reads the file with ``matpowercaseframes``.
+    pandapower reads the file with ``matpowercaseframes``; the dispatch comes from the file's
+    own tables (see :class:`FileDispatch`).
+
+    Returns
+    -------
+    net : pandapowerNet
+        The converted case; ``bus.name`` holds the file's ``BUS_I``.
+    dispatch : FileDispatch
+        Every in-service generator's ``PG`` and every bus's demand, as the file gives them.
 
     Raises
     ------
@@ -75,7 +125,7 @@ def net_from_matpower_file(path: Path):
         raise GridError(f"case file {str(path)!r}: pandapower read {len(net.bus)} of "
                         f"{len(frames.bus)} buses")
     net.bus["name"] = np.asarray(frames.bus.index, dtype=np.int64)  # the file's own bus_i
-    return net
+    return net, _file_dispatch(frames, path)
 
 
 def aggregate_edges(f: np.ndarray, t: np.ndarray, b: np.ndarray):
@@ -135,13 +185,19 @@ def _ratings(net, lookup, pos_of_ppc, n: int) -> np.ndarray:
     return out
 
 
-def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
+def grid_from_net(net, name: str, metadata: dict,
+                  dispatch: FileDispatch | None = None) -> tuple[Grid, dict]:
     """The raw grid of a pandapower net: MATPOWER's DC model (``makeBdc``) data.
 
     Branch susceptance ``b = 1/(x·tap)`` (tap 0 means 1), parallel branches summed,
     out-of-service branches dropped; injections ``P = (PG − PD − GS)/baseMVA − Pbusinj`` with
     phase shifters as equivalent injections ``Pbusinj = Cftᵀ(−b·shift)`` exactly as MATPOWER's
     DC model does. Not yet balanced: ``metadata['mismatch_pu']`` records ``sum(P)``.
+
+    ``PG − PD − GS`` comes from ``dispatch`` where given (a MATPOWER file: every generator's
+    ``PG``, the slack's included), else from pandapower's model of the net, where the slack
+    (``ext_grid``) has no set-point and so contributes nothing: its share of the generation
+    then comes from the balancing (:func:`gridnoise.grids.balance`).
 
     Returns
     -------
@@ -187,6 +243,8 @@ def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
     gs = np.zeros(n)
     pd[bus_pos] = bus[:, _PD]
     gs[bus_pos] = bus[:, _GS]
+    if dispatch is not None:  # net.bus is in the file's bus order
+        pg, pd, gs = dispatch.generation_mw, dispatch.demand_mw, np.zeros(n)
     power = (pg - pd - gs) / base - pbusinj
 
     gen_rating = _ratings(net, lookup, pos_of_ppc, n)
@@ -210,6 +268,11 @@ def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
         slack_index=slack,
         mismatch_pu=float(power.sum()),
         total_load_pu=float(pd.sum() / base),
+        generation_mw=float(pg.sum()), demand_mw=float((pd + gs).sum()),
+        dispatch_source=("the file's gen table: PG of every in-service generator, slack included"
+                         if dispatch is not None else
+                         "pandapower's case: the slack (ext_grid) has no set-point, its share "
+                         "comes from the balancing"),
         n_negative_reactance=int((x < 0).sum()),
         n_phase_shifters=int((shift != 0).sum()),
         isolated_buses=[int(i) for i in pos_of_ppc[isolated.astype(np.int64)]],

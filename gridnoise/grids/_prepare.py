@@ -99,10 +99,12 @@ def check_islands(grid: Grid) -> Grid:
 def balance(grid: Grid) -> Grid:
     """Balance injections: spread ``-sum(P)`` over generators in proportion to their rating.
 
-    Cases ship dispatches that do not balance (MATPOWER's slack takes the mismatch, and
-    pandapower keeps no dispatch for the slack machine). Rule: the synchronous generators'
-    buses take ``-mismatch · S_g / Σ S`` with ``S_g`` their rating (``gen_rating_mva``); a
-    grid without generators spreads it evenly over all buses.
+    Cases ship dispatches that do not balance (MATPOWER's slack takes the mismatch, losses
+    are not in the DC model). A MATPOWER file keeps every generator's ``PG``, the slack's
+    included, so only its true mismatch is spread; pandapower's shipped cases keep no
+    set-point for the slack machine, whose share is then part of the mismatch. Rule: the
+    synchronous generators' buses take ``-mismatch · S_g / Σ S`` with ``S_g`` their rating
+    (``gen_rating_mva``); a grid without generators spreads it evenly over all buses.
     """
     mismatch = float(grid.power.sum())
     out = np.where(grid.is_generator, grid.gen_rating_mva, 0.0)
