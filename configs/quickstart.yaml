@@ -5,6 +5,10 @@
 #   gridnoise show quickstart.zarr
 #   gridnoise report quickstart.zarr -o quickstart-report
 #
+# Change keys without editing this file (dotted keys, YAML values, list entries by index):
+#   gridnoise run configs/quickstart.yaml noise.tau0=[1,2] simulation.realisations=32
+#   gridnoise config configs/quickstart.yaml inertia.0.m=2   # prints the effective config
+#
 # Every key is checked when the file is read: an unknown key, a wrong type or an
 # out-of-range value stops the run with a one-line message naming the key (exit code 2),
 # before anything is written.

@@ -7,6 +7,7 @@ import functools
 import logging
 import os
 import platform
+from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -29,15 +30,17 @@ def versions() -> dict[str, str]:
     return out
 
 
-def prepare_sweep(config_path: str | os.PathLike):
+def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ()):
     """Validate a config against its grid: ``(cfg, text, ctx, space, template, job_fn)``.
 
-    Everything that can be wrong with a config is found here, before a store exists.
+    ``text`` is the effective config (the file with ``KEY=VALUE`` ``overrides`` applied,
+    :mod:`gridnoise.overrides`); the jobs get it. Everything that can be wrong with a
+    config is found here, before a store exists.
     """
-    from gridnoise.config import load_config
     from gridnoise.job import build_space, context, job_template, run_job, validate_for_grid
+    from gridnoise.overrides import load_effective
 
-    cfg, text = load_config(config_path)
+    cfg, text = load_effective(config_path, overrides)
     ctx = context(text)
     validate_for_grid(cfg, ctx)
     space = build_space(cfg, ctx)
@@ -54,10 +57,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UserError("give either --workers or --scheduler, not both")
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: must be at least 1, got {args.workers}")
-    cfg, text, ctx, space, template, job_fn = prepare_sweep(args.config)
+    cfg, text, ctx, space, template, job_fn = prepare_sweep(args.config, args.overrides)
     store = Path(args.output) if args.output else Path(f"{cfg.name}.zarr")
     attrs = {
-        "config": text, "seed": cfg.seed, "grid": ctx.grid.name,
+        "config": text, "overrides": list(args.overrides), "seed": cfg.seed, "grid": ctx.grid.name,
         "grid_source": ctx.grid.metadata.get("source", ""),
         "grid_licence": ctx.grid.metadata.get("licence", ""),
         "grid_citation": ctx.grid.metadata.get("citation", ""),
@@ -87,6 +90,14 @@ def _fingerprint(text: str) -> str:
     return hashlib.sha256(json.dumps(dump, sort_keys=True).encode()).hexdigest()[:16]
 
 
+def _cmd_config(args: argparse.Namespace) -> int:
+    from gridnoise.overrides import dump_config
+
+    cfg, _text, _ctx, _space, _template, _job = prepare_sweep(args.config, args.overrides)
+    print(dump_config(cfg), end="")
+    return 0
+
+
 def _cmd_show(args: argparse.Namespace) -> int:
     from gridnoise.cli import UserError
     from sweep import summarize_store
@@ -110,9 +121,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub) -> None:
-    """Register ``run``, ``show``, ``report`` on the CLI's subparsers."""
+    """Register ``run``, ``config``, ``show``, ``report`` on the CLI's subparsers."""
     s = sub.add_parser("run", help="run (or resume) a sweep from a YAML config")
     s.add_argument("config", help="sweep config (YAML), e.g. configs/quickstart.yaml")
+    s.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
+                   help="override config keys (dotted keys, YAML values), e.g. "
+                        "noise.tau0=[1,2] simulation.realisations=32 inertia.0.m=2")
     s.add_argument("-o", "--output", help="Zarr store (default: NAME.zarr from the config)")
     s.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -120,6 +134,11 @@ def add_commands(sub) -> None:
     s.add_argument("--overwrite", action="store_true", help="discard an existing store and restart")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_run)
+
+    s = sub.add_parser("config", help="print the effective, validated config (YAML)")
+    s.add_argument("config", help="sweep config (YAML)")
+    s.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="as for run")
+    s.set_defaults(func=_cmd_config)
 
     s = sub.add_parser("show", help="print what a store holds (axes, done/failed, config)")
     s.add_argument("store")

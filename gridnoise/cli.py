@@ -64,9 +64,21 @@ def _cmd_grid(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_verbosity(p: argparse.ArgumentParser, suffix: str = "") -> None:
+    """``-v``/``-q`` on the main parser and on every subcommand (``verbose_sub``: argparse
+    parses a subcommand into a namespace of its own; :func:`main` adds both counts)."""
+    p.add_argument("-v", "--verbose", action="count", dest="verbose" + suffix, default=0,
+                   help="more log output (-vv: also dask's and pandapower's)")
+    p.add_argument("-q", "--quiet", action="count", dest="quiet" + suffix, default=0,
+                   help="errors only (no dashboard link)")
+
+
 def _parser() -> argparse.ArgumentParser:
+    from gridnoise import __version__
+
     p = argparse.ArgumentParser(prog="gridnoise", description=__doc__.splitlines()[0])
-    p.add_argument("-v", "--verbose", action="count", default=0, help="more log output")
+    p.add_argument("--version", action="version", version=f"gridnoise {__version__}")
+    _add_verbosity(p)
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("grids", help="list the shipped grids")
@@ -84,6 +96,8 @@ def _parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_grid)
 
     _add_sweep_commands(sub)
+    for s in sub.choices.values():
+        _add_verbosity(s, "_sub")
     return p
 
 
@@ -95,15 +109,46 @@ def _add_sweep_commands(sub) -> None:
     _cli_sweep.add_commands(sub)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``gridnoise`` console script."""
-    args = _parser().parse_args(argv)
-    level = logging.WARNING - 10 * min(args.verbose, 2)
-    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+def _configure_logging(verbosity: int) -> None:
+    """What the user sees: warnings (and the dashboard link) by default; ``-q`` errors only;
+    ``-v`` gridnoise's and the sweep engine's progress; ``-vv`` their debug output and the
+    third-party libraries' messages (dask, pandapower), silenced otherwise."""
+    third_party = logging.INFO if verbosity >= 2 else logging.WARNING
+    logging.basicConfig(level=logging.ERROR if verbosity < 0 else third_party,
+                        format="%(levelname)s %(name)s: %(message)s")
+    own = {-1: logging.ERROR, 0: logging.WARNING, 1: logging.INFO}.get(
+        max(verbosity, -1), logging.DEBUG)
+    for name in ("gridnoise", "sweep"):
+        logging.getLogger(name).setLevel(own)
+    link = logging.getLogger("sweep.dashboard")  # the dask dashboard's address
+    link.setLevel(logging.INFO if verbosity >= 0 else logging.WARNING)
+    if not link.handlers:
+        handler = logging.StreamHandler()
+        handler.setFormatter(logging.Formatter("gridnoise: %(message)s"))
+        link.addHandler(handler)
+        link.propagate = False
     # dask configures its loggers at import (INFO by default); the CLI decides what the user
     # sees, in this process and in the worker processes it starts
-    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", logging.getLevelName(max(level, logging.WARNING)).lower()
-                          if args.verbose else "error")
+    os.environ.setdefault("DASK_LOGGING__DISTRIBUTED", "info" if verbosity >= 2 else "error")
+
+
+def _parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """Parse the command line; ``verbosity`` is the count of ``-v`` minus that of ``-q``,
+    before and after the subcommand; KEY=VALUE overrides may follow options."""
+    parser = _parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra and hasattr(args, "overrides") and not any(a.startswith("-") for a in extra):
+        args.overrides = [*args.overrides, *extra]
+    elif extra:
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    args.verbosity = args.verbose + args.verbose_sub - args.quiet - args.quiet_sub
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``gridnoise`` console script."""
+    args = _parse_args(argv)
+    _configure_logging(args.verbosity)
     try:
         return int(args.func(args) or 0)
     except _user_errors() as exc:

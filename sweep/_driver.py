@@ -37,6 +37,8 @@ from ._writer import StoreWriter
 __all__ = ["SweepResult", "run_sweep"]
 
 logger = logging.getLogger(__name__)
+#: The dashboard address is logged here (INFO), so that a CLI can show it and nothing else.
+dashboard_logger = logging.getLogger("sweep.dashboard")
 
 #: Auto batching aims at tasks of this many seconds of compute, at most this many jobs.
 TARGET_TASK_SECONDS = 0.2
@@ -431,7 +433,9 @@ def run_sweep(
                     workers=workers, scheduler=scheduler, cluster=cluster, client=client
                 ) as live:
                     link, address = dashboard_link(live), live.scheduler.address
-                    logger.info("dask dashboard: %s", link or "unavailable (bokeh not installed)")
+                    dashboard_logger.info(
+                        "dask dashboard: %s", link or "unavailable (bokeh not installed)"
+                    )
                     index = write_run(
                         path, _run_record("running", started, address, None, 0.0, writer)
                     )
