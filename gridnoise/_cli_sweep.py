@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 import logging
 import os
 import platform
@@ -60,12 +61,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     cfg, text, ctx, space, template, job_fn = prepare_sweep(args.config, args.overrides)
     store = Path(args.output) if args.output else Path(f"{cfg.name}.zarr")
     attrs = {
-        "config": text, "overrides": list(args.overrides), "seed": cfg.seed, "grid": ctx.grid.name,
+        "config": text, "overrides": json.dumps(list(args.overrides)), "seed": cfg.seed, "grid": ctx.grid.name,
         "grid_source": ctx.grid.metadata.get("source", ""),
         "grid_licence": ctx.grid.metadata.get("licence", ""),
         "grid_citation": ctx.grid.metadata.get("citation", ""),
         **store_attrs(cfg, ctx),
-        "versions": versions(), "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "versions": json.dumps(versions(), sort_keys=True), "created": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     depends = store_depends_on(cfg, template)
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")

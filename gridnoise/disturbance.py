@@ -196,10 +196,10 @@ def _arrival(rocof: np.ndarray, fraction: float, dt: float) -> np.ndarray:
 
 def build_space(cfg: SweepConfig):
     """The parameter space of a disturbance sweep: the axis ``inertia`` only."""
-    from sweep import Axis, ParameterSpace
+    from gridnoise.job import inertia_axis
+    from sweep import ParameterSpace
 
-    return ParameterSpace([Axis("inertia", [i.name for i in cfg.inertia],
-                                long_name="inertia profile")], seed=cfg.seed)
+    return ParameterSpace([inertia_axis(cfg)], seed=cfg.seed)
 
 
 def _resolve(cfg: SweepConfig, ctx, label: str):

@@ -20,7 +20,7 @@ from gridnoise.grids import Grid, load_grid
 from gridnoise.operating_point import OperatingPoint, solve_operating_point
 
 __all__ = ["JobContext", "context", "build_space", "job_template", "run_job", "validate_for_grid",
-           "draw_sources", "noise_for", "store_attrs", "store_depends_on", "SIMULATED", "THEORY",
+           "draw_sources", "inertia_axis", "noise_for", "store_attrs", "store_depends_on", "SIMULATED", "THEORY",
            "GREEN"]
 
 log = logging.getLogger(__name__)
@@ -32,6 +32,10 @@ GREEN = ("green_g1", "green_g2", "green_g3", "green_g4")
 _PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
 #: Variables that depend on the sources and the damping profile, not on tau0.
 _PROFILE_VARS = ("participation_number",)
+#: Placement-only variables stored as coordinates (``ds.where(ds.done)`` leaves them be).
+PLACEMENT_COORDS = ("is_source", "distance", "resistance_distance")
+#: Fill value of integer variables (``distance``, ``histogram``) where no job wrote them.
+INT_FILL = -1
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
@@ -128,6 +132,16 @@ def _explicit_sources(rng, k: int, params: dict, *, sets: dict) -> tuple:
     return sets[int(params["n_sources"])][k]
 
 
+def inertia_axis(cfg: SweepConfig):
+    """The axis ``inertia``: one label per config entry, the profile's name beside it
+    (coordinate ``inertia_profile``, e.g. ``ds.where(ds.inertia_profile == "realistic")``)."""
+    from sweep import Axis
+
+    return Axis("inertia", [i.name for i in cfg.inertia], units="1",
+                long_name="inertia profile (config entry or its label)",
+                coords={"inertia_profile": [i.profile for i in cfg.inertia]})
+
+
 def build_space(cfg: SweepConfig, ctx: JobContext):
     """The parameter space: axes ``inertia``, ``tau0``, ``n_sources``, ``placement``.
 
@@ -142,7 +156,7 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
         return disturbance.build_space(cfg)
     src = cfg.sources
     axes = [
-        Axis("inertia", [i.name for i in cfg.inertia], long_name="inertia profile"),
+        inertia_axis(cfg),
         Axis("tau0", list(cfg.noise.tau0), units="s", long_name="noise correlation time tau0"),
     ]
     if src.nodes is not None:
@@ -152,14 +166,15 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
         sizes = sorted(sets)
         draw = functools.partial(_explicit_sources, sets=sets)
         n_draws = len(sets[sizes[0]])
-        axes += [Axis("n_sources", sizes, long_name="number of noise sources M"),
-                 RandomAxis("placement", n_draws, draw, depends_on=("n_sources",),
+        axes += [Axis("n_sources", sizes, units="1", long_name="number of noise sources M"),
+                 RandomAxis("placement", n_draws, draw, depends_on=("n_sources",), units="1",
                             long_name="source placement (explicit set index)")]
     else:
         draw = functools.partial(draw_sources, candidates=tuple(int(c) for c in ctx.candidates))
-        axes += [Axis("n_sources", list(src.n_sources), long_name="number of noise sources M"),
+        axes += [Axis("n_sources", list(src.n_sources), units="1",
+                      long_name="number of noise sources M"),
                  RandomAxis("placement", src.placements, draw, depends_on=("n_sources",),
-                            nested=src.nested, long_name="random source placement index")]
+                            nested=src.nested, units="1", long_name="random source placement index")]
     return ParameterSpace(axes, seed=cfg.seed)
 
 
@@ -252,15 +267,18 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         "participation_number": ("1", "participation number (sum_s G1~^2)^2 / sum_s G1~^4 of "
                                  "the sources (long-tau0 Green's functions, eq_moments)"),
     }
+    if not cfg.simulate:  # a theory-only store has no simulation variables
+        spec = {k: v for k, v in spec.items() if k not in SIMULATED}
     data = {k: ("node", nan.copy(), {"units": u, "long_name": ln}) for k, (u, ln) in spec.items()}
     data["is_source"] = ("node", np.zeros(n, bool), {"long_name": "bus is a noise source"})
-    data["distance"] = ("node", np.zeros(n, np.int64),
+    data["distance"] = ("node", np.full(n, INT_FILL, np.int64),
                         {"units": "1", "long_name": "hops to the nearest source"})
-    data["noise_skewness"] = ((), np.nan, {"units": "1", "long_name": "measured a3 of dP (mean over sources)"})
-    data["noise_kurtosis"] = ((), np.nan, {"units": "1", "long_name": "measured a4 of dP (mean over sources)"})
+    if cfg.simulate:
+        data["noise_skewness"] = ((), np.nan, {"units": "1", "long_name": "measured a3 of dP (mean over sources)"})
+        data["noise_kurtosis"] = ((), np.nan, {"units": "1", "long_name": "measured a4 of dP (mean over sources)"})
     if cfg.simulate and cfg.simulation.observe:
         k, b = len(cfg.simulation.observe), cfg.simulation.histogram_bins
-        data["histogram"] = (("observer", "bin"), np.zeros((k, b + 2), np.int64),
+        data["histogram"] = (("observer", "bin"), np.full((k, b + 2), INT_FILL, np.int64),
                              {"long_name": "counts of the angle deviation at observation buses "
                               "(first and last bins: below and above the range)"})
         data["histogram_edges"] = (("observer", "bin_edge"), np.full((k, b + 1), np.nan),
@@ -285,7 +303,11 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
     if "histogram" in data:
         coords["observer"] = ("observer", np.asarray(cfg.simulation.observe, np.int64),
                               {"long_name": "observation bus number"})
-    return xr.Dataset(data, coords=coords)
+    out = xr.Dataset(data, coords=coords)
+    for name in ("distance", "histogram"):  # integers: a real fill value for jobs not done
+        if name in out:
+            out[name].encoding["_FillValue"] = INT_FILL
+    return out
 
 
 def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]:
@@ -309,6 +331,7 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
 
         return disturbance.store_attrs(cfg, ctx)
     attrs = {"job": "noise", "noise_model": cfg.noise.model, "noise_sigma": cfg.noise.sigma,
+             "coordinates": " ".join(PLACEMENT_COORDS),  # read by xarray: these are coordinates
              "title": f"gridnoise sweep {cfg.name!r} on {ctx.grid.name}",
              "conventions": "angles relative to the plain network mean; kurtosis is the excess one"}
     if cfg.noise.model == "levy" and not isinstance(cfg.noise.skewness, list) \
@@ -387,22 +410,21 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     out["distance"][:] = nearest_source_distance(n, ctx.grid.edges, sources)
     out["resistance_distance"][:] = ctx.solver().resistance_rows(sources).min(axis=0)
     out["participation_number"][:] = _participation_number(ctx, label, sources)
-    dt = None
+    dt, res, failure = None, None, None
     if cfg.simulate:
-        res = _simulate(ctx, cfg, label, noise, sources, seed)
-        dt = res.dt
-        for k in SIMULATED:
-            out[k][:] = getattr(res, k)
-        a3, a4 = res.noise_standardized
-        out["noise_skewness"][()] = float(np.mean(a3))
-        out["noise_kurtosis"][()] = float(np.mean(a4))
+        from gridnoise.dynamics import SimulationError
+
+        try:
+            res = _simulate(ctx, cfg, label, noise, sources, seed)
+        except SimulationError as exc:  # the theory and the placement do not need it
+            failure, dt = exc.with_sources(ctx.grid.bus_numbers[sources]), exc.dt
+        else:
+            dt = res.dt
+            _store_simulation(out, res)
     kappa = _theory(ctx, label, sources, noise, dt if dt is not None else 1e-3)
     var, skew, kurt = standardize(kappa)
     out["theory_variance"][:], out["theory_skewness"][:], out["theory_kurtosis"][:] = var, skew, kurt
-    if cfg.simulate and "histogram" in out:
-        out["histogram"][:] = res.histogram_counts
-        out["histogram_edges"][:] = res.histogram_edges
-    if "noise_series" in out:
+    if "noise_series" in out and res is not None:
         out["noise_series"][:] = _noise_sample(noise, cfg.simulation.record_noise, dt, seed)
         out["noise_dt"][()] = dt
     if cfg.theory.green_functions:
@@ -411,7 +433,23 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
         g = green_functions(ctx.modes(), sources, (1, 2, 3, 4))
         for p in range(1, 5):
             out[f"green_g{p}"][:] = g[p].sum(axis=0)
+    if failure is not None:
+        from sweep import JobFailed
+
+        raise JobFailed(out, failure) from failure
     return out
+
+
+def _store_simulation(out: xr.Dataset, res) -> None:
+    """The simulated statistics of a finished run into the job's result."""
+    for k in SIMULATED:
+        out[k][:] = getattr(res, k)
+    a3, a4 = res.noise_standardized
+    out["noise_skewness"][()] = float(np.mean(a3))
+    out["noise_kurtosis"][()] = float(np.mean(a4))
+    if "histogram" in out:
+        out["histogram"][:] = res.histogram_counts
+        out["histogram_edges"][:] = res.histogram_edges
 
 
 def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.ndarray:

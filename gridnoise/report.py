@@ -30,10 +30,13 @@ _SYMBOL = {"skewness": "skewness", "kurtosis": "excess kurtosis", "variance": "v
 
 
 def open_store(store_or_ds) -> xr.Dataset:
-    """The dataset itself, or ``xarray.open_zarr`` of a store path (lazy, dask-backed)."""
+    """The dataset itself, or ``xarray.open_zarr`` of a store path (lazy, dask-backed),
+    with the layout coordinates as variables (:func:`gridnoise.analysis.as_variables`)."""
+    from gridnoise.analysis._common import as_variables
+
     if isinstance(store_or_ds, xr.Dataset):
-        return store_or_ds
-    return xr.open_zarr(store_or_ds)
+        return as_variables(store_or_ds)
+    return as_variables(xr.open_zarr(store_or_ds))
 
 
 def _fmt(x, digits: int = 3) -> str:

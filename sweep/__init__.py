@@ -11,7 +11,8 @@ Store contract
   axes: the draw index) and ``units``/``long_name`` attributes;
 - every template variable over the space dims it depends on, then its own dims;
   cells of jobs not done hold the fill value (NaN for floats);
-- ``done`` and ``failed`` (bool) and ``error`` (str) over the space dims;
+- ``done`` and ``failed`` (bool) and ``error`` (str) over the space dims; a job
+  that raises :class:`JobFailed` is failed and keeps the results it carries;
 - dataset attrs: the caller's ``attrs`` plus ``sweep_fingerprint``,
   ``sweep_config_fingerprint``, ``sweep_root_seed``, ``sweep_space``,
   ``sweep_created``, ``sweep_versions``, ...;
@@ -20,7 +21,7 @@ Store contract
 
 from ._cluster import JOBQUEUE_KINDS, check_jobqueue_spec, make_jobqueue_cluster
 from ._driver import SweepResult, run_sweep
-from ._errors import StoreLockedError, StoreMismatchError, SweepError, TemplateError
+from ._errors import JobFailed, StoreLockedError, StoreMismatchError, SweepError, TemplateError
 from ._layout import ResultSchema, VariableSpec, choose_chunks, extract_result, make_schema
 from ._progress import ProgressHook, TqdmProgress
 from ._space import Axis, Job, ParameterSpace, RandomAxis
@@ -32,6 +33,7 @@ __all__ = [
     "Axis",
     "AxisSummary",
     "Job",
+    "JobFailed",
     "ParameterSpace",
     "ProgressHook",
     "RandomAxis",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["StoreLockedError", "StoreMismatchError", "SweepError", "TemplateError"]
+__all__ = ["JobFailed", "StoreLockedError", "StoreMismatchError", "SweepError", "TemplateError"]
 
 
 class SweepError(Exception):
@@ -23,3 +23,25 @@ class StoreLockedError(SweepError):
 
 class TemplateError(SweepError, ValueError):
     """A result template, or a job's result, does not fit the sweep's layout."""
+
+
+class JobFailed(SweepError):
+    """Raised by a job that failed but has results worth keeping (e.g. what it computed
+    before its simulation diverged).
+
+    The job is recorded as failed, with ``error``'s type and message in ``error``; the
+    variables of ``result`` are written too, so a failed job's cells hold what it did
+    compute (the rest of its template's fill values).
+
+    Parameters
+    ----------
+    result : xarray.Dataset or mapping
+        The job's result, matching the template like a successful one.
+    error : BaseException
+        What went wrong.
+    """
+
+    def __init__(self, result, error: BaseException) -> None:
+        super().__init__(str(error))
+        self.result = result
+        self.error = error

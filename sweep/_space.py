@@ -46,7 +46,7 @@ def _scalar_label(name: str, value: Any) -> bool | int | float | str:
 
 def _coordinate(labels: Sequence[bool | int | float | str]) -> np.ndarray:
     if all(isinstance(v, str) for v in labels):
-        return np.array(labels, dtype=np.dtypes.StringDType())
+        return np.array(labels, dtype=str)  # fixed width: reads back as plain str
     if any(isinstance(v, str) for v in labels):
         raise ValueError(f"axis labels mix strings and numbers: {list(labels)!r}")
     return np.asarray(labels)
@@ -70,6 +70,9 @@ class Axis:
         Coordinate values, one per value; required when ``values`` are not
         scalars (e.g. dicts of options), defaults to ``values`` otherwise.
         Labels must be unique; they make the job keys.
+    coords : mapping of str to sequence of scalars, optional
+        Non-dimension coordinates along the axis, one value per label (e.g. the
+        kind of each labelled entry); descriptive, not part of the fingerprint.
 
     Examples
     --------
@@ -77,6 +80,8 @@ class Axis:
     (0.05, 5.0)
     >>> Axis("profile", [{"m": 1.0}, {"m": 2.0}], labels=["light", "heavy"]).labels
     ('light', 'heavy')
+    >>> Axis("profile", ["a(x=1)", "a(x=2)", "b"], coords={"kind": ["a", "a", "b"]}).coords
+    {'kind': ('a', 'a', 'b')}
     """
 
     name: str
@@ -84,6 +89,7 @@ class Axis:
     units: str | None = None
     long_name: str | None = None
     labels: tuple[bool | int | float | str, ...] | None = None
+    coords: Mapping[str, Sequence[bool | int | float | str]] | None = None
 
     def __post_init__(self) -> None:
         _check_name(self.name)
@@ -97,8 +103,18 @@ class Axis:
         if len(set(labels)) != len(labels):
             raise ValueError(f"axis {self.name!r}: labels are not unique: {list(labels)!r}")
         _coordinate(labels)
+        coords = {}
+        for key, column in (self.coords or {}).items():
+            _check_name(key)
+            column = tuple(_scalar_label(key, v) for v in column)
+            if len(column) != len(values):
+                raise ValueError(f"axis {self.name!r}: coordinate {key!r} has {len(column)} "
+                                 f"values for {len(values)} labels")
+            _coordinate(column)
+            coords[key] = column
         object.__setattr__(self, "values", values)
         object.__setattr__(self, "labels", labels)
+        object.__setattr__(self, "coords", coords)
 
     def __len__(self) -> int:
         return len(self.values)
@@ -113,6 +129,10 @@ class Axis:
         if self.units is not None:
             attrs["units"] = self.units
         return attrs
+
+    def extra_coordinates(self) -> dict[str, np.ndarray]:
+        """The non-dimension coordinates along the axis (``coords``), as arrays."""
+        return {key: _coordinate(column) for key, column in self.coords.items()}
 
     def describe(self) -> dict[str, Any]:
         """JSON description (part of the sweep's fingerprint)."""

@@ -56,9 +56,11 @@ _STRING = np.dtypes.StringDType()
 
 @contextmanager
 def quiet_zarr() -> Iterator[None]:
-    """Silence zarr's by-design warning about consolidated v3 metadata."""
+    """Silence zarr's by-design warnings: consolidated v3 metadata, and fixed-width
+    strings (the axis labels: NumPy ``<U``, so they read back as plain ``str``)."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part")
+        warnings.filterwarnings("ignore", message=r"The data type \(FixedLengthUTF32")
         yield
 
 
@@ -119,6 +121,9 @@ def _skeleton(
     size = dict(zip(space.dims, space.shape, strict=True))
     chunk = dict(zip(space.dims, chunks, strict=True))
     coords = {a.name: (a.name, a.coordinate(), a.coordinate_attrs()) for a in space.axes}
+    for a in space.axes:  # non-dimension coordinates along an axis
+        for key, column in getattr(a, "extra_coordinates", dict)().items():
+            coords[key] = (a.name, column)
     data_vars, encoding = {}, {}
     for v in schema.variables:
         shape = tuple(size[d] for d in v.space_dims) + v.shape
@@ -129,6 +134,7 @@ def _skeleton(
         }
         if v.dtype.kind in "fc" or "_FillValue" in template[v.name].encoding:
             encoding[v.name]["_FillValue"] = v.fill
+            encoding[v.name]["fill_value"] = v.fill  # chunks never written read as it too
     masks = {
         "done": ("job finished and its results written", False, bool),
         "failed": ("job raised; its message is in `error`", False, bool),
@@ -168,8 +174,8 @@ def create_store(
         ds.to_zarr(
             tmp, mode="w-", compute=False, consolidated=False, zarr_format=3, encoding=encoding
         )
-        zarr.consolidate_metadata(str(tmp))
-    zarr.open_group(str(tmp / LOG_GROUP), mode="w", zarr_format=3, attributes={"runs": []})
+        zarr.open_group(str(tmp / LOG_GROUP), mode="w", zarr_format=3, attributes={"runs": []})
+        zarr.consolidate_metadata(str(tmp))  # with `_sweep`: xr.open_zarr(group=...) opens it
     old = None
     if path.exists():
         old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
@@ -307,6 +313,8 @@ def write_run(path: Path, record: Mapping[str, Any], index: int | None = None) -
     else:
         runs[index] = to_builtin(dict(record))
     group.attrs["runs"] = runs
+    with quiet_zarr():  # keep the consolidated copy of the records current
+        zarr.consolidate_metadata(str(path))
     return index
 
 

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from ._errors import JobFailed
 from ._layout import ResultSchema, extract_result
 
 __all__ = ["JobOutcome", "format_error", "run_batch"]
@@ -16,7 +17,8 @@ __all__ = ["JobOutcome", "format_error", "run_batch"]
 #: Longest error message kept in the store (characters).
 MAX_ERROR_CHARS = 2000
 
-#: (flat position, arrays or None, error message or None, seconds spent)
+#: (flat position, arrays or None, error message or None, seconds spent); arrays and an
+#: error together: a failed job's partial results (:class:`JobFailed`)
 JobOutcome = tuple[int, dict[str, np.ndarray] | None, str | None, float]
 
 
@@ -28,6 +30,13 @@ def format_error(exc: BaseException) -> str:
     """
     text = f"{type(exc).__name__}: {exc}"
     return text if len(text) <= MAX_ERROR_CHARS else text[: MAX_ERROR_CHARS - 3] + "..."
+
+
+def _partial(exc: JobFailed, schema: ResultSchema) -> dict[str, np.ndarray] | None:
+    try:
+        return extract_result(exc.result, schema)
+    except Exception:  # partial results that do not fit: keep the failure only
+        return None
 
 
 def _worker_name() -> str:
@@ -69,6 +78,9 @@ def run_batch(
             try:
                 arrays = extract_result(job_fn(params, seed), schema)
                 outcomes.append((flat, arrays, None, time.perf_counter() - start))
+            except JobFailed as exc:  # failed, with the results it did compute
+                outcomes.append((flat, _partial(exc, schema), format_error(exc.error),
+                                 time.perf_counter() - start))
             except Exception as exc:  # a failing job is data, not a crash
                 outcomes.append((flat, None, format_error(exc), time.perf_counter() - start))
     return outcomes, _worker_name()

@@ -184,7 +184,8 @@ class StoreWriter:
         arrays: Mapping[str, np.ndarray] | None,
         error: str | None = None,
     ) -> str | None:
-        """Record one job's outcome: its arrays, or (``arrays=None``) its error message.
+        """Record one job's outcome: its arrays, or (``arrays=None``) its error message;
+        both for a failed job's partial results (written, and the job marked failed).
 
         Returns
         -------
@@ -221,18 +222,19 @@ class StoreWriter:
                     sub.arrays[v.name][sub_local] = arrays[v.name]
                 sub.filled[sub_local] = True
                 sub.dirty = True
-            buf.error[local] = ""
+            buf.error[local] = error or ""
         else:
             for v in self._full:
                 buf.arrays[v.name][local] = v.fill
             buf.error[local] = error or "unknown error"
-        self.n_done += int(arrays is not None) - int(self.done[index])
-        self.n_failed += int(arrays is None) - int(self.failed[index])
-        self.done[index] = arrays is not None
-        self.failed[index] = arrays is None
+        ok = arrays is not None and error is None
+        self.n_done += int(ok) - int(self.done[index])
+        self.n_failed += int(not ok) - int(self.failed[index])
+        self.done[index] = ok
+        self.failed[index] = not ok
         buf.resolved += 1
         buf.dirty = True
-        return None if arrays is not None else str(buf.error[local])
+        return None if ok else str(buf.error[local])
 
     @property
     def has_complete_chunks(self) -> bool:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._errors import TemplateError
+from ._errors import JobFailed, TemplateError
 from ._layout import extract_result, make_schema
 from ._space import Axis, ParameterSpace, RandomAxis
 from ._summary import open_store
@@ -191,6 +191,7 @@ def example_job(
     fail_label: str | None = None,
     inconsistent: bool = False,
     constant: bool = False,
+    partial_label: str | None = None,
 ) -> xr.Dataset:
     """A deterministic job of ``(params, seed)``: sample means of scaled noise.
 
@@ -214,6 +215,9 @@ def example_job(
     constant : bool
         Also return ``weight`` (:func:`example_weight`), a variable the same in every
         job: declared to depend on no space dimension, it is stored once.
+    partial_label : str, optional
+        Jobs with this ``label`` fail after computing ``picked`` and ``count``: they raise
+        :class:`~sweep.JobFailed` carrying those (``mean`` and ``spread`` NaN).
     """
     if log_dir is not None:
         name = "-".join(map(str, seed.spawn_key)) + f".{uuid.uuid4().hex[:8]}"
@@ -242,6 +246,9 @@ def example_job(
         if inconsistent and params["scale"] > 1:
             weight = weight * 2.0
         out["weight"] = ("item", weight)
+    if params["label"] == partial_label:
+        out["mean"][:], out["spread"][()] = np.nan, np.nan
+        raise JobFailed(out, ArithmeticError(f"label {partial_label!r} diverged"))
     return out
 
 

@@ -164,7 +164,7 @@ def test_dask_backed_equals_in_memory(tmp_path, simulation):
     )
     ds.chunk({"tau0": 1}).to_zarr(tmp_path / "s.zarr")
     lazy = xr.open_zarr(tmp_path / "s.zarr")
-    assert lazy.skewness.chunks is not None
+    assert lazy.theory_skewness.chunks is not None  # theory-only stores have no skewness
     # synchronous scheduler: a warning raised inside a dask task is an error here too
     with dask.config.set(scheduler="synchronous"):
         kwargs = {} if simulation else {"source": "theory", "metric": "resistance"}
@@ -314,7 +314,9 @@ def test_theory_only_store_has_nan_simulation_curves():
     be = berry_esseen(ds)
     assert bool(be.value.sel(source="simulation").isnull().all())
     assert bool(be.value.sel(source="theory").notnull().all())
-    assert int(agreement(ds).n_points.sum()) == 0
+    assert "skewness" not in ds  # a theory-only store has no simulation variables
+    with pytest.raises(KeyError, match="has simulation, theory and stderr variables"):
+        agreement(ds)
 
 
 # --- correlation time ------------------------------------------------------------------

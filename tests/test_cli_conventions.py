@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import textwrap
@@ -53,10 +54,10 @@ def test_overrides_reach_the_workers_are_recorded_and_resume(tiny, tmp_path, cap
     assert b.tau0.values.tolist() == [0.5, 2.0]
     ratio = b.theory_variance.sel(tau0=0.5) / a.theory_variance.sel(tau0=0.5)
     np.testing.assert_allclose(ratio.values, 4.0, rtol=1e-9)
-    assert b.attrs["overrides"] == ["noise.sigma=0.1", "noise.tau0=[0.5, 2.0]"]
+    assert json.loads(b.attrs["overrides"]) == ["noise.sigma=0.1", "noise.tau0=[0.5, 2.0]"]
     effective = parse_config(b.attrs["config"])
     assert effective.noise.sigma == 0.1 and effective.noise.tau0 == [0.5, 2.0]
-    assert a.attrs["overrides"] == [] and a.attrs["config"] == TINY
+    assert json.loads(a.attrs["overrides"]) == [] and a.attrs["config"] == TINY
     # same effective config: nothing to compute
     rc, out = _run(capsys, tiny, over, "noise.tau0=[0.5, 2.0]", "noise.sigma=0.1",
                    "sources.candidates=all")

@@ -80,7 +80,7 @@ def test_auto_rule_keeps_rk4_for_the_paper_case_and_goes_stiff_otherwise():
     assert scheme == "ros34pw2" and dt == 0.01
 
 
-def test_loss_of_synchrony_raises_with_parameters_and_a_safe_dt():
+def test_loss_of_synchrony_raises_with_parameters_and_blames_the_noise_not_dt():
     # two nodes sharing a line loaded at sin Δ⁰ = 0.9: noise of σ = 0.5 pu pushes the
     # angle difference past π/2 within a few seconds
     delta = math.asin(0.9)
@@ -97,5 +97,28 @@ def test_loss_of_synchrony_raises_with_parameters_and_a_safe_dt():
         simulate(system, noise, [0], dt=0.01, duration=200.0, realisations=4, seed=0)
     err = info.value
     assert err.reason == "synchrony" and 0.0 < err.time < 200.0
-    assert err.safe_dt <= 0.005 and err.parameters["dt"] == 0.01
-    assert "seed" in str(err) and "safe dt" in str(err)
+    # dt = 0.01 s is far inside RK4's limit here: no smaller step is suggested
+    assert rk4_stability_limit(system) > 0.1
+    assert err.safe_dt == 0.01 and err.parameters["dt"] == 0.01
+    assert "seed" in str(err) and "safe dt" not in str(err)
+    assert "the noise itself drives the grid out of synchrony" in str(err)
+    named = err.with_sources([101])
+    assert named.parameters["sources"] == [101] and "'sources': [101]" in str(named)
+    assert "'sources': [0]" in str(err)
+
+
+def test_loss_of_synchrony_near_the_stability_limit_suggests_a_safe_dt():
+    """A step within a factor of two of RK4's limit is suspected: half the limit is
+    suggested. Same two-node system, dt at 0.9 of the limit."""
+    delta = math.asin(0.9)
+    system = SwingSystem(edges=[[0, 1]], susceptance=[1.0], power=[0.9, -0.9],
+                         inertia=[1.0, 1.0], damping=[0.5, 0.5], theta0=[delta, 0.0])
+    limit = rk4_stability_limit(system)
+    dt = 0.9 * limit
+    noise = LevyNoise(sigma=0.5, skewness=0.0, kurtosis=0.0, tau0=1.0)
+    with pytest.raises(SimulationError) as info:
+        simulate(system, noise, [0], dt=dt, duration=2000 * dt, realisations=4, seed=0,
+                 scheme="rk4")
+    err = info.value
+    assert err.safe_dt == pytest.approx(0.5 * limit)
+    assert f"a safe dt for a rerun is {0.5 * limit:.3g} s" in str(err)

@@ -110,6 +110,27 @@ def test_skeleton_opens_before_any_job_with_labelled_coordinates(address, tmp_pa
     assert ds.attrs["sweep_config_fingerprint"] == "cfg-1"
 
 
+def test_a_job_failed_with_partial_results_keeps_them(address, tmp_path):
+    """JobFailed: the job is failed (its error's type and message recorded), and what it
+    computed is written, over all dims and over the fewer dims it depends on."""
+    path = tmp_path / "p.zarr"
+    result = _run(path, address, job_fn=functools.partial(example_job, partial_label="y"))
+    assert not result.ok and (result.done, result.failed) == (N_JOBS // 2, N_JOBS // 2)
+    ds = xr.open_zarr(path).load()
+    ref = ds.sel(label="x")
+    y = ds.sel(label="y")
+    assert bool(y.failed.all()) and not bool(y.done.any())
+    assert set(y.error.values.ravel().tolist()) == {"ArithmeticError: label 'y' diverged"}
+    np.testing.assert_array_equal(y["count"].values, ref["count"].values)  # kept
+    assert bool(y["mean"].isnull().all())
+    # `picked` depends on (n_pick, pick) only: the same whichever job wrote it
+    assert ds["picked"].sum() > 0 and ds["picked"].dims == ("n_pick", "pick", "item")
+    # a rerun recomputes the failed jobs only, and finds the same partial results
+    again = _run(path, address, job_fn=functools.partial(example_job, partial_label="y"))
+    assert again.computed == N_JOBS // 2
+    np.testing.assert_array_equal(xr.open_zarr(path)["count"].values, ds["count"].values)
+
+
 def test_failed_jobs_are_recorded_and_the_sweep_goes_on(address, tmp_path):
     path = tmp_path / "f.zarr"
     result = _run(path, address, job_fn=functools.partial(example_job, fail_label="y"))

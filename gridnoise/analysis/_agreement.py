@@ -8,13 +8,14 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from ._common import Source, statistic_values
+from ._common import Source, reads_store, statistic_values
 
 __all__ = ["agreement"]
 
 logger = logging.getLogger(__name__)
 
 
+@reads_store
 def agreement(
     ds: xr.Dataset,
     *,

@@ -40,6 +40,7 @@ from ._common import (
     mean_and_stderr,
     node_class_mask,
     ols,
+    reads_store,
     statistic_values,
 )
 
@@ -61,6 +62,7 @@ class Average(enum.StrEnum):
     MEAN = "mean"
 
 
+@reads_store
 def participation_number(ds: xr.Dataset, tau0: float | None = None) -> xr.DataArray:
     """Participation number P_i of the sources at each node, from the long-τ0 theory.
 
@@ -200,6 +202,7 @@ def _slopes(x: xr.DataArray, y: xr.DataArray, along: str, confidence: float) -> 
     return xr.Dataset({k: (lead, v) for k, v in res.items()}, coords={d: y[d] for d in lead})
 
 
+@reads_store
 def berry_esseen(
     ds: xr.Dataset,
     *,

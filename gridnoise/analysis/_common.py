@@ -8,6 +8,7 @@ broadcast product is ever materialised), and only the reduced, small results are
 from __future__ import annotations
 
 import enum
+import functools
 import logging
 from collections.abc import Sequence
 
@@ -22,6 +23,7 @@ __all__ = [
     "NodeClass",
     "Source",
     "STATISTIC_ORDER",
+    "as_variables",
     "binned_moments",
     "choice",
     "config_of",
@@ -30,6 +32,7 @@ __all__ = [
     "mean_and_stderr",
     "node_class_mask",
     "ols",
+    "reads_store",
     "statistic_values",
 ]
 
@@ -39,6 +42,10 @@ logger = logging.getLogger(__name__)
 JOB_DIMS = ("inertia", "tau0", "n_sources", "placement")
 #: Dimensions of the source layout variables (`is_source`, `distance`, ...).
 LAYOUT_DIMS = ("n_sources", "placement", "node")
+#: Coordinates a store has beside its dimension coordinates: the placement-only layout and
+#: the inertia entries' profile names.
+_LAYOUT_COORDS = ("is_source", "distance", "resistance_distance")
+_LABEL_COORDS = ("inertia_profile",)
 #: Cumulant order p of each standardized statistic (variance is p = 2).
 STATISTIC_ORDER = {"variance": 2, "skewness": 3, "kurtosis": 4}
 
@@ -56,6 +63,31 @@ class NodeClass(enum.StrEnum):
     ALL = "all"
     SOURCE = "source"
     NONSOURCE = "nonsource"
+
+
+def as_variables(ds: xr.Dataset) -> xr.Dataset:
+    """The dataset as the analyses read it: layout coordinates (``is_source``, ``distance``,
+    ``resistance_distance``) as data variables, label coordinates (``inertia_profile``)
+    dropped, so that the statistics carry their dimension coordinates only (and merge).
+    Stores written before the layout coordinates existed pass through unchanged."""
+    layout = [c for c in _LAYOUT_COORDS if c in ds.coords]
+    labels = [c for c in _LABEL_COORDS if c in ds.coords]
+    return ds.reset_coords(layout).drop_vars(labels)
+
+
+def reads_store(analysis):
+    """Decorator of an analysis ``f(ds, ...)``: it reads :func:`as_variables` of ``ds``, and
+    its result keeps the store's ``inertia_profile`` coordinate beside ``inertia``."""
+
+    @functools.wraps(analysis)
+    def wrapper(ds: xr.Dataset, *args, **kwargs):
+        out = analysis(as_variables(ds), *args, **kwargs)
+        if "inertia_profile" in ds.coords and "inertia" in out.dims:
+            profile = ds.inertia_profile.sel(inertia=out.inertia)
+            out = out.assign_coords(inertia_profile=profile.compute())
+        return out
+
+    return wrapper
 
 
 def choice(enum_cls: type[enum.Enum], value, name: str):

@@ -24,6 +24,7 @@ from ._common import (
     choice,
     injected_cumulants,
     mean_and_stderr,
+    reads_store,
     statistic_values,
 )
 
@@ -287,6 +288,7 @@ def _bootstrap(ds, statistics, source, r, edges, normalize, offset, n_boot, seed
     return xr.concat(lows, "statistic"), xr.concat(highs, "statistic")
 
 
+@reads_store
 def distance_decay(
     ds: xr.Dataset,
     *,

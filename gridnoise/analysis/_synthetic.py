@@ -137,7 +137,7 @@ def synthetic_dataset(
     samples : float
         Effective sample size behind the simulated statistics.
     simulation : bool
-        False gives a theory-only store (simulated variables all NaN).
+        False gives a theory-only store (no simulated variables).
     not_done, failed : int
         Numbers of random jobs left not done, or marked failed (simulated values NaN).
     seed : int
@@ -254,4 +254,12 @@ def synthetic_dataset(
         "versions": json.dumps({"gridnoise": "synthetic"}),
         "created": "1970-01-01T00:00:00Z",
     }
-    return xr.Dataset(data, coords=coords, attrs=attrs)
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    profiles = np.array([str(p).split("(")[0] for p in inertia], dtype=np.dtypes.StringDType())
+    ds = ds.assign_coords(inertia_profile=("inertia", profiles))
+    ds = ds.set_coords(["is_source", "distance", "resistance_distance"])  # as in a store
+    if not simulation:  # a theory-only store has no simulation variables
+        ds = ds.drop_vars(["mean", "noise_skewness", "noise_kurtosis",
+                           *(f"{v}{e}" for v in ("variance", "skewness", "kurtosis")
+                             for e in ("", "_stderr"))])
+    return ds

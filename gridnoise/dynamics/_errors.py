@@ -23,7 +23,9 @@ class SimulationError(RuntimeError):
     dt : float
         Step (s) that was used.
     safe_dt : float
-        A step (s) that the integrator suggests for a rerun.
+        A step (s) that the integrator suggests for a rerun: smaller than ``dt`` only
+        where ``dt`` is within a factor of two of the scheme's stability limit (else
+        ``dt`` itself: the noise, not the step, drove the grid out of synchrony).
     parameters : dict
         The job's parameters (scheme, dynamics, dt, seed, sources, ...).
 
@@ -42,3 +44,20 @@ class SimulationError(RuntimeError):
         self.dt = dt
         self.safe_dt = safe_dt
         self.parameters = dict(parameters)
+
+    def __reduce__(self):  # keyword-only arguments: pickle (dask) needs the recipe
+        return (_rebuild, (str(self), self.reason, self.time, self.dt, self.safe_dt,
+                           self.parameters))
+
+    def with_sources(self, labels) -> SimulationError:
+        """The same failure with the sources named by ``labels`` (e.g. the case's bus
+        numbers, one per source) instead of node indices, in the message too."""
+        params = dict(self.parameters, sources=[int(v) for v in labels])
+        message = str(self).replace(str(self.parameters), str(params))
+        return SimulationError(message, reason=self.reason, time=self.time, dt=self.dt,
+                               safe_dt=self.safe_dt, parameters=params)
+
+
+def _rebuild(message, reason, time, dt, safe_dt, parameters) -> SimulationError:
+    return SimulationError(message, reason=reason, time=time, dt=dt, safe_dt=safe_dt,
+                           parameters=parameters)

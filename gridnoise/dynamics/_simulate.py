@@ -488,17 +488,30 @@ def _flush_batch(moments: np.ndarray, count: int, stats: BatchStatistics) -> Non
     moments[1:] = 0.0
 
 
+#: A step within this fraction of the stability limit is not suspected of a divergence.
+_SAFE_FRACTION = 0.5
+
+
 def _failure(job: _Job, steps_done: int) -> SimulationError:
     t = steps_done * job.dt
-    if job.scheme is Scheme.RK4:
-        safe = min(job.dt / 2.0, 0.5 * max_stable_dt(job.system, Scheme.RK4))
+    limit = max_stable_dt(job.system, job.scheme)
+    if job.dt > _SAFE_FRACTION * limit:
+        safe = _SAFE_FRACTION * limit
+        advice = (
+            f"dt = {job.dt:.3g} s is close to the {job.scheme.value} stability limit "
+            f"{limit:.3g} s: a safe dt for a rerun is {safe:.3g} s"
+        )
     else:
-        safe = job.dt / 2.0
+        safe = job.dt
+        bound = f"limit ({limit:.3g} s)" if math.isfinite(limit) else "limit (none: L-stable)"
+        advice = (
+            f"dt = {job.dt:.3g} s is well inside the {job.scheme.value} stability {bound}, "
+            "so the noise itself drives the grid out of synchrony (a smaller noise sigma "
+            "or more damping keeps it synchronous)"
+        )
     msg = (
         f"loss of synchrony (a line's |θ_i − θ_j| passed π/2, or NaN) after {steps_done} "
-        f"steps, t = {t:.6g} s, with {job.parameters}; a safe dt for a rerun is "
-        f"{safe:.3g} s (if dt is already within the stability limit, the noise itself "
-        f"drives the grid out of synchrony)"
+        f"steps, t = {t:.6g} s, with {job.parameters}; {advice}"
     )
     return SimulationError(
         msg, reason="synchrony", time=t, dt=job.dt, safe_dt=safe, parameters=job.parameters
