@@ -43,12 +43,13 @@ def _user_errors() -> tuple[type[BaseException], ...]:
 def _cmd_grids(args: argparse.Namespace) -> int:
     from gridnoise.grids._catalog import CATALOG
 
-    rows = [("name", "buses", "branches", "generators", "licence", "source")]
-    rows += [(c.name, str(c.buses), str(c.branches), str(c.generators), c.licence, c.source)
-             for c in CATALOG.values()]
-    widths = [max(len(r[k]) for r in rows) for k in range(5)]
+    rows = [("name", "buses (raw)", "buses (prepared)", "branches (raw)", "generator buses",
+             "licence", "source")]
+    rows += [(c.name, f"{c.buses:,}", f"{c.prepared_buses:,}", f"{c.branches:,}",
+              f"{c.generators:,}", c.licence, c.source) for c in CATALOG.values()]
+    widths = [max(len(r[k]) for r in rows) for k in range(6)]
     for r in rows:
-        print("  ".join(v.ljust(w) for v, w in zip(r[:5], widths, strict=True)) + "  " + r[5])
+        print("  ".join(v.ljust(w) for v, w in zip(r[:6], widths, strict=True)) + "  " + r[6])
     print("\nAlso: any MATPOWER .m case file (gridnoise grid path/to/case.m); synthetic "
           "ring, square lattice and random geometric graphs (gridnoise.grids).")
     print("PEGASE data are CC-BY-4.0: cite Josz et al., arXiv:1603.01533, and "
