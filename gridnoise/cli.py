@@ -1,4 +1,4 @@
-"""The ``gridnoise`` command line: ``grids``, ``grid``, ``run``, ``show``, ``report``.
+"""The ``gridnoise`` command line: ``grids``, ``grid``, ``run``, ``config``, ``show``, ``report``.
 
 User mistakes (bad names, unreadable files, invalid configs) print one line
 ``gridnoise: error: ...`` and exit with code 2, without a traceback.

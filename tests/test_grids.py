@@ -41,11 +41,20 @@ def test_balanced_file_keeps_every_generators_dispatch_slack_included():
     assert g.metadata["demand_mw"] == pytest.approx(280.0)
 
 
-def test_file_mismatch_is_the_true_one_and_spread_by_rating():
-    """case6_mismatch: generation 280 MW (the out-of-service 50 MW unit does not count),
-    load 300 MW: mismatch -0.2 pu, spread over PMAX 200:150:150 → +0.08, +0.06, +0.06 pu."""
-    raw, _ = load_raw(DATA / "case6_mismatch.m")
-    g = load_grid(DATA / "case6_mismatch.m")
+def test_file_mismatch_is_the_true_one_and_spread_by_rating(tmp_path):
+    """case6_balanced with 20 MW more load at bus 6 and a second, out-of-service 50 MW unit
+    at bus 2: generation 280 MW, load 300 MW, mismatch -0.2 pu, spread over PMAX
+    200:150:150 → +0.08, +0.06, +0.06 pu."""
+    text = (DATA / "case6_balanced.m").read_text()
+    text = text.replace("\t6\t1\t70\t10\t", "\t6\t1\t90\t10\t").replace(
+        "\t3\t110\t0\t300\t-300\t1\t100\t1\t150\t0;\n",
+        "\t3\t110\t0\t300\t-300\t1\t100\t1\t150\t0;\n"
+        "\t2\t50\t0\t300\t-300\t1\t100\t0\t150\t0;\n")
+    assert "\t2\t50\t0\t300\t-300\t1\t100\t0\t" in text  # the unit out of service
+    path = tmp_path / "case6_mismatch.m"
+    path.write_text(text)
+    raw, _ = load_raw(path)
+    g = load_grid(path)
     np.testing.assert_allclose(raw.power, [1.0, 0.7, 0.9, -1.0, -0.9, -0.9], atol=1e-12)
     assert g.metadata["balanced_mismatch_pu"] == pytest.approx(-0.2)
     assert g.metadata["balanced_mismatch_fraction_of_load"] == pytest.approx(0.2 / 3.0)

@@ -115,3 +115,17 @@ def test_run_records_open_with_plain_open_zarr(six):
     runs = xr.open_zarr(six[0], group="_sweep").attrs["runs"]
     assert [r["status"] for r in runs] == ["finished"]
     assert runs[-1]["failed_in_store"] == 2
+
+
+def test_stores_of_the_old_layout_still_analyse():
+    """Before the layout coordinates: placement variables were data variables and there was
+    no inertia_profile; the analyses read both layouts alike."""
+    from gridnoise.analysis import berry_esseen, distance_decay, synthetic_dataset
+
+    ds = synthetic_dataset(seed=2)
+    old = ds.reset_coords(["is_source", "distance", "resistance_distance"]).drop_vars(
+        "inertia_profile")
+    for analysis in (distance_decay, berry_esseen):
+        new_result = analysis(ds)
+        assert new_result.inertia_profile.values.tolist() == ["homogeneous", "realistic"]
+        xr.testing.assert_allclose(analysis(old), new_result.drop_vars("inertia_profile"))
