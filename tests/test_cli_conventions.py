@@ -117,7 +117,8 @@ def _cli(*args, cwd):
 
 def test_run_shows_the_dashboard_link_and_no_third_party_chatter(tiny, tmp_path):
     """Default verbosity: the dashboard link and nothing from pandapower or dask; -v adds
-    gridnoise's own progress, still without pandapower's plotly notice; -q drops the link."""
+    gridnoise's own progress, still without pandapower's plotly notice, which -vv shows;
+    -q drops the link."""
     p = _cli("run", str(tiny), "-o", "a.zarr", "--workers", "1", "--no-progress", cwd=tmp_path)
     assert p.returncode == 0, p.stderr
     assert "gridnoise: dask dashboard: http://" in p.stderr
@@ -126,6 +127,8 @@ def test_run_shows_the_dashboard_link_and_no_third_party_chatter(tiny, tmp_path)
     assert p.returncode == 0
     assert "INFO gridnoise.grids._load: loaded case118" in p.stderr
     assert "plotly" not in p.stderr and "pandapower" not in p.stderr
+    p = _cli("-v", "grid", "case118", "-v", cwd=tmp_path)  # -vv: third parties speak
+    assert p.returncode == 0 and "pandapower" in p.stderr
     p = _cli("-q", "run", str(tiny), "-o", "b.zarr", "--workers", "1", "--no-progress",
              cwd=tmp_path)
     assert p.returncode == 0 and p.stderr == "", p.stderr

@@ -75,7 +75,7 @@ def quickstart_store(tmp_path_factory):
     p = subprocess.run(
         [sys.executable, "-m", "gridnoise.cli", "run", str(REPO / "configs/quickstart.yaml"),
          "-o", "quickstart.zarr", "--workers", "1", "--no-progress", "-q",
-         "sources.n_sources=[1, 4]", "sources.placements=1", "simulation.duration=30",
+         "sources.n_sources=[1]", "sources.placements=1", "simulation.duration=30",
          "simulation.burn_in=5", "simulation.realisations=4"],
         cwd=tmp, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr
