@@ -8,7 +8,8 @@ Zarr (v3) store that opens with plain ``xarray.open_zarr``.
 Store contract
 --------------
 - one dimension per axis, with a coordinate holding the axis labels (random
-  axes: the draw index) and ``units``/``long_name`` attributes;
+  axes: the draw index; strings as fixed-width ``str``) and ``units``/``long_name``
+  attributes, and any non-dimension coordinates the axis declares (``Axis(coords=...)``);
 - every template variable over the space dims it depends on, then its own dims;
   cells of jobs not done hold the fill value (NaN for floats);
 - ``done`` and ``failed`` (bool) and ``error`` (str) over the space dims; a job
@@ -16,7 +17,8 @@ Store contract
 - dataset attrs: the caller's ``attrs`` plus ``sweep_fingerprint``,
   ``sweep_config_fingerprint``, ``sweep_root_seed``, ``sweep_space``,
   ``sweep_created``, ``sweep_versions``, ...;
-- run records (wall times, workers) in the attributes of the ``_sweep`` group.
+- run records (wall times, workers) in the attributes of the ``_sweep`` group
+  (``xarray.open_zarr(store, group="_sweep").attrs["runs"]``).
 """
 
 from ._cluster import JOBQUEUE_KINDS, check_jobqueue_spec, make_jobqueue_cluster
