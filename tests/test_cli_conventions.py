@@ -132,3 +132,12 @@ def test_run_shows_the_dashboard_link_and_no_third_party_chatter(tiny, tmp_path)
     p = _cli("-q", "run", str(tiny), "-o", "b.zarr", "--workers", "1", "--no-progress",
              cwd=tmp_path)
     assert p.returncode == 0 and p.stderr == "", p.stderr
+
+
+def test_overrides_doctest():
+    import doctest
+
+    import gridnoise.overrides
+
+    result = doctest.testmod(gridnoise.overrides)
+    assert result.attempted > 0 and result.failed == 0

@@ -175,3 +175,22 @@ def test_keys_and_seeds_are_stable_and_unique(axes_labels, seed, random):
         other = reordered.job(flipped)
         assert other.key == job.key and other.labels == job.labels
         assert other.seed.spawn_key == (0, *flipped)
+
+
+def test_space_doctests():
+    import doctest
+
+    from sweep import _space
+
+    result = doctest.testmod(_space)
+    assert result.attempted > 0 and result.failed == 0
+
+
+def test_axis_coordinates_are_checked_and_reach_the_store_skeleton():
+    from sweep import Axis
+
+    a = Axis("profile", ["a(x=1)", "b"], coords={"kind": ["a", "b"]})
+    assert a.extra_coordinates()["kind"].tolist() == ["a", "b"]
+    assert a.extra_coordinates()["kind"].dtype.kind == "U"  # plain str when read back
+    with pytest.raises(ValueError, match="coordinate 'kind' has 1 values for 2 labels"):
+        Axis("profile", ["a", "b"], coords={"kind": ["a"]})
