@@ -186,7 +186,7 @@ def test_space_doctests():
     assert result.attempted > 0 and result.failed == 0
 
 
-def test_axis_coordinates_are_checked_and_reach_the_store_skeleton():
+def test_axis_coordinates_are_checked_and_read_back_as_plain_str():
     from sweep import Axis
 
     a = Axis("profile", ["a(x=1)", "b"], coords={"kind": ["a", "b"]})
