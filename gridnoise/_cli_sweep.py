@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import argparse
 import functools
+import json
 import logging
 import os
 import platform
 import sys
+from collections.abc import Sequence
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -30,15 +32,17 @@ def versions() -> dict[str, str]:
     return out
 
 
-def prepare_sweep(config_path: str | os.PathLike):
+def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ()):
     """Validate a config against its grid: ``(cfg, text, ctx, space, template, job_fn)``.
 
-    Everything that can be wrong with a config is found here, before a store exists.
+    ``text`` is the effective config (the file with ``KEY=VALUE`` ``overrides`` applied,
+    :mod:`gridnoise.overrides`); the jobs get it. Everything that can be wrong with a
+    config is found here, before a store exists.
     """
-    from gridnoise.config import load_config
     from gridnoise.job import build_space, context, job_template, run_job, validate_for_grid
+    from gridnoise.overrides import load_effective
 
-    cfg, text = load_config(config_path)
+    cfg, text = load_effective(config_path, overrides)
     ctx = context(text)
     validate_for_grid(cfg, ctx)
     space = build_space(cfg, ctx)
@@ -55,15 +59,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UserError("give either --workers or --scheduler, not both")
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: must be at least 1, got {args.workers}")
-    cfg, text, ctx, space, template, job_fn = prepare_sweep(args.config)
+    cfg, text, ctx, space, template, job_fn = prepare_sweep(args.config, args.overrides)
     store = Path(args.output) if args.output else Path(f"{cfg.name}.zarr")
     attrs = {
-        "config": text, "seed": cfg.seed, "grid": ctx.grid.name,
+        "config": text, "overrides": json.dumps(list(args.overrides)), "seed": cfg.seed, "grid": ctx.grid.name,
         "grid_source": ctx.grid.metadata.get("source", ""),
         "grid_licence": ctx.grid.metadata.get("licence", ""),
         "grid_citation": ctx.grid.metadata.get("citation", ""),
         **store_attrs(cfg, ctx),
-        "versions": versions(), "created": datetime.now(UTC).isoformat(timespec="seconds"),
+        "versions": json.dumps(versions(), sort_keys=True), "created": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     depends = store_depends_on(cfg, template)
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
@@ -87,6 +91,14 @@ def _fingerprint(text: str) -> str:
 
     dump = parse_config(text).model_dump(mode="json")
     return hashlib.sha256(json.dumps(dump, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _cmd_config(args: argparse.Namespace) -> int:
+    from gridnoise.overrides import dump_config
+
+    cfg, _text, _ctx, _space, _template, _job = prepare_sweep(args.config, args.overrides)
+    print(dump_config(cfg), end="")
+    return 0
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
@@ -117,9 +129,12 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def add_commands(sub) -> None:
-    """Register ``run``, ``show``, ``report`` on the CLI's subparsers."""
+    """Register ``run``, ``config``, ``show``, ``report`` on the CLI's subparsers."""
     s = sub.add_parser("run", help="run (or resume) a sweep from a YAML config")
     s.add_argument("config", help="sweep config (YAML), e.g. configs/quickstart.yaml")
+    s.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
+                   help="override config keys (dotted keys, YAML values), e.g. "
+                        "noise.tau0=[1,2] simulation.realisations=32 inertia.0.m=2")
     s.add_argument("-o", "--output", help="Zarr store (default: NAME.zarr from the config)")
     s.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -127,6 +142,11 @@ def add_commands(sub) -> None:
     s.add_argument("--overwrite", action="store_true", help="discard an existing store and restart")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_run)
+
+    s = sub.add_parser("config", help="print the effective, validated config (YAML)")
+    s.add_argument("config", help="sweep config (YAML)")
+    s.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="as for run")
+    s.set_defaults(func=_cmd_config)
 
     s = sub.add_parser("show", help="print what a store holds (axes, done/failed, config)")
     s.add_argument("store")

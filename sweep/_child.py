@@ -18,8 +18,7 @@ from multiprocessing.connection import Connection
 import cloudpickle
 from threadpoolctl import threadpool_limits
 
-from ._layout import extract_result
-from ._worker import format_error
+from ._worker import format_error, run_one
 
 
 def _exit_with_parent(parent: int) -> None:
@@ -46,13 +45,7 @@ def main(job_fd: int, result_fd: int, parent: int) -> None:
             except Exception as exc:  # e.g. the job's module does not import here
                 job_fn, error = None, format_error(exc)
             results.send_bytes(b"started")  # the job's clock starts now
-            if job_fn is None:
-                outcome = (None, error)
-            else:
-                try:
-                    outcome = (extract_result(job_fn(params, seed), schema), None)
-                except Exception as exc:  # a failing job is data, not a crash
-                    outcome = (None, format_error(exc))
+            outcome = (None, error) if job_fn is None else run_one(job_fn, schema, params, seed)
             results.send_bytes(pickle.dumps(outcome, protocol=pickle.HIGHEST_PROTOCOL))
 
 

@@ -9,15 +9,17 @@ from typing import Any
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from ._errors import JobFailed
 from ._layout import ResultSchema, extract_result
 from ._limits import JobLimits, run_limited
 
-__all__ = ["JobOutcome", "format_error", "run_batch"]
+__all__ = ["JobOutcome", "format_error", "run_batch", "run_one"]
 
 #: Longest error message kept in the store (characters).
 MAX_ERROR_CHARS = 2000
 
-#: (flat position, arrays or None, error message or None, seconds spent)
+#: (flat position, arrays or None, error message or None, seconds spent); arrays and an
+#: error together: a failed job's partial results (:class:`JobFailed`)
 JobOutcome = tuple[int, dict[str, np.ndarray] | None, str | None, float]
 
 
@@ -29,6 +31,32 @@ def format_error(exc: BaseException) -> str:
     """
     text = f"{type(exc).__name__}: {exc}"
     return text if len(text) <= MAX_ERROR_CHARS else text[: MAX_ERROR_CHARS - 3] + "..."
+
+
+def _partial(exc: JobFailed, schema: ResultSchema) -> dict[str, np.ndarray] | None:
+    try:
+        return extract_result(exc.result, schema)
+    except Exception:  # partial results that do not fit: keep the failure only
+        return None
+
+
+def run_one(
+    job_fn: Callable[[dict[str, Any], np.random.SeedSequence], Any],
+    schema: ResultSchema,
+    params: dict[str, Any],
+    seed: np.random.SeedSequence,
+) -> tuple[dict[str, np.ndarray] | None, str | None]:
+    """Run one job: ``(arrays, None)``, ``(partial arrays or None, error)`` if it failed.
+
+    The one place that decides what a job's outcome is, in a worker thread or in
+    the child process of :mod:`sweep._limits`.
+    """
+    try:
+        return extract_result(job_fn(params, seed), schema), None
+    except JobFailed as exc:  # failed, with the results it did compute
+        return _partial(exc, schema), format_error(exc.error)
+    except Exception as exc:  # a failing job is data, not a crash
+        return None, format_error(exc)
 
 
 def _worker_name() -> str:
@@ -80,9 +108,6 @@ def run_batch(
     with threadpool_limits(limits=1):
         for flat, params, seed in jobs:
             start = time.perf_counter()
-            try:
-                arrays = extract_result(job_fn(params, seed), schema)
-                outcomes.append((flat, arrays, None, time.perf_counter() - start))
-            except Exception as exc:  # a failing job is data, not a crash
-                outcomes.append((flat, None, format_error(exc), time.perf_counter() - start))
+            arrays, error = run_one(job_fn, schema, params, seed)
+            outcomes.append((flat, arrays, error, time.perf_counter() - start))
     return outcomes, _worker_name()
