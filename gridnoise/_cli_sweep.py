@@ -35,20 +35,28 @@ def prepare_sweep(config_path: str | os.PathLike):
     Everything that can be wrong with a config is found here, before a store exists.
     """
     from gridnoise.config import load_config
-    from gridnoise.job import build_space, context, job_template, run_job, validate_for_grid
+    from gridnoise.job import (
+        build_space,
+        context,
+        job_config_text,
+        job_template,
+        run_job,
+        validate_for_grid,
+    )
 
     cfg, text = load_config(config_path)
-    ctx = context(text)
+    job_text = job_config_text(text)  # workers never see `cluster:` (nor report, limits)
+    ctx = context(job_text)
     validate_for_grid(cfg, ctx)
     space = build_space(cfg, ctx)
-    template = job_template(cfg, ctx)
-    return cfg, text, ctx, space, template, functools.partial(run_job, config_text=text)
+    template = job_template(ctx.cfg, ctx)
+    return cfg, text, ctx, space, template, functools.partial(run_job, config_text=job_text)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from gridnoise.cli import UserError
     from gridnoise.job import store_attrs, store_depends_on
-    from sweep import TqdmProgress, run_sweep
+    from sweep import DifferentSweepError, TqdmProgress, run_sweep
 
     if args.workers is not None and args.scheduler is not None:
         raise UserError("give either --workers or --scheduler, not both")
@@ -66,24 +74,37 @@ def _cmd_run(args: argparse.Namespace) -> int:
     }
     depends = store_depends_on(cfg, template)
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
-    result = run_sweep(
-        space, job_fn, store, template, attrs=attrs, fingerprint=_fingerprint(text),
-        depends_on=depends, workers=args.workers, scheduler=args.scheduler,
-        cluster=None if (args.workers or args.scheduler) else cfg.cluster, overwrite=args.overwrite,
-        progress=None if args.no_progress else TqdmProgress(desc=cfg.name),
-    )
+    try:
+        result = run_sweep(
+            space, job_fn, store, template, attrs=attrs, fingerprint=_fingerprint(text),
+            depends_on=depends, workers=args.workers, scheduler=args.scheduler,
+            cluster=None if (args.workers or args.scheduler) else cfg.cluster,
+            overwrite=args.overwrite,
+            progress=None if args.no_progress else TqdmProgress(desc=cfg.name),
+        )
+    except DifferentSweepError as exc:
+        raise UserError(f"{exc.store} holds a different sweep ({exc.why}); "
+                        "--overwrite restarts it, -o picks another store") from None
     print(result.summary())
     return 0 if result.ok else 1
 
 
 def _fingerprint(text: str) -> str:
-    """Identity of a config: its parsed content (comments and layout do not count)."""
+    """Identity of a config's results: its parsed content without the execution keys.
+
+    Comments, layout, defaults spelt out, and ``cluster:``, ``report:`` (but ``report.map``)
+    and ``limits:`` do not count, so a store moves between placements.
+    """
     import hashlib
     import json
 
     from gridnoise.config import parse_config
+    from gridnoise.job import EXECUTION_KEYS, job_config_text
 
-    dump = parse_config(text).model_dump(mode="json")
+    cfg = parse_config(job_config_text(text))
+    dump = {k: v for k, v in cfg.model_dump(mode="json").items() if k not in EXECUTION_KEYS}
+    if cfg.report.map:
+        dump["report"] = {"map": True}
     return hashlib.sha256(json.dumps(dump, sort_keys=True).encode()).hexdigest()[:16]
 
 

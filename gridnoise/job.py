@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import xarray as xr
+import yaml
 
 from gridnoise.config import ConfigError, SweepConfig, parse_config
 from gridnoise.grids import Grid, load_grid
@@ -21,7 +22,7 @@ from gridnoise.operating_point import OperatingPoint, solve_operating_point
 
 __all__ = ["JobContext", "context", "build_space", "job_template", "run_job", "validate_for_grid",
            "draw_sources", "noise_for", "store_attrs", "store_depends_on", "SIMULATED", "THEORY",
-           "GREEN"]
+           "GREEN", "EXECUTION_KEYS", "job_config_text"]
 
 log = logging.getLogger(__name__)
 
@@ -32,6 +33,11 @@ GREEN = ("green_g1", "green_g2", "green_g3", "green_g4")
 _PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
 #: Variables that depend on the sources and the damping profile, not on tau0.
 _PROFILE_VARS = ("participation_number",)
+#: Top-level config keys that only say where and how jobs run (``cluster``, ``limits``) or how
+#: reports look (``report``): jobs never see them, and a store's fingerprint ignores them, so a
+#: sweep moves between a laptop, a scheduler and a batch system. ``report.map`` is the one
+#: exception: it adds the map variables to every job's result, so jobs get it.
+EXECUTION_KEYS = ("cluster", "report", "limits")
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
@@ -104,10 +110,32 @@ def _candidates(cfg: SweepConfig, grid: Grid) -> np.ndarray:
     return np.arange(grid.n_buses)
 
 
+def job_config_text(config_text: str) -> str:
+    """The part of a config that shapes results: what the jobs get (YAML text).
+
+    The config without its :data:`EXECUTION_KEYS` (``report`` keeps ``map: true`` when set).
+    Parsing it never imports dask-jobqueue, which cannot be imported off the main thread.
+
+    Parameters
+    ----------
+    config_text : str
+        A valid sweep config (YAML text).
+    """
+    data = yaml.safe_load(config_text)
+    report = data.get("report") or {}
+    data = {k: v for k, v in data.items() if k not in EXECUTION_KEYS}
+    if isinstance(report, dict) and report.get("map"):
+        data["report"] = {"map": True}
+    return yaml.safe_dump(data, sort_keys=False)
+
+
 @functools.lru_cache(maxsize=4)
 def context(config_text: str) -> JobContext:
-    """The job context of a config (cached per process: workers build it once)."""
-    cfg = parse_config(config_text)
+    """The job context of a config (cached per process: workers build it once).
+
+    Built from :func:`job_config_text`: ``ctx.cfg`` has no execution keys.
+    """
+    cfg = parse_config(job_config_text(config_text))
     g = cfg.grid
     grid = load_grid(g.spec, kron=g.kron, merge_below=g.merge_below)
     return JobContext(cfg=cfg, grid=grid, op=solve_operating_point(grid),

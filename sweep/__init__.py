@@ -20,7 +20,13 @@ Store contract
 
 from ._cluster import JOBQUEUE_KINDS, check_jobqueue_spec, make_jobqueue_cluster
 from ._driver import SweepResult, run_sweep
-from ._errors import StoreLockedError, StoreMismatchError, SweepError, TemplateError
+from ._errors import (
+    DifferentSweepError,
+    StoreLockedError,
+    StoreMismatchError,
+    SweepError,
+    TemplateError,
+)
 from ._layout import ResultSchema, VariableSpec, choose_chunks, extract_result, make_schema
 from ._progress import ProgressHook, TqdmProgress
 from ._space import Axis, Job, ParameterSpace, RandomAxis
@@ -30,6 +36,7 @@ from ._summary import AxisSummary, StoreSummary, open_store, summarize_store
 __all__ = [
     "JOBQUEUE_KINDS",
     "Axis",
+    "DifferentSweepError",
     "AxisSummary",
     "Job",
     "ParameterSpace",

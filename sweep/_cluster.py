@@ -6,6 +6,8 @@ import importlib.util
 import inspect
 import logging
 import os
+import sys
+import threading
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
@@ -14,6 +16,7 @@ from distributed import Client, LocalCluster
 
 __all__ = [
     "JOBQUEUE_KINDS",
+    "Placement",
     "check_jobqueue_spec",
     "check_placement",
     "connect",
@@ -64,6 +67,23 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def _jobqueue_class(kind: str) -> type | None:
+    """The dask-jobqueue class of ``kind``; None off the main thread before its first import.
+
+    Importing dask_jobqueue installs a signal handler, which only the main thread may do;
+    a section checked elsewhere gets its keys checked when the cluster is made.
+    """
+    if (
+        "dask_jobqueue" not in sys.modules
+        and threading.current_thread() is not threading.main_thread()
+    ):
+        logger.debug("cluster: keys of %r not checked off the main thread", kind)
+        return None
+    import dask_jobqueue
+
+    return getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])
+
+
 def _allowed_keys(cls: type) -> set[str]:
     import dask_jobqueue.core
 
@@ -88,7 +108,8 @@ def check_jobqueue_spec(
     Returns
     -------
     cls, kwargs, jobs, adapt
-        The dask-jobqueue class, its constructor arguments, and the scaling.
+        The dask-jobqueue class (None off the main thread if dask_jobqueue was not imported
+        yet: then the keys are not checked), its constructor arguments, and the scaling.
 
     Raises
     ------
@@ -100,15 +121,13 @@ def check_jobqueue_spec(
             "a `cluster:` section needs dask-jobqueue; install the `cluster` "
             "extra (pip install 'gridnoise[cluster]') or dask-jobqueue"
         )
-    import dask_jobqueue
-
     if not isinstance(spec, Mapping):
         raise ValueError(f"cluster must be a mapping, got {type(spec).__name__}")
     spec = dict(spec)
     kind = spec.pop("kind", None)
     if kind not in JOBQUEUE_KINDS:
         raise ValueError(f"cluster.kind must be one of {sorted(JOBQUEUE_KINDS)}, got {kind!r}")
-    cls = getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])
+    cls = _jobqueue_class(kind)
     jobs = _count(spec, "jobs") if "jobs" in spec else None
     spec.pop("jobs", None)
     adapt = spec.pop("adapt", None)
@@ -121,7 +140,7 @@ def check_jobqueue_spec(
                 f"maximum_jobs, got {adapt!r}"
             )
         adapt = {k: _count(adapt, k, "cluster.adapt") for k in adapt}
-    allowed = _allowed_keys(cls)
+    allowed = _allowed_keys(cls) if cls is not None else set(spec)
     unknown = sorted(set(spec) - allowed)
     if unknown:
         raise ValueError(
@@ -158,6 +177,8 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
         On an unknown kind or key, naming the allowed ones.
     """
     cls, kwargs, jobs, adapt = check_jobqueue_spec(spec)
+    if cls is None:
+        raise RuntimeError("a batch-system cluster can only be started from the main thread")
     if kwargs.get("processes", 1) != kwargs.get("cores", 1):
         logger.warning(
             "cluster: processes=%s != cores=%s gives multi-threaded workers; "
@@ -201,6 +222,56 @@ def check_placement(
         raise ValueError(f"scheduler must be an address string, got {scheduler!r}")
     if cluster is not None:
         check_jobqueue_spec(cluster)
+
+
+class Placement:
+    """Where a run's jobs ran, for its run record: local workers, a scheduler, or batch jobs.
+
+    :meth:`observe` collects the batch-system job ids of a dask-jobqueue cluster while it
+    runs (jobs come and go with ``adapt``, cancellation and walltime); :meth:`describe`
+    gives ``{"kind": "local", "workers": n}``, ``{"kind": "scheduler", "address": ...}``,
+    or ``{"kind": "slurm", "address": ..., "job_ids": [...]}`` (any :data:`JOBQUEUE_KINDS`
+    kind).
+    """
+
+    def __init__(self, client: Client) -> None:
+        self._address = client.scheduler.address
+        self._cluster = getattr(client, "cluster", None)
+        self._job_ids: set[str] = set()
+        self._workers = len(getattr(self._cluster, "workers", ()))
+        self.observe()
+
+    @property
+    def kind(self) -> str:
+        """``local``, ``scheduler`` (a client of a running scheduler) or a batch system."""
+        if self._cluster is None:
+            return "scheduler"
+        name = type(self._cluster).__name__
+        return next((k for k, cls in JOBQUEUE_KINDS.items() if cls == name), "local")
+
+    def observe(self) -> None:
+        """Note the batch jobs the cluster holds now (cheap: call it often)."""
+        if self.kind not in JOBQUEUE_KINDS:
+            return
+        for _ in range(3):  # the cluster's event loop may change the dict meanwhile
+            try:
+                jobs = list(self._cluster.workers.values())
+                break
+            except RuntimeError:
+                continue
+        else:
+            return
+        self._job_ids.update(str(j.job_id) for j in jobs if getattr(j, "job_id", None))
+
+    def describe(self) -> dict[str, Any]:
+        """The run record's ``placement``."""
+        kind = self.kind
+        out: dict[str, Any] = {"kind": kind, "address": self._address}
+        if kind == "local":
+            out["workers"] = self._workers
+        if kind in JOBQUEUE_KINDS:
+            out["job_ids"] = sorted(self._job_ids, key=lambda j: (len(j), j))
+        return out
 
 
 def dashboard_link(client: Client) -> str | None:

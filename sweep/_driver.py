@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 from distributed import Client, Future, KilledWorker
 
-from ._cluster import check_placement, connect, dashboard_link
+from ._cluster import Placement, check_placement, connect, dashboard_link
 from ._errors import SweepError
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
 from ._lock import StoreLock
@@ -135,8 +135,10 @@ class _Dispatcher:
         retries: int,
         flush_interval: float,
         progress: ProgressHook | None,
+        placement: Placement | None = None,
     ) -> None:
         self.client, self.space, self.job_fn, self.schema = client, space, job_fn, schema
+        self.placement = placement
         self.writer, self.todo = writer, todo
         self.max_in_flight, self.batch_size, self.retries = max_in_flight, batch_size, retries
         self.flush_interval, self.progress = flush_interval, progress
@@ -259,6 +261,8 @@ class _Dispatcher:
                 except queue.Empty:
                     break
             finished = [f for f in finished if f in self._inflight]
+            if self.placement is not None:
+                self.placement.observe()
             if finished:
                 flats = [self._inflight.pop(f) for f in finished]
                 self._submit()  # refill first: keep the workers busy
@@ -277,6 +281,7 @@ def _run_record(
     d: _Dispatcher | None,
     wall: float,
     writer: StoreWriter,
+    placement: Placement | None = None,
 ) -> dict[str, Any]:
     record: dict[str, Any] = {
         "status": status,
@@ -287,6 +292,7 @@ def _run_record(
         "host": socket.gethostname(),
         "pid": os.getpid(),
         "scheduler": scheduler,
+        "placement": placement.describe() if placement is not None else None,
         "wall_seconds": round(wall, 3),
         "done_in_store": writer.n_done,
         "failed_in_store": writer.n_failed,
@@ -425,15 +431,17 @@ def run_sweep(
             if hasattr(progress, "close"):
                 progress.close()
         if len(todo):
-            status, index, address = "interrupted", None, None
+            status, index, address, placement = "interrupted", None, None, None
             try:
                 with connect(
                     workers=workers, scheduler=scheduler, cluster=cluster, client=client
                 ) as live:
                     link, address = dashboard_link(live), live.scheduler.address
+                    placement = Placement(live)
                     logger.info("dask dashboard: %s", link or "unavailable (bokeh not installed)")
                     index = write_run(
-                        path, _run_record("running", started, address, None, 0.0, writer)
+                        path,
+                        _run_record("running", started, address, None, 0.0, writer, placement),
                     )
                     dispatcher = _Dispatcher(
                         live,
@@ -447,8 +455,10 @@ def run_sweep(
                         retries=retries,
                         flush_interval=flush_interval,
                         progress=progress,
+                        placement=placement,
                     )
                     dispatcher.run()
+                    placement.observe()
                     status = "finished"
             finally:
                 writer.flush()
@@ -462,6 +472,7 @@ def run_sweep(
                             dispatcher,
                             time.perf_counter() - start,
                             writer,
+                            placement,
                         ),
                         index,
                     )

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-__all__ = ["StoreLockedError", "StoreMismatchError", "SweepError", "TemplateError"]
+__all__ = [
+    "DifferentSweepError",
+    "StoreLockedError",
+    "StoreMismatchError",
+    "SweepError",
+    "TemplateError",
+]
 
 
 class SweepError(Exception):
@@ -15,6 +21,29 @@ class StoreMismatchError(SweepError):
     Raised instead of resuming, so that results of two configurations never mix.
     Rerun with ``overwrite=True`` to restart the store, or choose another path.
     """
+
+
+class DifferentSweepError(StoreMismatchError):
+    """The store is a sweep store of another sweep (its config or parameter space differ).
+
+    Attributes
+    ----------
+    store : str
+        The store's path.
+    why : str
+        What differs (short), for callers that phrase their own message (a CLI names its
+        ``--overwrite`` flag where the library says ``overwrite=True``).
+    """
+
+    def __init__(self, store: str, why: str) -> None:
+        self.store, self.why = str(store), why
+        super().__init__(
+            f"store {store} holds a different sweep ({why}); rerun with overwrite=True "
+            "to restart it, or choose another store"
+        )
+
+    def __reduce__(self):
+        return type(self), (self.store, self.why)
 
 
 class StoreLockedError(SweepError):

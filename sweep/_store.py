@@ -30,7 +30,7 @@ import numpy as np
 import xarray as xr
 import zarr
 
-from ._errors import StoreMismatchError
+from ._errors import DifferentSweepError, StoreMismatchError
 from ._hashing import digest, to_builtin
 from ._layout import ResultSchema
 from ._space import ParameterSpace
@@ -192,7 +192,7 @@ def _describe_difference(
     if stored.get("sweep_structure_fingerprint") != structure:
         before = json.loads(stored.get("sweep_space", "{}") or "{}")
         if before != space.describe():
-            parts.append(f"parameter space {before} in the store, {space.describe()} now")
+            parts.append("the parameter space differs")  # both can be long: not spelt out
         else:
             parts.append("the result template, variable dependencies or random draws differ")
     return "; ".join(parts) or "fingerprints differ"
@@ -225,10 +225,7 @@ def open_checked(
     structure = structure_fingerprint(space, schema)
     if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
         why = _describe_difference(stored, space, structure, config_fingerprint)
-        raise StoreMismatchError(
-            f"store {path} holds a different sweep ({why}); rerun with "
-            "overwrite=True to restart it, or choose another store"
-        )
+        raise DifferentSweepError(str(path), why)
     return group
 
 
