@@ -159,7 +159,8 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
     ----------
     spec : mapping
         ``kind`` (one of :data:`JOBQUEUE_KINDS`); ``jobs``, the number of batch
-        jobs to submit, or ``adapt: {minimum_jobs, maximum_jobs}`` to let the
+        jobs to keep (one that ends early, cancelled or at its walltime, is
+        submitted again), or ``adapt: {minimum_jobs, maximum_jobs}`` to let the
         cluster scale with the queue of jobs; every other key is passed to the
         dask-jobqueue class (``cores``, ``memory``, ``walltime``, ``queue``,
         ``account``, ``job_extra_directives``, ``job_script_prologue``, ...).
@@ -190,7 +191,9 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
     if adapt is not None:
         cluster.adapt(**adapt)
     elif jobs:
-        cluster.scale(jobs=jobs)
+        # adapt between jobs and jobs, not scale(jobs): a job lost to scancel, a node
+        # failure or its walltime is then submitted again
+        cluster.adapt(minimum_jobs=jobs, maximum_jobs=jobs)
     return cluster
 
 
