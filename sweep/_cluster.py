@@ -116,7 +116,11 @@ def check_jobqueue_spec(
     ImportError, ValueError
         As :func:`make_jobqueue_cluster`.
     """
-    if importlib.util.find_spec("dask_jobqueue") is None:
+    try:
+        found = importlib.util.find_spec("dask_jobqueue") is not None
+    except (ImportError, ValueError):  # a broken or hidden installation
+        found = False
+    if not found:
         raise ImportError(
             "a `cluster:` section needs dask-jobqueue; install the `cluster` "
             "extra (pip install 'gridnoise[cluster]') or dask-jobqueue"

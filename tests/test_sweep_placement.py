@@ -123,3 +123,37 @@ def test_a_different_sweep_is_refused_in_one_short_line_naming_the_flag(tmp_path
         assert rc == 2 and line.startswith("gridnoise: error: ") and "holds a different sweep" in line
         assert "--overwrite" in line and "overwrite=True" not in line, line
         assert len(line.replace(str(tmp_path / "out.zarr"), "")) < 200, line
+
+
+@pytest.mark.parametrize("section, message", [
+    ("cluster: {kind: kubernetes, cores: 1}", "cluster: cluster.kind must be one of"),
+    ("cluster: {kind: slurm, cores: 1, colour: red}", "cluster: unknown keys ['colour'] for kind 'slurm'"),
+    ("cluster: {kind: slurm, cores: 1, jobs: 2, adapt: {maximum_jobs: 2}}", "not both"),
+])
+def test_a_cluster_section_that_cannot_work_is_a_config_error(tmp_path, capsys, section, message):
+    pytest.importorskip("dask_jobqueue")
+    rc, out = _run(tmp_path, capsys, GOOD + section + "\n")
+    (line,) = out.err.strip().splitlines()
+    assert rc == 2 and line.startswith("gridnoise: error: ") and message in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"]
+
+
+def test_a_cluster_section_without_dask_jobqueue_names_the_extra(tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(GOOD + CLUSTER)
+    code = textwrap.dedent(f"""\
+        import sys
+        class Hide:  # an environment without the `cluster` extra
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] == "dask_jobqueue":
+                    raise ModuleNotFoundError(name)
+        sys.meta_path.insert(0, Hide())
+        from gridnoise.cli import main
+        sys.exit(main(["run", {str(cfg)!r}, "-o", {str(tmp_path / "o.zarr")!r}]))
+        """)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    (line,) = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and line.startswith("gridnoise: error: ")
+    assert "pip install 'gridnoise[cluster]'" in line, line
+    assert not (tmp_path / "o.zarr").exists()
