@@ -148,7 +148,8 @@ class _Dispatcher:
         self._remaining = len(todo)
         self._token = uuid.uuid4().hex[:8]
         self._recent: deque[float] = deque(maxlen=256)
-        self._nthreads, self._nthreads_at, self._warned_at = 1, -np.inf, -np.inf
+        # batch jobs take a while to start: say so only after a minute without workers
+        self._nthreads, self._nthreads_at, self._warned_at = 1, -np.inf, time.monotonic()
         self.computed = self.failed = 0
         self.errors: list[tuple[dict[str, Any], str]] = []
         self.job_seconds = array.array("d")
