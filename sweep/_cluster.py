@@ -12,6 +12,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
+import dask
 from distributed import Client, LocalCluster
 
 __all__ = [
@@ -316,6 +317,17 @@ def connect(
     closed on exit.
     """
     check_placement(workers=workers, scheduler=scheduler, cluster=cluster, client=client)
+    with dask.config.set(_LOG_LENGTH):
+        yield from _connect(workers, scheduler, cluster, client)
+
+
+#: distributed keeps the last messages of each connection for debugging (1000 by default):
+#: with hundreds of jobs' parameters in one message, that held every job of a 10^5-job
+#: sweep in the client, where a LocalCluster's or dask-jobqueue's scheduler runs. Keep few.
+_LOG_LENGTH = {"distributed.admin.low-level-log-length": 16}
+
+
+def _connect(workers, scheduler, cluster, client) -> Iterator[Client]:
     if client is not None:
         yield client
     elif scheduler is not None:

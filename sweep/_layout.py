@@ -20,11 +20,20 @@ from ._errors import TemplateError
 from ._hashing import identity
 from ._space import RESERVED_NAMES
 
-__all__ = ["ResultSchema", "VariableSpec", "choose_chunks", "extract_result", "make_schema"]
+__all__ = [
+    "ResultSchema",
+    "VariableSpec",
+    "choose_chunks",
+    "choose_shards",
+    "extract_result",
+    "make_schema",
+]
 
 #: Target size of one chunk of one variable (bytes) and cap on jobs per chunk.
 TARGET_CHUNK_BYTES = 1 << 20
 MAX_JOBS_PER_CHUNK = 4096
+#: Chunks smaller than this (bytes) are stored several to a file (Zarr v3 sharding).
+MIN_FILE_BYTES = 1 << 16
 
 
 @dataclass(frozen=True)
@@ -211,6 +220,44 @@ def choose_chunks(
             chunks[d] = budget
             break
     return tuple(chunks)
+
+
+def choose_shards(
+    shape: Sequence[int], chunks: Sequence[int], itemsize: int
+) -> tuple[int, ...] | None:
+    """Shard shape for an array whose chunks are tiny, or None to store one chunk per file.
+
+    A variable much smaller per job than the largest one (a scalar beside a profile, the
+    ``done`` mask) shares its chunk grid, so its chunks would be files of a few bytes or
+    KB. Its shards group whole consecutive chunks (C order: the split dimension first,
+    then those before it) into files of about :data:`TARGET_CHUNK_BYTES`; the writer still
+    writes chunk by chunk.
+
+    Examples
+    --------
+    >>> choose_shards((1000, 100), (2, 100), itemsize=8)
+    (1000, 100)
+    >>> choose_shards((100_000, 100), (2, 100), itemsize=1)
+    (10484, 100)
+    >>> choose_shards((10, 8192), (2, 8192), itemsize=8) is None  # 128 KB chunks
+    True
+    """
+    chunk_bytes = itemsize * math.prod(chunks)
+    if chunk_bytes >= MIN_FILE_BYTES or not shape:
+        return None
+    factor = max(TARGET_CHUNK_BYTES // max(chunk_bytes, 1), 1)
+    shards = list(chunks)
+    for d in reversed(range(len(shape))):
+        if factor <= 1:
+            break
+        n_chunks = math.ceil(shape[d] / chunks[d])
+        if n_chunks <= 1:
+            continue
+        k = min(factor, n_chunks)
+        shards[d] = chunks[d] * k
+        factor //= k
+    shards = tuple(shards)
+    return None if shards == tuple(chunks) else shards
 
 
 def bytes_per_job(schema: ResultSchema) -> int:

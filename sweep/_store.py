@@ -32,7 +32,7 @@ import zarr
 
 from ._errors import DifferentSweepError, StoreMismatchError
 from ._hashing import digest, to_builtin
-from ._layout import ResultSchema
+from ._layout import ResultSchema, choose_shards
 from ._space import ParameterSpace
 
 __all__ = [
@@ -108,6 +108,14 @@ def _root_attrs(
     return root
 
 
+def _add_shards(encoding: dict, shape: tuple[int, ...], dtype: np.dtype) -> None:
+    """Store tiny chunks of fixed-size dtypes several to a file (see choose_shards)."""
+    if dtype.kind in "biufc":
+        shards = choose_shards(shape, encoding["chunks"], dtype.itemsize)
+        if shards is not None:
+            encoding["shards"] = shards
+
+
 def _skeleton(
     space: ParameterSpace,
     schema: ResultSchema,
@@ -127,6 +135,7 @@ def _skeleton(
         encoding[v.name] = {
             "chunks": tuple(chunk[d] for d in v.space_dims) + tuple(max(n, 1) for n in v.shape)
         }
+        _add_shards(encoding[v.name], shape, v.dtype)
         if v.dtype.kind in "fc" or "_FillValue" in template[v.name].encoding:
             encoding[v.name]["_FillValue"] = v.fill
     masks = {
@@ -141,6 +150,7 @@ def _skeleton(
             {"long_name": long_name},
         )
         encoding[name] = {"chunks": chunks}
+        _add_shards(encoding[name], space.shape, np.dtype(dtype))
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     return ds.assign_coords(template.coords.to_dataset().coords), encoding
 
