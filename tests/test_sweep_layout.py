@@ -129,3 +129,35 @@ def test_mismatching_results_are_refused(result, message):
         extract_result(result, make_schema(template, DIMS))
     with pytest.raises(AssertionError, match=message):
         assert_job_result_matches_template(result, template)
+
+
+def test_tiny_chunks_are_sharded_and_a_killed_sweep_resumes_bit_for_bit(tmp_path):
+    """Scalars of 100 jobs per chunk (800 B): several chunks to a file, none lost on resume."""
+    from sweep import Axis, ParameterSpace, run_sweep
+    from sweep.testing import assert_stores_equal, trivial_job, trivial_template
+
+    space = ParameterSpace([Axis("a", list(range(20))), Axis("b", list(range(50)))], seed=5)
+    whole, parts = tmp_path / "whole.zarr", tmp_path / "parts.zarr"
+    run_sweep(space, trivial_job, whole, trivial_template(), workers=1, jobs_per_chunk=100)
+    # the first half of the space, then the whole: chunks of a shard written at two times
+    half = ParameterSpace([Axis("a", list(range(20))), Axis("b", list(range(50)))], seed=5)
+    run_sweep(half, _first_half(trivial_job), parts, trivial_template(), workers=1,
+              jobs_per_chunk=100)
+    assert run_sweep(space, trivial_job, parts, trivial_template(), workers=1).computed == 500
+    for store in (whole, parts):
+        meta = xr.open_zarr(store)
+        assert meta["value"].encoding["shards"] == (20, 50) and meta["value"].chunks == ((2,) * 10, (50,))
+        assert len([p for p in (store / "value").rglob("*") if p.is_file() and p.name != "zarr.json"]) == 1
+    assert_stores_equal(parts, whole)
+
+
+class _first_half:
+    """A job function that fails on the second half of the flat positions (a 'killed' run)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def __call__(self, params, seed):
+        if params["a"] >= 10:
+            raise RuntimeError("not this time")
+        return self.fn(params, seed)
