@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import shutil
 import sys
 import tempfile
 import time
@@ -130,6 +131,7 @@ def main() -> None:
           f"{sum(p.stat().st_size for p in store.rglob('*') if p.is_file()) / 2**20:.1f} MB in all")
     for v in sorted(per_var):
         print(f"  {v}: {per_var[v]} files, {chunks.get(v, '-')} chunks")
+    shutil.rmtree(root)
 
 
 if __name__ == "__main__":
