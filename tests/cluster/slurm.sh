@@ -65,9 +65,11 @@ start() {
 
     local host node ctl_port d_port mem
     host=$(hostname -s)
-    # this machine as slurmd sees it (CPUs, sockets, cores, threads), memory a little below free's
-    node=$(slurmd -C | head -n 1 | sed -E 's/ RealMemory=[0-9]+//')
-    mem=$(free -m | awk '/^Mem:/ {print int($2 * 0.9)}')
+    # this machine as slurmd sees it (CPUs, sockets, cores, threads), memory a little below
+    node=$(slurmd -C | head -n 1)
+    mem=$(echo "$node" | sed -nE 's/.*RealMemory=([0-9]+).*/\1/p')
+    mem=$(( ${mem:-2048} * 9 / 10 ))
+    node=$(echo "$node" | sed -E 's/ RealMemory=[0-9]+//')
     ctl_port=$(free_port)
     d_port=$(free_port)
     while [ "$d_port" = "$ctl_port" ]; do d_port=$(free_port); done
