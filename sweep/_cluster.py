@@ -6,14 +6,18 @@ import importlib.util
 import inspect
 import logging
 import os
+import sys
+import threading
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
+import dask
 from distributed import Client, LocalCluster
 
 __all__ = [
     "JOBQUEUE_KINDS",
+    "Placement",
     "check_jobqueue_spec",
     "check_placement",
     "connect",
@@ -64,6 +68,23 @@ def default_workers() -> int:
         return os.cpu_count() or 1
 
 
+def _jobqueue_class(kind: str) -> type | None:
+    """The dask-jobqueue class of ``kind``; None off the main thread before its first import.
+
+    Importing dask_jobqueue installs a signal handler, which only the main thread may do;
+    a section checked elsewhere gets its keys checked when the cluster is made.
+    """
+    if (
+        "dask_jobqueue" not in sys.modules
+        and threading.current_thread() is not threading.main_thread()
+    ):
+        logger.debug("cluster: keys of %r not checked off the main thread", kind)
+        return None
+    import dask_jobqueue
+
+    return getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])
+
+
 def _allowed_keys(cls: type) -> set[str]:
     import dask_jobqueue.core
 
@@ -88,27 +109,30 @@ def check_jobqueue_spec(
     Returns
     -------
     cls, kwargs, jobs, adapt
-        The dask-jobqueue class, its constructor arguments, and the scaling.
+        The dask-jobqueue class (None off the main thread if dask_jobqueue was not imported
+        yet: then the keys are not checked), its constructor arguments, and the scaling.
 
     Raises
     ------
     ImportError, ValueError
         As :func:`make_jobqueue_cluster`.
     """
-    if importlib.util.find_spec("dask_jobqueue") is None:
+    try:
+        found = importlib.util.find_spec("dask_jobqueue") is not None
+    except (ImportError, ValueError):  # a broken or hidden installation
+        found = False
+    if not found:
         raise ImportError(
             "a `cluster:` section needs dask-jobqueue; install the `cluster` "
             "extra (pip install 'gridnoise[cluster]') or dask-jobqueue"
         )
-    import dask_jobqueue
-
     if not isinstance(spec, Mapping):
         raise ValueError(f"cluster must be a mapping, got {type(spec).__name__}")
     spec = dict(spec)
     kind = spec.pop("kind", None)
     if kind not in JOBQUEUE_KINDS:
         raise ValueError(f"cluster.kind must be one of {sorted(JOBQUEUE_KINDS)}, got {kind!r}")
-    cls = getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])
+    cls = _jobqueue_class(kind)
     jobs = _count(spec, "jobs") if "jobs" in spec else None
     spec.pop("jobs", None)
     adapt = spec.pop("adapt", None)
@@ -121,7 +145,7 @@ def check_jobqueue_spec(
                 f"maximum_jobs, got {adapt!r}"
             )
         adapt = {k: _count(adapt, k, "cluster.adapt") for k in adapt}
-    allowed = _allowed_keys(cls)
+    allowed = _allowed_keys(cls) if cls is not None else set(spec)
     unknown = sorted(set(spec) - allowed)
     if unknown:
         raise ValueError(
@@ -140,7 +164,8 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
     ----------
     spec : mapping
         ``kind`` (one of :data:`JOBQUEUE_KINDS`); ``jobs``, the number of batch
-        jobs to submit, or ``adapt: {minimum_jobs, maximum_jobs}`` to let the
+        jobs to keep (one that ends early, cancelled or at its walltime, is
+        submitted again), or ``adapt: {minimum_jobs, maximum_jobs}`` to let the
         cluster scale with the queue of jobs; every other key is passed to the
         dask-jobqueue class (``cores``, ``memory``, ``walltime``, ``queue``,
         ``account``, ``job_extra_directives``, ``job_script_prologue``, ...).
@@ -158,6 +183,8 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
         On an unknown kind or key, naming the allowed ones.
     """
     cls, kwargs, jobs, adapt = check_jobqueue_spec(spec)
+    if cls is None:
+        raise RuntimeError("a batch-system cluster can only be started from the main thread")
     if kwargs.get("processes", 1) != kwargs.get("cores", 1):
         logger.warning(
             "cluster: processes=%s != cores=%s gives multi-threaded workers; "
@@ -169,7 +196,9 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
     if adapt is not None:
         cluster.adapt(**adapt)
     elif jobs:
-        cluster.scale(jobs=jobs)
+        # adapt between jobs and jobs, not scale(jobs): a job lost to scancel, a node
+        # failure or its walltime is then submitted again
+        cluster.adapt(minimum_jobs=jobs, maximum_jobs=jobs)
     return cluster
 
 
@@ -201,6 +230,56 @@ def check_placement(
         raise ValueError(f"scheduler must be an address string, got {scheduler!r}")
     if cluster is not None:
         check_jobqueue_spec(cluster)
+
+
+class Placement:
+    """Where a run's jobs ran, for its run record: local workers, a scheduler, or batch jobs.
+
+    :meth:`observe` collects the batch-system job ids of a dask-jobqueue cluster while it
+    runs (jobs come and go with ``adapt``, cancellation and walltime); :meth:`describe`
+    gives ``{"kind": "local", "workers": n}``, ``{"kind": "scheduler", "address": ...}``,
+    or ``{"kind": "slurm", "address": ..., "job_ids": [...]}`` (any :data:`JOBQUEUE_KINDS`
+    kind).
+    """
+
+    def __init__(self, client: Client) -> None:
+        self._address = client.scheduler.address
+        self._cluster = getattr(client, "cluster", None)
+        self._job_ids: set[str] = set()
+        self._workers = len(getattr(self._cluster, "workers", ()))
+        self.observe()
+
+    @property
+    def kind(self) -> str:
+        """``local``, ``scheduler`` (a client of a running scheduler) or a batch system."""
+        if self._cluster is None:
+            return "scheduler"
+        name = type(self._cluster).__name__
+        return next((k for k, cls in JOBQUEUE_KINDS.items() if cls == name), "local")
+
+    def observe(self) -> None:
+        """Note the batch jobs the cluster holds now (cheap: call it often)."""
+        if self.kind not in JOBQUEUE_KINDS:
+            return
+        for _ in range(3):  # the cluster's event loop may change the dict meanwhile
+            try:
+                jobs = list(self._cluster.workers.values())
+                break
+            except RuntimeError:
+                continue
+        else:
+            return
+        self._job_ids.update(str(j.job_id) for j in jobs if getattr(j, "job_id", None))
+
+    def describe(self) -> dict[str, Any]:
+        """The run record's ``placement``."""
+        kind = self.kind
+        out: dict[str, Any] = {"kind": kind, "address": self._address}
+        if kind == "local":
+            out["workers"] = self._workers
+        if kind in JOBQUEUE_KINDS:
+            out["job_ids"] = sorted(self._job_ids, key=lambda j: (len(j), j))
+        return out
 
 
 def dashboard_link(client: Client) -> str | None:
@@ -238,6 +317,17 @@ def connect(
     closed on exit.
     """
     check_placement(workers=workers, scheduler=scheduler, cluster=cluster, client=client)
+    with dask.config.set(_LOG_LENGTH):
+        yield from _connect(workers, scheduler, cluster, client)
+
+
+#: distributed keeps the last messages of each connection for debugging (1000 by default):
+#: with hundreds of jobs' parameters in one message, that held every job of a 10^5-job
+#: sweep in the client, where a LocalCluster's or dask-jobqueue's scheduler runs. Keep few.
+_LOG_LENGTH = {"distributed.admin.low-level-log-length": 16}
+
+
+def _connect(workers, scheduler, cluster, client) -> Iterator[Client]:
     if client is not None:
         yield client
     elif scheduler is not None:

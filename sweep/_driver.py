@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 from distributed import Client, Future, KilledWorker
 
-from ._cluster import check_placement, connect, dashboard_link
+from ._cluster import Placement, check_placement, connect, dashboard_link
 from ._errors import SweepError
 from ._integrity import IntegrityReport, verify_store
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
@@ -148,8 +148,10 @@ class _Dispatcher:
         flush_interval: float,
         progress: ProgressHook | None,
         limits: JobLimits | None = None,
+        placement: Placement | None = None,
     ) -> None:
         self.client, self.space, self.job_fn, self.schema = client, space, job_fn, schema
+        self.placement = placement
         self.writer, self.todo = writer, todo
         self.max_in_flight, self.batch_size, self.retries = max_in_flight, batch_size, retries
         self.flush_interval, self.progress, self.limits = flush_interval, progress, limits
@@ -159,7 +161,8 @@ class _Dispatcher:
         self._remaining = len(todo)
         self._token = uuid.uuid4().hex[:8]
         self._recent: deque[float] = deque(maxlen=256)
-        self._nthreads, self._nthreads_at, self._warned_at = 1, -np.inf, -np.inf
+        # batch jobs take a while to start: say so only after a minute without workers
+        self._nthreads, self._nthreads_at, self._warned_at = 1, -np.inf, time.monotonic()
         self.computed = self.failed = 0
         self.errors: list[tuple[dict[str, Any], str]] = []
         self.job_seconds = array.array("d")
@@ -273,6 +276,8 @@ class _Dispatcher:
                 except queue.Empty:
                     break
             finished = [f for f in finished if f in self._inflight]
+            if self.placement is not None:
+                self.placement.observe()
             if finished:
                 flats = [self._inflight.pop(f) for f in finished]
                 self._submit()  # refill first: keep the workers busy
@@ -292,6 +297,7 @@ def _run_record(
     wall: float,
     writer: StoreWriter,
     check: IntegrityReport,
+    placement: Placement | None = None,
 ) -> dict[str, Any]:
     record: dict[str, Any] = {
         "status": status,
@@ -302,6 +308,7 @@ def _run_record(
         "host": socket.gethostname(),
         "pid": os.getpid(),
         "scheduler": scheduler,
+        "placement": placement.describe() if placement is not None else None,
         "wall_seconds": round(wall, 3),
         "done_in_store": writer.n_done,
         "failed_in_store": writer.n_failed,
@@ -460,18 +467,21 @@ def run_sweep(
             if hasattr(progress, "close"):
                 progress.close()
         if len(todo):
-            status, index, address = "interrupted", None, None
+            status, index, address, placement = "interrupted", None, None, None
             try:
                 with connect(
                     workers=workers, scheduler=scheduler, cluster=cluster, client=client
                 ) as live:
                     link, address = dashboard_link(live), live.scheduler.address
+                    placement = Placement(live)
                     dashboard_logger.info(
                         "dask dashboard: %s", link or "unavailable (bokeh not installed)"
                     )
                     index = write_run(
                         path,
-                        _run_record("running", started, address, None, 0.0, writer, check),
+                        _run_record(
+                            "running", started, address, None, 0.0, writer, check, placement
+                        ),
                     )
                     dispatcher = _Dispatcher(
                         live,
@@ -486,8 +496,10 @@ def run_sweep(
                         flush_interval=flush_interval,
                         progress=progress,
                         limits=limits,
+                        placement=placement,
                     )
                     dispatcher.run()
+                    placement.observe()
                     status = "finished"
             finally:
                 writer.flush()
@@ -502,6 +514,7 @@ def run_sweep(
                             time.perf_counter() - start,
                             writer,
                             check,
+                            placement,
                         ),
                         index,
                     )

@@ -32,9 +32,9 @@ import numpy as np
 import xarray as xr
 import zarr
 
-from ._errors import StoreMismatchError
+from ._errors import DifferentSweepError, StoreMismatchError
 from ._hashing import digest, to_builtin
-from ._layout import CHUNK_COMPRESSORS, COMPLETE_CHUNKS, ResultSchema
+from ._layout import CHUNK_COMPRESSORS, COMPLETE_CHUNKS, ResultSchema, choose_shards
 from ._space import ParameterSpace
 
 __all__ = [
@@ -113,6 +113,14 @@ def _root_attrs(
     return root
 
 
+def _add_shards(encoding: dict, shape: tuple[int, ...], dtype: np.dtype) -> None:
+    """Store tiny chunks of fixed-size dtypes several to a file (see choose_shards)."""
+    if dtype.kind in "biufc":
+        shards = choose_shards(shape, encoding["chunks"], dtype.itemsize)
+        if shards is not None:
+            encoding["shards"] = shards
+
+
 def _skeleton(
     space: ParameterSpace,
     schema: ResultSchema,
@@ -135,6 +143,7 @@ def _skeleton(
         encoding[v.name] = {
             "chunks": tuple(chunk[d] for d in v.space_dims) + tuple(max(n, 1) for n in v.shape)
         }
+        _add_shards(encoding[v.name], shape, v.dtype)
         if v.dtype.kind in "fc" or "_FillValue" in template[v.name].encoding:
             encoding[v.name]["_FillValue"] = v.fill
             encoding[v.name]["fill_value"] = v.fill  # chunks never written read as it too
@@ -150,6 +159,7 @@ def _skeleton(
             {"long_name": long_name},
         )
         encoding[name] = {"chunks": chunks}
+        _add_shards(encoding[name], space.shape, np.dtype(dtype))
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     ds = ds.assign_coords(template.coords.to_dataset().coords)
     for name in ds.variables:  # checksummed chunks (verified on every read)
@@ -204,7 +214,7 @@ def _describe_difference(
     if stored.get("sweep_structure_fingerprint") != structure:
         before = json.loads(stored.get("sweep_space", "{}") or "{}")
         if before != space.describe():
-            parts.append(f"parameter space {before} in the store, {space.describe()} now")
+            parts.append("the parameter space differs")  # both can be long: not spelt out
         else:
             parts.append("the result template, variable dependencies or random draws differ")
     return "; ".join(parts) or "fingerprints differ"
@@ -237,10 +247,7 @@ def open_checked(
     structure = structure_fingerprint(space, schema)
     if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
         why = _describe_difference(stored, space, structure, config_fingerprint)
-        raise StoreMismatchError(
-            f"store {path} holds a different sweep ({why}); rerun with "
-            "overwrite=True to restart it, or choose another store"
-        )
+        raise DifferentSweepError(str(path), why)
     return group
 
 
