@@ -56,6 +56,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UserError(f"--workers: must be at least 1, got {args.workers}")
     cfg, text, ctx, space, template, job_fn = prepare_sweep(args.config)
     store = Path(args.output) if args.output else Path(f"{cfg.name}.zarr")
+    _check_output(store)
+    if args.scheduler is not None:
+        _check_scheduler(args.scheduler)
     attrs = {
         "config": text, "seed": cfg.seed, "grid": ctx.grid.name,
         "grid_source": ctx.grid.metadata.get("source", ""),
@@ -76,6 +79,51 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0 if result.ok else 1
 
 
+def _check_output(store: Path) -> None:
+    """The store path can be written: a folder (or nothing yet) in a writable folder."""
+    import tempfile
+
+    from gridnoise.cli import UserError
+
+    if store.exists() and not store.is_dir():
+        raise UserError(f"-o {store}: a file is there, not a store folder")
+    parent = store.absolute().parent
+    if not parent.is_dir():
+        raise UserError(f"-o {store}: the folder {parent} does not exist")
+    for folder in (parent, store) if store.is_dir() else (parent,):
+        try:
+            with tempfile.TemporaryFile(dir=folder):
+                pass
+        except OSError as exc:
+            raise UserError(f"-o {store}: cannot write in {folder} ({exc.strerror})") from None
+
+
+def _check_scheduler(address: str, timeout: float = 5.0) -> None:
+    """The scheduler address is well-formed and (for tcp/tls) accepts connections."""
+    import socket
+
+    from distributed.comm.addressing import parse_address, parse_host_port
+    from distributed.comm.registry import get_backend
+
+    from gridnoise.cli import UserError
+
+    try:
+        scheme, location = parse_address(address)
+        get_backend(scheme)
+        host, port = parse_host_port(location) if scheme in ("tcp", "tls") else (None, None)
+    except ValueError as exc:
+        raise UserError(f"--scheduler: {address!r} is not a scheduler address, e.g. "
+                        f"tcp://10.0.0.5:8786 ({exc})") from None
+    if host is None:
+        return
+    try:
+        socket.create_connection((host or "127.0.0.1", port), timeout=timeout).close()
+    except OSError as exc:
+        reason = exc.strerror or str(exc) or type(exc).__name__
+        raise UserError(f"--scheduler: cannot reach {address} ({reason}); is the scheduler "
+                        "running?") from None
+
+
 def _fingerprint(text: str) -> str:
     """Identity of a config: its parsed content (comments and layout do not count)."""
     import hashlib
@@ -87,12 +135,38 @@ def _fingerprint(text: str) -> str:
     return hashlib.sha256(json.dumps(dump, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _cmd_show(args: argparse.Namespace) -> int:
+def _readable_store(store: str):
+    """The dataset of a sweep store to read (``show``, ``report``); one line if it is none."""
+    import json
+
     from gridnoise.cli import UserError
+    from sweep import open_store
+
+    path = Path(store)
+    if not path.exists():
+        raise UserError(f"{store}: no such store")
+    if not path.is_dir():
+        raise UserError(f"{store}: a file, not a sweep store (a folder written by gridnoise run)")
+    try:
+        meta = json.loads((path / "zarr.json").read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UserError(f"{store}: not a sweep store (no zarr.json)") from None
+    except (OSError, ValueError) as exc:  # UnicodeDecodeError and JSONDecodeError included
+        raise UserError(f"{store}: zarr.json is corrupt ({exc})") from None
+    if not isinstance(meta, dict) or "sweep_fingerprint" not in meta.get("attributes", {}):
+        raise UserError(f"{store}: not a sweep store (a Zarr store not written by gridnoise run)")
+    try:
+        ds = open_store(path)
+        ds["done"].values, ds["failed"].values  # noqa: B018 (read the masks once)
+    except (OSError, ValueError, KeyError) as exc:
+        raise UserError(f"{store}: cannot read the store ({type(exc).__name__}: {exc})") from None
+    return ds
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
     from sweep import summarize_store
 
-    if not Path(args.store).exists():
-        raise UserError(f"{args.store}: no such store")
+    _readable_store(args.store)
     print(summarize_store(args.store))
     return 0
 
@@ -101,8 +175,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     from gridnoise.cli import UserError
     from gridnoise.report import write_report
 
-    if not Path(args.store).exists():
-        raise UserError(f"{args.store}: no such store")
+    ds = _readable_store(args.store)
+    n_done, n_failed = int(ds["done"].sum()), int(ds["failed"].sum())
+    if n_done == 0:
+        raise UserError(f"{args.store}: no job has finished ({n_failed} failed, "
+                        f"{ds['done'].size - n_failed} not run): nothing to report")
     out = Path(args.output) if args.output else Path(f"{Path(args.store).stem}-report")
     for p in write_report(args.store, out):
         print(p)

@@ -23,8 +23,9 @@ class UserError(Exception):
 def _user_errors() -> tuple[type[BaseException], ...]:
     errors: list[type[BaseException]] = [UserError]
     from gridnoise.grids import GridError
+    from gridnoise.inertia import InertiaFileError
 
-    errors.append(GridError)
+    errors += [GridError, InertiaFileError]
     try:
         from gridnoise.config import ConfigError
 
@@ -32,9 +33,9 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     except ImportError:
         pass
     try:
-        from sweep import StoreMismatchError
+        from sweep import StoreLockedError, StoreMismatchError
 
-        errors.append(StoreMismatchError)
+        errors += [StoreMismatchError, StoreLockedError]
     except ImportError:
         pass
     return tuple(errors)
@@ -57,10 +58,15 @@ def _cmd_grids(args: argparse.Namespace) -> int:
 
 
 def _cmd_grid(args: argparse.Namespace) -> int:
+    from gridnoise.config import ConfigError, parse_inertia_label
     from gridnoise.summary import grid_summary
 
+    try:
+        inertia = parse_inertia_label(args.inertia)
+    except ConfigError as exc:
+        raise UserError(f"--inertia: {exc}") from None
     print(grid_summary(args.grid, kron=args.kron, merge_below=args.merge_below,
-                       inertia=args.inertia))
+                       inertia=inertia))
     return 0
 
 
@@ -79,8 +85,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="Kron reduction (default: negative)")
     s.add_argument("--merge-below", type=float, default=None, metavar="X",
                    help="merge buses joined by branches with |x| < X pu")
-    s.add_argument("--inertia", default="homogeneous",
-                   help="inertia profile for the time scales (default: homogeneous m=1, d=0.5)")
+    s.add_argument("--inertia", default="homogeneous", metavar="PROFILE",
+                   help="inertia profile for the time scales, spelled as in a store's inertia "
+                        "labels: homogeneous (m=1, d=0.5), 'homogeneous(m=2,d=1)', realistic, "
+                        "'low_inertia(fraction=0.5)', kuramoto, 'file(path=machines.csv)'")
     s.set_defaults(func=_cmd_grid)
 
     _add_sweep_commands(sub)

@@ -9,17 +9,27 @@ anything is written.
 from __future__ import annotations
 
 import enum
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    StrictInt,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 __all__ = [
     "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
     "LognormalNoiseConfig", "SourcesConfig", "SimulationConfig", "DisturbanceConfig",
-    "TheoryConfig", "ReportConfig", "load_config", "parse_config",
+    "TheoryConfig", "ReportConfig", "load_config", "parse_config", "parse_inertia_label",
+    "TAU0_RANGE", "SIGMA_MAX", "MAX_JUMPS_PER_STEP",
 ]
 
 
@@ -32,6 +42,20 @@ class _Frozen(BaseModel):
 
 
 PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+#: An integer that YAML wrote as one: ``true`` and ``7.0`` are refused, not read as 1 and 7.
+Integer = StrictInt
+
+#: Correlation times τ0 (s) the numerics are checked over: below 1e-6 s the noise
+#: cumulant rates c_p = p κ_p/τ0 overflow; above 1e6 s nothing changes with τ0 any more.
+TAU0_RANGE = (1e-6, 1e6)
+#: Largest noise standard deviation σ (pu): far beyond any physical feed-in fluctuation
+#: (a few pu already desynchronises a grid), and σ⁴ c_p stay finite.
+SIGMA_MAX = 1e3
+#: Largest expected number of jumps per time step and source of the Lévy sampler,
+#: dt/(a4 τ0): memory and time per step grow with it (5000 jumps: 3.5 GB for one small job).
+MAX_JUMPS_PER_STEP = 100.0
+#: Relative tolerance of "a whole number of time steps" (as the integrator's).
+_STEP_TOL = 1e-6
 
 
 # The config's spellings of gridnoise.dynamics.Dynamics and Scheme, kept here so that
@@ -82,11 +106,11 @@ class InertiaConfig(_Frozen):
 
     profile: Literal["homogeneous", "realistic", "low_inertia", "kuramoto", "file"]
     label: str | None = None
-    m: Annotated[float, Field(ge=0)] | None = None
+    m: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
     d: PositiveFloat | None = None
     H: PositiveFloat | None = None
     fraction: Annotated[float, Field(ge=0, le=1)] | None = None
-    seed: int | None = None
+    seed: Annotated[Integer, Field(ge=0)] | None = None
     path: Path | None = None
 
     @model_validator(mode="after")
@@ -135,6 +159,19 @@ class _NoiseBase(_Frozen):
             raise ValueError("give at least one correlation time (s)")
         if len(set(v)) != len(v):
             raise ValueError("correlation times must be distinct")
+        lo, hi = TAU0_RANGE
+        out = [t for t in v if not lo <= t <= hi]
+        if out:
+            raise ValueError(f"{out[0]:g} s is outside {lo:g}..{hi:g} s, the correlation times "
+                             "the numerics support")
+        return v
+
+    @field_validator("sigma")
+    @classmethod
+    def _sigma(cls, v):
+        if v > SIGMA_MAX:
+            raise ValueError(f"{v:g} pu exceeds {SIGMA_MAX:g} pu (a standard deviation of the "
+                             "feed-in in units of the base power)")
         return v
 
 
@@ -187,11 +224,11 @@ class LognormalNoiseConfig(_NoiseBase):
 class SourcesConfig(_Frozen):
     """``sources:`` — numbers of random sources × placements, or explicit bus sets."""
 
-    n_sources: list[Annotated[int, Field(ge=1)]] | None = None
-    placements: Annotated[int, Field(ge=1)] = 1
+    n_sources: list[Annotated[Integer, Field(ge=1)]] | None = None
+    placements: Annotated[Integer, Field(ge=1)] = 1
     candidates: Candidates = Candidates.all
     nested: bool = False
-    nodes: list[list[int]] | None = None
+    nodes: list[list[Integer]] | None = None
 
     _as_list = field_validator("n_sources", mode="before")(_tau_list)
 
@@ -200,10 +237,20 @@ class SourcesConfig(_Frozen):
         if (self.n_sources is None) == (self.nodes is None):
             raise ValueError("give either 'n_sources' (with 'placements') or explicit 'nodes'")
         if self.nodes is not None:
+            if not self.nodes:
+                raise ValueError("nodes: give at least one source set, e.g. nodes: [[12], [3, 40]]")
             if any(len(s) == 0 for s in self.nodes):
                 raise ValueError("nodes: every source set needs at least one bus")
             if any(len(set(s)) != len(s) for s in self.nodes):
                 raise ValueError("nodes: a source set names a bus twice")
+            seen: dict[frozenset, int] = {}
+            for k, s in enumerate(self.nodes):
+                if frozenset(s) in seen:
+                    raise ValueError(f"nodes: source sets {seen[frozenset(s)]} and {k} (from 0) "
+                                     f"are the same buses {sorted(s)}")
+                seen[frozenset(s)] = k
+        elif not self.n_sources:
+            raise ValueError("n_sources: give at least one number of sources, e.g. [1, 4]")
         elif len(set(self.n_sources)) != len(self.n_sources):
             raise ValueError("n_sources: values must be distinct")
         return self
@@ -217,10 +264,24 @@ class SimulationConfig(_Frozen):
     dt: PositiveFloat | None = None
     duration: PositiveFloat = 500.0
     burn_in: Annotated[float, Field(ge=0)] = 20.0
-    realisations: Annotated[int, Field(ge=1, le=100_000)] = 16
-    observe: list[int] = Field(default_factory=list)
-    histogram_bins: Annotated[int, Field(ge=2, le=10_000)] = 60
-    record_noise: Annotated[int, Field(ge=0, le=1_000_000)] = 0
+    realisations: Annotated[Integer, Field(ge=1, le=100_000)] = 16
+    observe: list[Integer] = Field(default_factory=list)
+    histogram_bins: Annotated[Integer, Field(ge=2, le=10_000)] = 60
+    record_noise: Annotated[Integer, Field(ge=0, le=1_000_000)] = 0
+
+    @model_validator(mode="after")
+    def _whole_steps(self):
+        if self.dt is None:  # the per-job rule picks a step that divides both
+            return self
+        if self.dt >= self.duration:
+            raise ValueError(f"dt: {self.dt:g} s must be shorter than duration ({self.duration:g} s)")
+        for key in ("duration", "burn_in"):
+            steps = getattr(self, key) / self.dt
+            if abs(steps - round(steps)) > _STEP_TOL * max(1.0, steps):
+                lo, hi = np.floor(steps) * self.dt, np.ceil(steps) * self.dt
+                raise ValueError(f"{key}: {getattr(self, key):g} s is not a whole number of steps "
+                                 f"of dt = {self.dt:g} s (e.g. {lo:.6g} or {hi:.6g})")
+        return self
 
 
 class DisturbanceConfig(_Frozen):
@@ -233,7 +294,7 @@ class DisturbanceConfig(_Frozen):
     windows of ``window`` seconds starting at ``at``.
     """
 
-    bus: int
+    bus: Integer
     delta_p: Annotated[float, Field(allow_inf_nan=False)]
     at: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
     window: PositiveFloat = 0.5
@@ -275,7 +336,7 @@ class SweepConfig(_Frozen):
     """A whole sweep: the validated form of one YAML file."""
 
     name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
-    seed: Annotated[int, Field(ge=0)]
+    seed: Annotated[Integer, Field(ge=0)]
     grid: GridConfig
     inertia: list[InertiaConfig]
     noise: Annotated[LevyNoiseConfig | LognormalNoiseConfig, Field(discriminator="model")] | None = None
@@ -324,7 +385,20 @@ class SweepConfig(_Frozen):
         sim = self.simulation
         if sim is not False and sim.burn_in >= sim.duration:
             raise ValueError("simulation.burn_in must be shorter than simulation.duration")
+        if sim is not False and self.noise.model == "levy":
+            self._jumps_per_step(sim)
         return self
+
+    def _jumps_per_step(self, sim: SimulationConfig) -> None:
+        """The Lévy sampler draws dt/(a4 τ0) jumps per step and source: bound them."""
+        for tau0 in self.noise.tau0:
+            a4 = self.noise.at(tau0)["kurtosis"]
+            dt = sim.dt if sim.dt is not None else min(0.01, tau0 / 20)  # the rule's largest
+            if a4 > 0 and dt / (a4 * tau0) > MAX_JUMPS_PER_STEP:
+                raise ValueError(
+                    f"noise.tau0: {tau0:g} s with kurtosis {a4:g} needs {dt / (a4 * tau0):.3g} "
+                    f"jumps per step of dt = {dt:g} s and source (the Lévy sampler supports up "
+                    f"to {MAX_JUMPS_PER_STEP:g}): raise tau0 or kurtosis, or lower dt")
 
     @property
     def simulate(self) -> bool:
@@ -340,6 +414,9 @@ def _format(exc: ValidationError) -> str:
 
     loc = ".".join(str(p) for p in err["loc"] if not union_tag(p))
     msg = err["msg"].removeprefix("Value error, ")
+    inner = re.match(r"([A-Za-z_][A-Za-z0-9_.]*): ", msg)  # a validator naming its own key
+    if loc and inner:
+        loc, msg = f"{loc}.{inner.group(1)}", msg[inner.end():]
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
     if err["type"] == "missing":
@@ -347,8 +424,32 @@ def _format(exc: ValidationError) -> str:
     return f"{loc}: {msg}" if loc else msg
 
 
+class _DuplicateKey(yaml.YAMLError):
+    """A mapping key given twice."""
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A safe YAML loader that refuses a mapping key given twice (YAML itself keeps the last)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen: dict = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            try:
+                first = seen.get(key)
+            except TypeError:  # an unhashable key: the base class reports it
+                continue
+            if first is not None:
+                raise _DuplicateKey(f"line {line}: {key}: key given twice (first on line {first})")
+            seen[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
 def parse_config(text: str, source: str = "<config>") -> SweepConfig:
     """Parse and validate YAML text.
+
+    A key given twice in one mapping is an error (plain YAML keeps the last).
 
     Raises
     ------
@@ -356,7 +457,9 @@ def parse_config(text: str, source: str = "<config>") -> SweepConfig:
         One line: the file, the key and what is wrong with it.
     """
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except _DuplicateKey as exc:
+        raise ConfigError(f"{source}: {exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
@@ -373,8 +476,48 @@ def load_config(path: str | Path) -> tuple[SweepConfig, str]:
     """Read and validate a YAML sweep file: ``(config, text)``."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read config ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        line = p.read_bytes()[:exc.start].count(b"\n") + 1
+        raise ConfigError(f"{p}: line {line} not UTF-8 text (byte {exc.object[exc.start]:#04x}); "
+                          "save the config as UTF-8") from None
     return parse_config(text, str(p)), text
+
+
+def parse_inertia_label(text: str) -> InertiaConfig:
+    """An inertia entry from its axis-label spelling, e.g. ``homogeneous(m=2,d=1)``.
+
+    The spelling of :attr:`InertiaConfig.name`: a profile name, optionally followed by
+    ``(key=value, ...)`` with the profile's parameters (values read as YAML scalars).
+
+    Raises
+    ------
+    ConfigError
+        Naming what is wrong, e.g. an unknown profile or a missing parameter.
+
+    Examples
+    --------
+    >>> parse_inertia_label("homogeneous(m=2,d=1)").params()
+    {'m': 2.0, 'd': 1.0}
+    >>> parse_inertia_label("file(path=machines.csv)").name
+    'file(path=machines.csv)'
+    """
+    match = re.fullmatch(r"\s*([A-Za-z_]+)\s*(?:\((.*)\))?\s*", text)
+    if match is None:
+        raise ConfigError(f"{text!r} is not a profile, e.g. 'realistic' or 'homogeneous(m=2,d=1)'")
+    data: dict[str, Any] = {"profile": match.group(1)}
+    for item in filter(str.strip, (match.group(2) or "").split(",")):
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ConfigError(f"{text!r}: parameter {item.strip()!r} is not key=value")
+        try:
+            data[key.strip()] = yaml.safe_load(value) if value.strip() else None
+        except yaml.YAMLError:
+            raise ConfigError(f"{text!r}: parameter {item.strip()!r} has no readable value") from None
+    try:
+        return InertiaConfig.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{text!r}: {_format(exc)}") from None
 

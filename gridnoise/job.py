@@ -33,6 +33,10 @@ _PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
 #: Variables that depend on the sources and the damping profile, not on tau0.
 _PROFILE_VARS = ("participation_number",)
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
+#: A given ``simulation.dt`` beyond this many accuracy steps is refused: 2 steps per τ0,
+#: 10 per slowest relaxation time, 0.1 s (errors of tens of percent; every scheme is
+#: still stable, the stiff one at any step).
+MAX_COARSENING = 10.0
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
 
@@ -169,8 +173,9 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     Raises
     ------
     ConfigError
-        Naming the key, e.g. ``sources.n_sources`` or ``simulation.dt``.
+        Naming the key, e.g. ``sources.n_sources``, ``inertia.0`` or ``simulation.dt``.
     """
+    systems = {entry.name: _system_for(ctx, k, entry) for k, entry in enumerate(cfg.inertia)}
     if cfg.disturbance is not None:
         from gridnoise import disturbance
 
@@ -204,7 +209,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     from gridnoise.dynamics import accuracy_timestep, choose_scheme, max_stable_dt
 
     for entry in cfg.inertia:
-        system = ctx.system(entry.name)
+        system = systems[entry.name]
         scheme, dt = choose_scheme(system, sim.dt, sim.scheme.kernel)
         bound = max_stable_dt(system, scheme)
         if dt > bound:
@@ -213,11 +218,25 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                 f"{bound:.3g} s for inertia {entry.name!r} on {grid.name} "
                 "(lower dt, or use scheme: auto / stiff)")
         fine = accuracy_timestep(system, min(cfg.noise.tau0))
+        if dt > MAX_COARSENING * fine:  # stable (stiff) but resolving nothing
+            raise ConfigError(
+                f"simulation.dt: {dt:g} s is more than {MAX_COARSENING:g}× the accuracy step "
+                f"{fine:.3g} s for inertia {entry.name!r} at tau0 = {min(cfg.noise.tau0):g} s: "
+                f"{scheme.value} stays stable but resolves neither tau0 nor the grid's "
+                "relaxation (omit dt to use the accuracy rule per job)")
         if dt > 1.5 * fine:
             log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
                         "inertia %r at tau0 = %g s: expect percent-level errors in the "
                         "variance (omit dt to use the accuracy rule per job)",
                         dt, fine, entry.name, min(cfg.noise.tau0))
+
+
+def _system_for(ctx: JobContext, k: int, entry):
+    """The swing system of inertia entry ``k``; its profile's problems as ``inertia.k: ...``."""
+    try:
+        return ctx.system(entry.name)
+    except ValueError as exc:  # InertiaFileError included: a file the user named
+        raise ConfigError(f"inertia.{k}: {exc}") from None
 
 
 def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:

@@ -25,10 +25,22 @@ def time_scales(m: np.ndarray, d: np.ndarray, lam2: float, lamn: float) -> dict[
 
 
 def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None = None,
-                 inertia: str = "homogeneous") -> str:
-    """Summary text: buses after preparation, spectrum, time scales, largest stable RK4 step."""
+                 inertia="homogeneous") -> str:
+    """Summary text: buses after preparation, spectrum, time scales, largest stable RK4 step.
+
+    ``inertia`` is an :class:`~gridnoise.config.InertiaConfig` or its label spelling,
+    e.g. ``"homogeneous(m=2,d=1)"`` (:func:`~gridnoise.config.parse_inertia_label`).
+
+    Raises
+    ------
+    ConfigError
+        For an inertia profile that does not parse or does not fit the grid.
+    """
+    from gridnoise.config import ConfigError, InertiaConfig, parse_inertia_label
     from gridnoise.grids import load_grid, load_raw
-    from gridnoise.inertia import inertia_profile
+    from gridnoise.inertia import InertiaFileError, inertia_profile
+
+    entry = inertia if isinstance(inertia, InertiaConfig) else parse_inertia_label(inertia)
     from gridnoise.network import count_negative_eigenvalues, extreme_eigenvalues
     from gridnoise.operating_point import solve_operating_point
 
@@ -36,7 +48,12 @@ def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None
     grid = load_grid(spec, kron=kron, merge_below=merge_below)
     op = solve_operating_point(grid)
     lam2, lamn = extreme_eigenvalues(op.laplacian)
-    m, d = inertia_profile(grid, inertia)
+    try:
+        m, d = inertia_profile(grid, entry.profile, **entry.params())
+    except InertiaFileError:
+        raise
+    except ValueError as exc:
+        raise ConfigError(f"inertia {entry.name}: {exc}") from None
     meta = grid.metadata
     lines = [
         f"grid        {grid.name}  ({meta.get('source', '')})",
@@ -54,7 +71,7 @@ def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None
         f"max line angle {np.degrees(op.max_angle_difference):.1f} deg",
         f"spectrum    lambda_2 = {lam2:.4g} pu, lambda_N = {lamn:.4g} pu, "
         f"stiffness lambda_N/lambda_2 = {lamn / lam2:.3g}",
-        f"inertia     {inertia}: m in [{m.min():.3g}, {m.max():.3g}] pu s^2, "
+        f"inertia     {entry.name}: m in [{m.min():.3g}, {m.max():.3g}] pu s^2, "
         f"d in [{d.min():.3g}, {d.max():.3g}] pu s, {int((m == 0).sum())} first-order buses",
     ]
     for k, (lo, hi) in time_scales(m, d, lam2, lamn).items():

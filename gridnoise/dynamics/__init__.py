@@ -25,6 +25,7 @@ from ._timestep import (
     max_stable_dt,
     rk4_stability_limit,
     slowest_relaxation,
+    whole_step,
 )
 
 __all__ = [
@@ -41,4 +42,5 @@ __all__ = [
     "rk4_stability_limit",
     "simulate",
     "slowest_relaxation",
+    "whole_step",
 ]

@@ -45,7 +45,14 @@ from ._rk4 import rk4_block
 from ._sampling import Histogram, NoiseStream
 from ._stiff import factorise, ros34pw2_transformed, ros_block
 from ._system import SwingSystem, locality_order, permuted
-from ._timestep import Dynamics, Scheme, choose_scheme, max_stable_dt, slowest_relaxation
+from ._timestep import (
+    Dynamics,
+    Scheme,
+    choose_scheme,
+    max_stable_dt,
+    slowest_relaxation,
+    whole_step,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -118,7 +125,9 @@ def simulate(
     sources : array_like of int
         The M distinct source nodes; each gets its own noise stream.
     dt : float, optional
-        Step (s); default from :func:`~gridnoise.dynamics.choose_scheme`.
+        Step (s); default from :func:`~gridnoise.dynamics.choose_scheme`, shortened to the
+        largest step that divides ``duration`` and ``burn_in``
+        (:func:`~gridnoise.dynamics.whole_step`). A given ``dt`` must divide both.
     duration : float
         Simulated time (s), burn-in included.
     burn_in : float
@@ -285,8 +294,11 @@ def _resolve(
         raise ValueError(f"{len(processes)} noise processes for {len(sources)} sources")
     dynamics = Dynamics.parse(dynamics)
     tau0 = min(float(p.tau0) for p in processes)
+    ruled = dt is None
     scheme, dt = choose_scheme(system, dt, scheme, tau0=tau0)
     dt = float(dt)
+    if ruled and math.isfinite(dt) and dt > 0.0:  # the rule's step: whole steps of both spans
+        dt = whole_step(dt, duration, burn_in)
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt must be finite and > 0, got {dt!r}")
     limit = max_stable_dt(system, scheme)

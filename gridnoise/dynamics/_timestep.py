@@ -247,11 +247,11 @@ def slowest_relaxation(system: SwingSystem) -> float:
     lam2, u = fiedler(system)
     mbar = float(np.sum(system.inertia * u * u))
     dbar = float(np.sum(system.damping * u * u))
-    if mbar > 0.0:
-        disc = complex(dbar * dbar - 4.0 * mbar * lam2) ** 0.5
-        rate = (dbar - disc.real) / (2.0 * mbar)
-    else:
-        rate = lam2 / dbar
+    disc = dbar * dbar - 4.0 * mbar * lam2
+    if mbar > 0.0 and disc < 0.0:  # underdamped: the pair rings down at d̄/(2m̄)
+        rate = dbar / (2.0 * mbar)
+    else:  # overdamped: the slow root 2λ₂/(d̄ + √disc), free of cancellation (m̄ → 0)
+        rate = 2.0 * lam2 / (dbar + math.sqrt(max(disc, 0.0)))
     ring = float(np.max(2.0 * system.inertia / system.damping))
     return max(1.0 / rate, ring)
 
@@ -282,6 +282,34 @@ def accuracy_timestep(system: SwingSystem, tau0: float | None = None) -> float:
     if tau0 is not None:
         dt = min(dt, float(tau0) / STEPS_PER_TAU)
     return dt
+
+
+def whole_step(dt: float, *spans: float) -> float:
+    """The largest step (s) ``<= dt`` of which every span (s) is a whole number.
+
+    Used where the step comes from a rule (``dt`` omitted): the duration and burn-in of
+    a run must be whole numbers of steps. Spans of 0 are ignored; spans whose ratios are
+    not fractions with denominators up to 10⁶ leave ``dt`` unchanged.
+
+    Examples
+    --------
+    >>> round(whole_step(0.0035, 20.0, 5.0), 12)  # 5 s / 1429 steps
+    0.003498950315
+    >>> whole_step(0.01, 250.0, 20.0)
+    0.01
+    """
+    from fractions import Fraction
+
+    spans = tuple(float(s) for s in spans if s > 0)
+    if not spans:
+        return float(dt)
+    base = spans[0]
+    for span in spans[1:]:
+        ratio = Fraction(span / base).limit_denominator(1_000_000)
+        if abs(float(ratio) - span / base) > 1e-12 * span / base:
+            return float(dt)
+        base /= ratio.denominator
+    return base / math.ceil(base / dt * (1.0 - 1e-12))
 
 
 def max_stable_dt(system: SwingSystem, scheme: Scheme | str) -> float:

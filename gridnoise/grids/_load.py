@@ -23,7 +23,7 @@ def load_raw(spec: str | Path) -> tuple[Grid, dict]:
     MATPOWER ``.m`` file.
     """
     spec_s = str(spec)
-    if spec_s.lower().endswith(".m") or Path(spec_s).suffix:
+    if spec_s.lower().endswith(".m") or Path(spec_s).suffix or Path(spec_s).exists():
         path = Path(spec_s)
         net = net_from_matpower_file(path)
         meta = dict(source=f"MATPOWER file {path}", licence="user data", citation="")

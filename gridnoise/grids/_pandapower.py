@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import logging
+import re
 import warnings
 from pathlib import Path
 
@@ -48,6 +49,8 @@ def net_from_matpower_file(path: Path):
         Naming the file and the problem when it is missing or cannot be parsed.
     """
     path = Path(path)
+    if path.is_dir():
+        raise GridError(f"case file {str(path)!r} is a directory, not a MATPOWER .m file")
     if not path.is_file():
         raise GridError(f"case file {str(path)!r} does not exist")
     if path.suffix.lower() != ".m":
@@ -55,6 +58,10 @@ def net_from_matpower_file(path: Path):
     from matpowercaseframes import CaseFrames
     from pandapower.converter.matpower.from_mpc import from_mpc
 
+    empty = _empty_tables(path)
+    if empty:
+        raise GridError(f"case file {str(path)!r}: mpc.{empty[0]} is empty (a grid needs buses, "
+                        "branches and at least one generator)")
     try:
         frames = CaseFrames(str(path))
     except Exception:  # the reader fails in many ways on non-MATPOWER text
@@ -63,6 +70,7 @@ def net_from_matpower_file(path: Path):
     missing = [k for k in ("bus", "gen", "branch") if getattr(frames, k, None) is None]
     if missing:
         raise GridError(f"case file {str(path)!r} lacks mpc.{', mpc.'.join(missing)}")
+    _check_file_islands(path, frames)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -76,6 +84,48 @@ def net_from_matpower_file(path: Path):
                         f"{len(frames.bus)} buses")
     net.bus["name"] = np.asarray(frames.bus.index, dtype=np.int64)  # the file's own bus_i
     return net
+
+
+def _empty_tables(path: Path) -> list[str]:
+    """The tables among ``mpc.bus``, ``mpc.gen``, ``mpc.branch`` written as ``[ ]``."""
+    try:
+        text = path.read_text(errors="replace")
+    except OSError:
+        return []
+    return [k for k in ("bus", "gen", "branch")
+            if re.search(rf"mpc\.{k}\s*=\s*\[\s*\]", text)]
+
+
+def _check_file_islands(path: Path, frames) -> None:
+    """Refuse a case file whose in-service branches leave buses in more than one island.
+
+    pandapower drops isolated buses and unsupplied islands from its internal model, so
+    this is checked on the file's own tables (``check_islands`` keeps the main island of
+    a grid after preparation; a user's file is refused instead of silently shrunk).
+    """
+    from ._prepare import _components
+
+    numbers = np.asarray(frames.bus.index, dtype=np.int64)
+    br = frames.branch
+    live = np.asarray(br["BR_STATUS"], dtype=float) > 0
+    pos = {int(b): i for i, b in enumerate(numbers)}
+    try:
+        ends = [[pos[int(b)] for b in np.asarray(br[c])[live]] for c in ("F_BUS", "T_BUS")]
+    except KeyError as exc:
+        raise GridError(f"case file {str(path)!r}: a branch names bus {exc.args[0]}, "
+                        "which is not in mpc.bus") from None
+    edges = np.stack([np.asarray(e, dtype=np.int64) for e in ends], axis=1).reshape(-1, 2)
+    labels = _components(len(numbers), edges)
+    sizes = np.bincount(labels)
+    if len(sizes) > 1:
+        small = np.argsort(-sizes, kind="stable")[1:]
+        parts = [numbers[labels == c] for c in small[:3]]
+        listed = "; ".join(", ".join(str(b) for b in part[:8]) + (" ..." if len(part) > 8 else "")
+                           for part in parts) + ("; ..." if len(small) > 3 else "")
+        raise GridError(
+            f"case file {str(path)!r}: the in-service branches form {len(sizes)} islands; "
+            f"buses outside the main island ({sizes.max()} buses): {listed} (connect them or "
+            "remove them from the file)")
 
 
 def aggregate_edges(f: np.ndarray, t: np.ndarray, b: np.ndarray):
@@ -169,6 +219,9 @@ def grid_from_net(net, name: str, metadata: dict) -> tuple[Grid, dict]:
 
     br = branch[branch[:, _BR_STATUS] > 0]
     x = br[:, _BR_X]
+    if not np.all(np.isfinite(x)):
+        raise GridError(f"grid {name!r}: {(~np.isfinite(x)).sum()} in-service branches have a "
+                        "non-finite reactance (NaN or inf)")
     if np.any(x == 0):
         raise GridError(f"grid {name!r}: {(x == 0).sum()} in-service branches have zero reactance")
     tap = np.where(br[:, _TAP] == 0, 1.0, br[:, _TAP])

@@ -224,6 +224,9 @@ def prepare(grid: Grid, branches: dict, prep: Preparation = Preparation()) -> Gr
     """
     if prep.merge_below is not None:
         grid, branches = merge_buses(grid, branches, prep.merge_below)
+        if grid.n_buses < 2:
+            raise GridError(f"grid {grid.name!r}: merge_below: merging the branches with |x| < "
+                            f"{prep.merge_below:g} pu leaves {grid.n_buses} bus; lower it")
     by_number = dict(
         f_bus=grid.bus_numbers[branches["f"]], t_bus=grid.bus_numbers[branches["t"]],
         x=branches["x"],
