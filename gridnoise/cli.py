@@ -123,4 +123,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # `python -m gridnoise.cli`: run the imported module's main, whose UserError is the one
+    # the sweep commands raise (this file's own copy, __main__.UserError, is another class)
+    from gridnoise.cli import main as _main
+
+    sys.exit(_main())

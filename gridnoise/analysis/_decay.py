@@ -88,6 +88,20 @@ def _rate_covariance(r, y, w, a, k, c, offset, chi2):
     return np.sqrt(var_k) if np.isfinite(var_k) and var_k >= 0 else np.inf
 
 
+def _decay_gain(r, y, w, a, k, c, flat) -> bool:
+    """Whether the decay fits better than the constant by more than χ²'s rounding error.
+
+    Both χ² are summed from residuals (no cancellation); each carries a rounding error
+    below ``n ε Σ w y²`` (n points, ε the double epsilon), so a gain under 64 times that
+    is a tie, decided for the constant on every machine: on a flat curve χ²(k) is flat
+    to rounding, and which k the minimiser returns depends on the floating-point path.
+    """
+    chi2_fit = float(np.sum(w * (y - a * np.exp(-k * r) - c) ** 2))
+    chi2_flat = float(np.sum(w * (y - flat) ** 2))
+    rounding = 64.0 * y.size * np.finfo(float).eps * float(np.sum(w * y * y))
+    return chi2_flat - chi2_fit > rounding
+
+
 def fit_exponential_decay(r, y, sigma=None, *, offset: bool = True, confidence: float = 0.95):
     """Fit y(r) = A exp(−r/ℓ) + c (or without c) by weighted least squares.
 
@@ -97,8 +111,11 @@ def fit_exponential_decay(r, y, sigma=None, *, offset: bool = True, confidence: 
     A flat curve gives k = 0, i.e. ℓ = ∞, instead of a failed fit. The covariance of
     (A, k, c) comes from the Jacobian at the optimum scaled by the reduced χ² (`sigma` only
     sets relative weights). The interval on ℓ is the image of the normal interval
-    k ± z·s_k, whose upper end is ∞ when it reaches k ≤ 0; a fitted amplitude of zero
-    (flat) gives ℓ = ∞ with the interval [0, ∞].
+    k ± z·s_k, whose upper end is ∞ when it reaches k ≤ 0. A curve is flat — ℓ = ∞ with
+    the interval [0, ∞], amplitude 0 and the weighted mean as offset — when the fitted
+    amplitude is zero or the decay lowers χ² (summed from residuals) by no more than its
+    rounding error, 64 n ε Σ w y²: a criterion that does not depend on the machine's
+    floating-point path.
 
     Parameters
     ----------
@@ -162,8 +179,10 @@ def fit_exponential_decay(r, y, sigma=None, *, offset: bool = True, confidence: 
         if res.fun <= chis[i]:
             k = float(np.exp(res.x))
     a, c, chi2 = (v[0] for v in profile(np.array([k])))
-    if a <= 1e-9 * np.max(np.abs(y)) or k == 0:
+    flat = max(float(np.sum(w * y) / np.sum(w)), 0.0)  # the best constant (k = 0) fit
+    if k == 0 or a <= 1e-9 * np.max(np.abs(y)) or not _decay_gain(r, y, w, a, k, c, flat):
         k, sk = 0.0, np.inf  # flat: the rate is unidentified
+        a, c = (0.0, flat) if offset else (flat, 0.0)
     else:
         sk = _rate_covariance(r, y, w, a, k, c, offset, chi2)
     z = stats.norm.ppf(0.5 + confidence / 2)
