@@ -33,10 +33,11 @@ _PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
 #: Variables that depend on the sources and the damping profile, not on tau0.
 _PROFILE_VARS = ("participation_number",)
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
-#: A given ``simulation.dt`` beyond this many accuracy steps is refused: 2 steps per τ0,
-#: 10 per slowest relaxation time, 0.1 s (errors of tens of percent; every scheme is
-#: still stable, the stiff one at any step).
-MAX_COARSENING = 10.0
+#: A given ``simulation.dt`` beyond this many accuracy steps is refused: fewer than one
+#: step per τ0 or five per slowest relaxation time, or above 0.2 s (the stiff scheme stays
+#: stable at any step, but the statistics are off by tens of percent: case118, τ0 = 0.5 s,
+#: dt = 1 s gives a variance 20% low, dt = 30 s ninefold low).
+MAX_COARSENING = 20.0
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
 
@@ -222,8 +223,8 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
             raise ConfigError(
                 f"simulation.dt: {dt:g} s is more than {MAX_COARSENING:g}× the accuracy step "
                 f"{fine:.3g} s for inertia {entry.name!r} at tau0 = {min(cfg.noise.tau0):g} s: "
-                f"{scheme.value} stays stable but resolves neither tau0 nor the grid's "
-                "relaxation (omit dt to use the accuracy rule per job)")
+                f"fewer than one step per tau0 or five per relaxation time ({scheme.value} "
+                "stays stable, the statistics do not; omit dt for the accuracy rule per job)")
         if dt > 1.5 * fine:
             log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
                         "inertia %r at tau0 = %g s: expect percent-level errors in the "

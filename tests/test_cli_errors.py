@@ -92,7 +92,7 @@ CONFIGS = [
      "simulation.dt: 30 s must be shorter than duration (20 s)"),
     ("stiff step resolving nothing",
      _sub("dt: 0.01, duration: 20.0, burn_in: 5.0", "dt: 30.0, scheme: stiff, duration: 300.0, burn_in: 60.0"),
-     "simulation.dt: 30 s is more than 10× the accuracy step 0.01 s"),
+     "simulation.dt: 30 s is more than 20× the accuracy step 0.01 s"),
     ("tau0 below the numerics' range", _sub("tau0: [0.5]", "tau0: [1.0e-300]"),
      "noise.tau0: 1e-300 s is outside 1e-06..1e+06 s"),
     ("tau0 above the numerics' range", _sub("tau0: [0.5]", "tau0: [0.5, 1.0e+300]"),

@@ -1,0 +1,337 @@
+"""Fuzzing the command line with generated configs, valid and broken (issue #17).
+
+Every outcome of ``gridnoise run`` is one of three: exit 0 with every job done, exit 1
+with the failed jobs recorded in the store, or exit 2 with one line ``gridnoise: error:``
+and no store. Never a traceback, never a hang, never a partial store from a refused
+config. The configs are drawn by hypothesis around a small valid sweep on the five-bus
+case file tests/data/case5_traps.m (shipped case118 in the slow variant): each key
+either valid or broken in one of the ways users break it; the runs join one real dask
+scheduler with one worker process started for the module (``--scheduler``), and a few
+go through the console script in a subprocess.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gridnoise.cli import main
+
+DATA = Path(__file__).parent / "data"
+CASE5 = DATA / "case5_traps.m"
+BUSES = [10, 20, 30, 40, 50]
+CASE_SECONDS = 60  # a case running longer than this is a hang
+MACHINES = "bus,m,d\n" + "".join(f"{b},{1 + k / 4},{0.5 + k / 10}\n" for k, b in enumerate(BUSES))
+
+
+class Hang(Exception):
+    """A case ran past CASE_SECONDS."""
+
+
+@pytest.fixture(scope="module")
+def scheduler():
+    """A real dask scheduler with one single-threaded worker process, shared by the cases."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster, Client(cluster):
+        yield cluster.scheduler_address
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory) -> Path:
+    """Files the configs name: a machine-data CSV, a broken one, a folder."""
+    root = tmp_path_factory.mktemp("fuzz-inputs")
+    (root / "machines.csv").write_text(MACHINES)
+    (root / "broken.csv").write_text("bus,m\n10,1\n")
+    (root / "folder").mkdir()
+    return root
+
+
+# --- the config generator ---------------------------------------------------------------
+
+def either(valid, broken, p_broken=0.1):
+    """A key's value: valid, or (with probability about p_broken) broken.
+
+    hypothesis leans to small integers, so the small ones pick the valid branch.
+    """
+    return st.integers(0, 99).flatmap(lambda u: broken if u >= 100 * (1 - p_broken) else valid)
+
+
+NUM_BROKEN = st.sampled_from([0, -1.0, float("inf"), float("nan"), 1e300, -1e-300, "x", None,
+                              True, [1.0]])
+
+
+def grid_section(inputs: Path, big: bool):
+    valid = [{"file": str(CASE5)}, {"file": str(CASE5), "kron": "none"},
+             {"file": str(CASE5), "merge_below": 0.05}]
+    if big:
+        valid.append({"case": "case118"})
+    broken = [{"case": "case999"}, {"file": str(inputs / "missing.m")},
+              {"file": str(inputs / "folder")}, {"file": str(inputs / "machines.csv")},
+              {"case": "case118", "file": str(CASE5)}, {"file": str(CASE5), "kron": "bogus"},
+              {"file": str(CASE5), "merge_below": 1e6}, {"file": str(CASE5), "merge_below": -1},
+              {}, "case118"]
+    return either(st.sampled_from(valid), st.sampled_from(broken))
+
+
+def inertia_entry(inputs: Path):
+    valid = st.one_of(
+        st.builds(lambda m, d: {"profile": "homogeneous", "m": m, "d": d},
+                  st.sampled_from([0.0, 0.5, 1.0, 4.0]), st.sampled_from([0.1, 0.5, 2.0])),
+        st.just({"profile": "kuramoto"}),
+        st.just({"profile": "realistic"}),
+        st.builds(lambda f: {"profile": "low_inertia", "fraction": f, "seed": 3},
+                  st.sampled_from([0.0, 0.5, 1.0])),
+        st.just({"profile": "file", "path": str(inputs / "machines.csv")}),
+    )
+    broken = st.one_of(
+        st.builds(lambda v: {"profile": "homogeneous", "m": v, "d": 0.5}, NUM_BROKEN),
+        st.builds(lambda v: {"profile": "homogeneous", "m": 1.0, "d": v}, NUM_BROKEN),
+        st.sampled_from([{"profile": "heavy"}, {"profile": "homogeneous", "H": 4},
+                         {"profile": "low_inertia"}, {"profile": "file"},
+                         {"profile": "file", "path": str(inputs / "broken.csv")},
+                         {"profile": "file", "path": str(inputs / "none.csv")},
+                         {"profile": "low_inertia", "fraction": 0.5, "seed": True},
+                         {"profile": "homogeneous", "m": 1e-9, "d": 1e9}]),
+    )
+    return either(valid, broken)
+
+
+def inertia_section(inputs: Path):
+    entries = st.lists(inertia_entry(inputs), min_size=1, max_size=2, unique_by=str)
+    return either(entries, st.sampled_from([[], None, "homogeneous", [{"profile": "kuramoto"}] * 2]))
+
+
+def tau0_list():
+    valid = st.lists(st.sampled_from([0.01, 0.1, 0.5, 5.0, 1000.0]), min_size=1, max_size=2,
+                     unique=True)
+    broken = st.sampled_from([[], [0.5, 0.5], [-1.0], [1e-300], [1e300], [1e-5], ["a"], 0.0,
+                              [float("nan")]])
+    return either(valid, broken)
+
+
+def noise_section():
+    levy = st.fixed_dictionaries({
+        "model": st.just("levy"),
+        "sigma": either(st.sampled_from([0.02, 0.001, 0.1, 50.0]), NUM_BROKEN),  # 50: jobs fail
+        "skewness": either(st.sampled_from([0.0, -0.5, 0.3]), st.sampled_from([5.0, "x"])),
+        "kurtosis": either(st.sampled_from([0.0, 1.0, 2.0]), st.sampled_from([-1.0, 0.01])),
+        "tau0": tau0_list(),
+    })
+    lognormal = st.fixed_dictionaries({
+        "model": st.just("lognormal"),
+        "sigma": either(st.sampled_from([0.01, 0.05]), NUM_BROKEN),
+        "log_std": either(st.sampled_from([0.2, 0.5, 1.0]), st.sampled_from([0.0, 4.0])),
+        "asymmetry": either(st.sampled_from([-0.5, 0.0, 0.7]), st.sampled_from([2.0])),
+        "tau0": tau0_list(),
+    })
+    return either(st.one_of(levy, lognormal), st.sampled_from([{"model": "cauchy"}, {}, None, 3]))
+
+
+def sources_section():
+    counts = st.lists(st.integers(1, 3), min_size=1, max_size=2, unique=True)
+    random = st.fixed_dictionaries(
+        {"n_sources": counts},
+        optional={"placements": st.integers(1, 2), "nested": st.booleans(),
+                  "candidates": st.sampled_from(["all", "generators", "loads"])})
+    sets = st.lists(st.lists(st.sampled_from(BUSES), min_size=1, max_size=2, unique=True),
+                    min_size=1, max_size=2).map(lambda s: {"nodes": s})
+    broken = st.sampled_from([{"n_sources": []}, {"nodes": []}, {"n_sources": [0]},
+                              {"n_sources": [99]}, {"nodes": [[999]]}, {"nodes": [[10], [10]]},
+                              {"nodes": [[10], [20, 30], [40, 50]]}, {"n_sources": [1, 1]},
+                              {"n_sources": [1], "nodes": [[10]]}, {"placements": 2},
+                              {"n_sources": [True]}, {"nodes": [[10, 10]]}])
+    return either(st.one_of(random, sets), broken)
+
+
+def simulation_section():
+    run = st.fixed_dictionaries(
+        {"duration": st.sampled_from([2.0, 3.0]), "burn_in": st.sampled_from([0.0, 0.5, 1.0]),
+         "realisations": st.integers(1, 2)},
+        optional={"dt": st.sampled_from([0.005, 0.01, 0.02]),
+                  "dynamics": st.sampled_from(["nonlinear", "linear"]),
+                  "scheme": st.sampled_from(["auto", "rk4", "stiff"]),
+                  "observe": st.lists(st.sampled_from(BUSES), min_size=1, max_size=2, unique=True),
+                  "record_noise": st.sampled_from([0, 10])})
+    broken = st.sampled_from([
+        {"dt": 0.03, "duration": 2.0}, {"duration": 2.0, "burn_in": 2.0}, {"dt": 30.0},
+        {"dt": 1.0, "duration": 300.0, "burn_in": 60.0, "scheme": "stiff"},
+        {"dt": 0.5, "duration": 2.0, "burn_in": 0.5, "scheme": "rk4"},
+        {"duration": 2.0, "burn_in": 0.505, "dt": 0.01}, {"scheme": "euler"},
+        {"duration": 2.0, "realisations": 0}, {"duration": 2.0, "observe": [999]},
+        {"duration": 2.0, "histogram_bins": 1}, {"duration": -1.0}, "yes"])
+    return either(st.one_of(st.just(False), run), broken)
+
+
+def disturbance_section():
+    valid = st.fixed_dictionaries(
+        {"bus": st.sampled_from(BUSES), "delta_p": st.sampled_from([20.0, -10.0])},
+        optional={"window": st.just(0.1), "duration": st.just(0.3), "dt": st.just(0.005)})
+    broken = st.sampled_from([{"bus": 999, "delta_p": 20.0}, {"bus": 10, "delta_p": 0.0},
+                              {"bus": 10, "delta_p": 20.0, "window": 5.0},
+                              {"bus": 10, "delta_p": 20.0, "dt": 0.007, "duration": 0.3},
+                              {"bus": True, "delta_p": 20.0}])
+    return either(valid, broken)
+
+
+@st.composite
+def configs(draw, inputs: Path, big: bool = False) -> bytes:
+    """YAML bytes of one config: mostly valid keys, some broken, some broken text."""
+    cfg = {"name": draw(either(st.just("fuzz"), st.sampled_from(["", "a b", 3]))),
+           "seed": draw(either(st.integers(0, 2**32), st.sampled_from([True, -1, 1.5, "7", None]))),
+           "grid": draw(grid_section(inputs, big)),
+           "inertia": draw(inertia_section(inputs))}
+    if draw(st.integers(0, 9)) == 9:
+        cfg["disturbance"] = draw(disturbance_section())
+        if draw(st.booleans()):
+            cfg["inertia"] = [{"profile": "homogeneous", "m": 1.0, "d": 0.5}]
+    else:
+        cfg["noise"] = draw(noise_section())
+        cfg["sources"] = draw(sources_section())
+        cfg["simulation"] = draw(simulation_section())
+        if draw(st.integers(0, 4)) == 4:
+            cfg["theory"] = {"green_functions": True}
+    if draw(st.integers(0, 19)) == 19:
+        cfg[draw(st.sampled_from(["colour", "Seed", "simulations"]))] = 1
+    text = yaml.safe_dump(cfg, sort_keys=False)
+    mutation = draw(st.integers(0, 39))  # the last four: broken text
+    if mutation == 36:
+        text += "seed: 8\n"  # a duplicate key
+    elif mutation == 37:
+        text = text[: draw(st.integers(0, len(text)))]  # a truncated file
+    elif mutation == 38:
+        return text.encode() + b"\xff\xfe"  # not UTF-8
+    elif mutation == 39:
+        text = text.replace(":", "", 1)
+    return text.encode()
+
+
+# --- running one case -------------------------------------------------------------------
+
+def _alarm(signum, frame):
+    raise Hang(f"a case ran past {CASE_SECONDS} s")
+
+
+def run_case(config: bytes, scheduler: str) -> None:
+    """Run one config through the CLI and check that its outcome is one of the three."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path, store = Path(tmp) / "c.yaml", Path(tmp) / "out.zarr"
+        path.write_bytes(config)
+        out, err = io.StringIO(), io.StringIO()
+        t0 = time.perf_counter()
+        previous = signal.signal(signal.SIGALRM, _alarm)
+        signal.alarm(CASE_SECONDS)
+        try:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                rc = main(["run", str(path), "-o", str(store), "--scheduler", scheduler,
+                           "--no-progress"])
+        except Hang:
+            pytest.fail(f"hang on\n{config.decode(errors='replace')}")
+        except BaseException as exc:  # a traceback: the defect this test hunts
+            raise AssertionError(f"{type(exc).__name__}: {exc}\non config:\n"
+                                 f"{config.decode(errors='replace')}") from exc
+        finally:
+            signal.alarm(0)
+            signal.signal(signal.SIGALRM, previous)
+        check_outcome(rc, err.getvalue(), store, config)
+        if os.environ.get("GRIDNOISE_FUZZ_LOG"):
+            with open(os.environ["GRIDNOISE_FUZZ_LOG"], "a") as log:
+                log.write(f"{rc} {time.perf_counter() - t0:.2f} {err.getvalue().strip()[:150]}\n")
+
+
+def check_outcome(rc: int, err: str, store: Path, config: bytes) -> None:
+    where = f"\nexit {rc}, stderr:\n{err}\nconfig:\n{config.decode(errors='replace')}"
+    assert rc in (0, 1, 2), where
+    assert "Traceback" not in err, where
+    if rc == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("gridnoise: error: "), where
+        assert not store.exists(), "a refused config left a store behind" + where
+        return
+    with xr.open_zarr(store) as ds:
+        done, failed = np.asarray(ds.done), np.asarray(ds.failed)
+        errors = np.array([str(e) for e in np.asarray(ds.error).ravel()]).reshape(failed.shape)
+    assert np.all(done ^ failed), "a job neither done nor failed" + where
+    if rc == 0:
+        assert done.all(), where
+    else:
+        assert failed.any(), "exit 1 without a failed job recorded" + where
+        assert all(e.strip() for e in errors[failed]), "a failed job without its error" + where
+
+
+# --- the tests --------------------------------------------------------------------------
+
+FAST = settings(derandomize=True, max_examples=30, deadline=None, database=None,
+                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+
+
+def test_every_generated_config_is_run_or_refused_in_one_line(scheduler, inputs):
+    """Default suite: 30 fixed-seed cases on the five-bus case (about a minute at most)."""
+    @FAST
+    @given(config=configs(inputs))
+    def case(config):
+        run_case(config, scheduler)
+
+    case()
+
+
+@pytest.mark.slow
+def test_many_generated_configs_on_case118_are_run_or_refused_in_one_line(scheduler, inputs):
+    @settings(FAST, max_examples=400, derandomize=False)
+    @given(config=configs(inputs, big=True))
+    def case(config):
+        run_case(config, scheduler)
+
+    case()
+
+
+SUBPROCESS_CASES = [
+    ("refused", "name: fuzz\nseed: true\n", 2),
+    ("theory only", f"""\
+name: fuzz
+seed: 1
+grid: {{file: {CASE5}}}
+inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
+noise: {{model: levy, sigma: 0.02, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
+sources: {{n_sources: [1, 2]}}
+simulation: false
+""", 0),
+    ("every job failing", f"""\
+name: fuzz
+seed: 1
+grid: {{file: {CASE5}}}
+inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
+noise: {{model: levy, sigma: 50.0, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
+sources: {{n_sources: [1]}}
+simulation: {{dt: 0.01, duration: 3.0, burn_in: 1.0, realisations: 1}}
+""", 1),
+]
+
+
+@pytest.mark.parametrize("text, expected", [
+    pytest.param(*c[1:], id=c[0], marks=[pytest.mark.slow] if c[2] == 0 else [])
+    for c in SUBPROCESS_CASES])  # exit 0 through the CLI: tests/test_cli.py
+def test_the_console_script_gives_the_same_three_outcomes(tmp_path, text, expected):
+    cfg, store = tmp_path / "c.yaml", tmp_path / "out.zarr"
+    cfg.write_text(text)
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
+    p = subprocess.run([sys.executable, "-m", "gridnoise.cli", "run", str(cfg), "-o", str(store),
+                        "--workers", "1", "--no-progress"],
+                       capture_output=True, text=True, timeout=300, env=env)
+    assert p.returncode == expected, p.stderr
+    check_outcome(p.returncode, p.stderr, store, text.encode())
