@@ -48,7 +48,7 @@ def prepare_sweep(config_path: str | os.PathLike):
 def _cmd_run(args: argparse.Namespace) -> int:
     from gridnoise.cli import UserError
     from gridnoise.job import store_attrs, store_depends_on
-    from sweep import TqdmProgress, run_sweep
+    from sweep import StoreMismatchError, TqdmProgress, run_sweep
 
     if args.workers is not None and args.scheduler is not None:
         raise UserError("give either --workers or --scheduler, not both")
@@ -69,14 +69,48 @@ def _cmd_run(args: argparse.Namespace) -> int:
     }
     depends = store_depends_on(cfg, template)
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
-    result = run_sweep(
-        space, job_fn, store, template, attrs=attrs, fingerprint=_fingerprint(text),
-        depends_on=depends, workers=args.workers, scheduler=args.scheduler,
-        cluster=None if (args.workers or args.scheduler) else cfg.cluster, overwrite=args.overwrite,
-        progress=None if args.no_progress else TqdmProgress(desc=cfg.name),
-    )
+    try:
+        result = run_sweep(
+            space, job_fn, store, template, attrs=attrs, fingerprint=_fingerprint(text),
+            depends_on=depends, workers=args.workers, scheduler=args.scheduler,
+            cluster=None if (args.workers or args.scheduler) else cfg.cluster,
+            overwrite=args.overwrite,
+            progress=None if args.no_progress else TqdmProgress(desc=cfg.name),
+        )
+    except StoreMismatchError as exc:
+        raise UserError(_mismatch(store, cfg, exc)) from None
     print(result.summary())
     return 0 if result.ok else 1
+
+
+def _mismatch(store: Path, cfg, exc: Exception) -> str:
+    """One short line for a store of another sweep: which config keys differ."""
+    import json
+
+    from gridnoise.config import ConfigError, parse_config
+
+    try:
+        stored = json.loads((store / "zarr.json").read_text())["attributes"]["config"]
+        before = _flat(parse_config(stored).model_dump(mode="json"))
+    except (OSError, ValueError, KeyError, TypeError, ConfigError):
+        before = None
+    if before is None:
+        return str(exc).replace("overwrite=True", "--overwrite")[:300]
+    now = _flat(cfg.model_dump(mode="json"))
+    keys = sorted(k for k in before.keys() | now.keys() if before.get(k) != now.get(k))
+    what = ", ".join(f"{k}: {before.get(k)!r} -> {now.get(k)!r}" for k in keys[:3])
+    what += f" and {len(keys) - 3} more" if len(keys) > 3 else ""
+    return (f"{store} holds a sweep of another config ({what or 'same config, other code'}); "
+            "rerun with --overwrite to restart it, or choose another -o")
+
+
+def _flat(tree, prefix: str = "") -> dict:
+    if not isinstance(tree, dict):
+        return {prefix: tree}
+    out: dict = {}
+    for k, v in tree.items():
+        out.update(_flat(v, f"{prefix}.{k}" if prefix else str(k)))
+    return out
 
 
 def _check_output(store: Path) -> None:

@@ -327,6 +327,13 @@ def test_report_on_a_store_without_a_finished_job_is_one_line(tmp_path, capsys):
     assert rc == 2
     assert "failed.zarr: no job has finished (1 failed, 0 not run): nothing to report" in line
     assert not (tmp_path / "rep").exists()
+    # the same store from another config: a short line naming the keys, and the CLI's flag
+    cfg.write_text(SIGMA_FAILS.replace("seed: 7", "seed: 8"))
+    rc = main(["run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress"])
+    line = _one_error_line(capsys)
+    assert rc == 2
+    assert "failed.zarr holds a sweep of another config (seed: 7 -> 8); rerun with --overwrite" in line
+    assert len(line) < 200
 
 
 def test_the_console_script_gives_one_line_for_an_unreachable_scheduler(inputs):
