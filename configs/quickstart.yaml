@@ -46,9 +46,10 @@ simulation:               # `simulation: false` maps the space with the theory a
   dynamics: nonlinear     # nonlinear (eq:generators) | linear (eq:swinglin)
   scheme: auto            # auto | rk4 | stiff (auto: RK4 unless the grid is stiff for it)
   dt: 0.01                # time step (s); omit it for the accuracy rule per job:
-                          # dt = min(0.01 s, tau0/20, slowest relaxation/100)
-  duration: 250.0         # simulated time per realisation (s)
-  burn_in: 20.0           # discarded initial transient (s)
+                          # dt = min(0.01 s, tau0/20, slowest relaxation/100), shortened
+                          # to divide duration and burn_in
+  duration: 250.0         # simulated time per realisation (s), a whole number of steps
+  burn_in: 20.0           # discarded initial transient (s), a whole number of steps
   realisations: 16        # independent realisations per job, integrated together
   # observe: [12, 40]     # buses whose angle is histogrammed (variables histogram,
   # histogram_bins: 60    #   histogram_edges; paper Figs. 4-6)

@@ -45,9 +45,10 @@ PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 #: An integer that YAML wrote as one: ``true`` and ``7.0`` are refused, not read as 1 and 7.
 Integer = StrictInt
 
-#: Correlation times τ0 (s) the numerics are checked over: below 1e-6 s the noise
-#: cumulant rates c_p = p κ_p/τ0 overflow; above 1e6 s nothing changes with τ0 any more.
-TAU0_RANGE = (1e-6, 1e6)
+#: Correlation times τ0 (s) the numerics are checked over (the theory at σ = 1000 pu,
+#: a4 = 1000 on case118 from 1e-12 to 1e12 s; a simulation's τ0 is bounded further by
+#: MAX_JUMPS_PER_STEP). Far outside, c_p = p κ_p/τ0 overflows (τ0 = 1e-300).
+TAU0_RANGE = (1e-9, 1e9)
 #: Largest noise standard deviation σ (pu): far beyond any physical feed-in fluctuation
 #: (a few pu already desynchronises a grid), and σ⁴ c_p stay finite.
 SIGMA_MAX = 1e3
@@ -197,9 +198,13 @@ class LevyNoiseConfig(_NoiseBase):
                                  f"values), got {len(v)}")
         for tau0 in self.tau0:
             try:
-                LevyNoise(tau0=tau0, **self.at(tau0))
+                noise = LevyNoise(tau0=tau0, **self.at(tau0))
             except ValueError as exc:
                 raise ValueError(str(exc)) from None
+            if not all(np.isfinite(c) for c in noise.rates.values()):
+                raise ValueError(f"the cumulant rates c_p = p kappa_p/tau0 overflow at tau0 = "
+                                 f"{tau0:g} s (sigma {self.sigma:g} pu, kurtosis "
+                                 f"{self.at(tau0)['kurtosis']:g})")
         return self
 
     def at(self, tau0: float) -> dict[str, float]:
