@@ -17,22 +17,13 @@ import time
 from pathlib import Path
 
 import pytest
+from test_cli import GOOD  # a small valid sweep on case118
 
 from gridnoise.cli import main
 
 DATA = Path(__file__).parent / "data"
 CASE5 = (DATA / "case5_traps.m").read_text()
 
-GOOD = textwrap.dedent("""\
-    name: errtest
-    seed: 7
-    grid: {case: case118}
-    inertia:
-      - {profile: homogeneous, m: 1.0, d: 0.5}
-    noise: {model: levy, sigma: 0.05, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}
-    sources: {n_sources: [1], placements: 1}
-    simulation: {dt: 0.01, duration: 20.0, burn_in: 5.0, realisations: 4}
-    """)
 
 
 def _sub(old: str, new: str, text: str = GOOD) -> str:
@@ -206,7 +197,7 @@ def _a_file(tmp: Path) -> Path:
 
 def _non_utf8(tmp: Path) -> Path:
     path = tmp / "inputs" / "latin1.yaml"
-    path.write_bytes(GOOD.replace("name: errtest", "name: err\xe9").encode("latin-1"))
+    path.write_bytes(_sub("name: clitest", "name: clit\xe9st").encode("latin-1"))
     return path
 
 

@@ -300,26 +300,19 @@ def test_many_generated_configs_on_case118_are_run_or_refused_in_one_line(schedu
     case()
 
 
+_SMALL = f"""\
+name: fuzz
+seed: 1
+grid: {{file: {CASE5}}}
+inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
+noise: {{model: levy, sigma: SIGMA, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
+sources: {{n_sources: [1, 2]}}
+"""
 SUBPROCESS_CASES = [
     ("refused", "name: fuzz\nseed: true\n", 2),
-    ("theory only", f"""\
-name: fuzz
-seed: 1
-grid: {{file: {CASE5}}}
-inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
-noise: {{model: levy, sigma: 0.02, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
-sources: {{n_sources: [1, 2]}}
-simulation: false
-""", 0),
-    ("every job failing", f"""\
-name: fuzz
-seed: 1
-grid: {{file: {CASE5}}}
-inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
-noise: {{model: levy, sigma: 50.0, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
-sources: {{n_sources: [1]}}
-simulation: {{dt: 0.01, duration: 3.0, burn_in: 1.0, realisations: 1}}
-""", 1),
+    ("theory only", _SMALL.replace("SIGMA", "0.02") + "simulation: false\n", 0),
+    ("every job failing", _SMALL.replace("SIGMA", "50.0")
+     + "simulation: {dt: 0.01, duration: 3.0, burn_in: 1.0, realisations: 1}\n", 1),
 ]
 
 
