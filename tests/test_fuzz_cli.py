@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import yaml
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from gridnoise.cli import main
@@ -128,7 +128,7 @@ def tau0_list():
 def noise_section():
     levy = st.fixed_dictionaries({
         "model": st.just("levy"),
-        "sigma": either(st.sampled_from([0.02, 0.001, 0.1, 50.0]), NUM_BROKEN),  # 50: jobs fail
+        "sigma": either(st.sampled_from([0.02, 50.0, 0.001, 0.1]), NUM_BROKEN),  # 50: jobs fail
         "skewness": either(st.sampled_from([0.0, -0.5, 0.3]), st.sampled_from([5.0, "x"])),
         "kurtosis": either(st.sampled_from([0.0, 1.0, 2.0]), st.sampled_from([-1.0, 0.01])),
         "tau0": tau0_list(),
@@ -175,7 +175,7 @@ def simulation_section():
         {"duration": 2.0, "burn_in": 0.505, "dt": 0.01}, {"scheme": "euler"},
         {"duration": 2.0, "realisations": 0}, {"duration": 2.0, "observe": [999]},
         {"duration": 2.0, "histogram_bins": 1}, {"duration": -1.0}, "yes"])
-    return either(st.one_of(st.just(False), run), broken)
+    return either(st.one_of(run, st.just(False)), broken)
 
 
 def disturbance_section():
@@ -274,6 +274,18 @@ def check_outcome(rc: int, err: str, store: Path, config: bytes) -> None:
         assert all(e.strip() for e in errors[failed]), "a failed job without its error" + where
 
 
+_SMALL = f"""\
+name: fuzz
+seed: 1
+grid: {{file: {CASE5}}}
+inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
+noise: {{model: levy, sigma: SIGMA, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
+sources: {{n_sources: [1, 2]}}
+"""
+FAILING = (_SMALL.replace("SIGMA", "50.0")
+           + "simulation: {dt: 0.01, duration: 3.0, burn_in: 1.0, realisations: 1}\n").encode()
+
+
 # --- the tests --------------------------------------------------------------------------
 
 FAST = settings(derandomize=True, max_examples=30, deadline=None, database=None,
@@ -284,6 +296,7 @@ def test_every_generated_config_is_run_or_refused_in_one_line(scheduler, inputs)
     """Default suite: 30 fixed-seed cases on the five-bus case (about a minute at most)."""
     @FAST
     @given(config=configs(inputs))
+    @example(config=FAILING)  # exit 1: every realisation desynchronises
     def case(config):
         run_case(config, scheduler)
 
@@ -300,19 +313,10 @@ def test_many_generated_configs_on_case118_are_run_or_refused_in_one_line(schedu
     case()
 
 
-_SMALL = f"""\
-name: fuzz
-seed: 1
-grid: {{file: {CASE5}}}
-inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
-noise: {{model: levy, sigma: SIGMA, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
-sources: {{n_sources: [1, 2]}}
-"""
 SUBPROCESS_CASES = [
     ("refused", "name: fuzz\nseed: true\n", 2),
     ("theory only", _SMALL.replace("SIGMA", "0.02") + "simulation: false\n", 0),
-    ("every job failing", _SMALL.replace("SIGMA", "50.0")
-     + "simulation: {dt: 0.01, duration: 3.0, burn_in: 1.0, realisations: 1}\n", 1),
+    ("every job failing", FAILING.decode(), 1),
 ]
 
 
