@@ -124,12 +124,13 @@ def _check_output(store: Path) -> None:
     parent = store.absolute().parent
     if not parent.is_dir():
         raise UserError(f"-o {store}: the folder {parent} does not exist")
-    for folder in (parent, store) if store.is_dir() else (parent,):
-        try:
-            with tempfile.TemporaryFile(dir=folder):
-                pass
-        except OSError as exc:
-            raise UserError(f"-o {store}: cannot write in {folder} ({exc.strerror})") from None
+    try:  # a real probe (root, read-only mounts): a temporary file, gone at once
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+    except OSError as exc:
+        raise UserError(f"-o {store}: cannot write in {parent} ({exc.strerror})") from None
+    if store.is_dir() and not os.access(store, os.W_OK | os.X_OK):  # not touched before
+        raise UserError(f"-o {store}: cannot write in {store} (permission denied)")
 
 
 def _check_scheduler(address: str, timeout: float = 5.0) -> None:

@@ -33,10 +33,12 @@ _PLACEMENT_VARS = ("is_source", "distance", "resistance_distance") + GREEN
 #: Variables that depend on the sources and the damping profile, not on tau0.
 _PROFILE_VARS = ("participation_number",)
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
-#: A given ``simulation.dt`` beyond this many accuracy steps is refused: fewer than one
-#: step per τ0 or five per slowest relaxation time, or above 0.2 s (the stiff scheme stays
-#: stable at any step, but the statistics are off by tens of percent: case118, τ0 = 0.5 s,
-#: dt = 1 s gives a variance 20% low, dt = 30 s ninefold low).
+#: A given ``simulation.dt`` beyond this many accuracy steps of the grid's dynamics (τ0
+#: aside: a step far above τ0 holds the noise's exact step average, the white-noise limit
+#: of configs/figS1-above.yaml) is refused: fewer than five steps per slowest relaxation
+#: time, or above 0.2 s. The stiff scheme stays stable at any step, but the statistics are
+#: off by tens of percent (case118, τ0 = 0.5 s: dt = 1 s gives a variance 20% low,
+#: dt = 30 s ninefold low).
 MAX_COARSENING = 20.0
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
@@ -218,13 +220,15 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                 f"simulation.dt: {dt:g} s exceeds the largest stable {scheme.value} step "
                 f"{bound:.3g} s for inertia {entry.name!r} on {grid.name} "
                 "(lower dt, or use scheme: auto / stiff)")
-        fine = accuracy_timestep(system, min(cfg.noise.tau0))
-        if dt > MAX_COARSENING * fine:  # stable (stiff) but resolving nothing
+        coarse = MAX_COARSENING * accuracy_timestep(system)  # the grid's, not tau0's
+        if dt > coarse:  # stable (stiff) but resolving nothing
             raise ConfigError(
                 f"simulation.dt: {dt:g} s is more than {MAX_COARSENING:g}× the accuracy step "
-                f"{fine:.3g} s for inertia {entry.name!r} at tau0 = {min(cfg.noise.tau0):g} s: "
-                f"fewer than one step per tau0 or five per relaxation time ({scheme.value} "
-                "stays stable, the statistics do not; omit dt for the accuracy rule per job)")
+                f"{coarse / MAX_COARSENING:.3g} s of the dynamics for inertia {entry.name!r}: "
+                f"fewer than five steps per slowest relaxation time, or above 0.2 s "
+                f"({scheme.value} stays stable, the statistics do not; omit dt for the "
+                "accuracy rule per job)")
+        fine = accuracy_timestep(system, min(cfg.noise.tau0))
         if dt > 1.5 * fine:
             log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
                         "inertia %r at tau0 = %g s: expect percent-level errors in the "

@@ -123,8 +123,8 @@ def _check_file_islands(path: Path, frames) -> None:
         listed = "; ".join(", ".join(str(b) for b in part[:8]) + (" ..." if len(part) > 8 else "")
                            for part in parts) + ("; ..." if len(small) > 3 else "")
         raise GridError(
-            f"case file {str(path)!r}: the in-service branches form {len(sizes)} islands; "
-            f"buses outside the main island ({sizes.max()} buses): {listed} (connect them or "
+            f"case file {str(path)!r}: the in-service branches form {len(sizes)} islands; the "
+            f"main one has {sizes.max()} buses, not connected to it: {listed} (connect them or "
             "remove them from the file)")
 
 
