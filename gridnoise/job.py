@@ -211,6 +211,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
         return
     from gridnoise.dynamics import accuracy_timestep, choose_scheme, max_stable_dt
 
+    coarse_for = []
     for entry in cfg.inertia:
         system = systems[entry.name]
         scheme, dt = choose_scheme(system, sim.dt, sim.scheme.kernel)
@@ -230,10 +231,12 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                 "accuracy rule per job)")
         fine = accuracy_timestep(system, min(cfg.noise.tau0))
         if dt > 1.5 * fine:
-            log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
-                        "inertia %r at tau0 = %g s: expect percent-level errors in the "
-                        "variance (omit dt to use the accuracy rule per job)",
-                        dt, fine, entry.name, min(cfg.noise.tau0))
+            coarse_for.append((dt, fine, entry.name))
+    for dt, fine, name in coarse_for:  # once every check passed: a refusal stays one line
+        log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
+                    "inertia %r at tau0 = %g s: expect percent-level errors in the "
+                    "variance (omit dt to use the accuracy rule per job)",
+                    dt, fine, name, min(cfg.noise.tau0))
 
 
 def _system_for(ctx: JobContext, k: int, entry):

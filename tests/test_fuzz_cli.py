@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import logging
 import os
 import signal
 import subprocess
@@ -236,6 +237,12 @@ def run_case(config: bytes, scheduler: str) -> None:
         t0 = time.perf_counter()
         previous = signal.signal(signal.SIGALRM, _alarm)
         signal.alarm(CASE_SECONDS)
+        root, saved = logging.getLogger(), logging.getLogger().handlers[:]
+        level = root.level
+        handler = logging.StreamHandler(err)  # the console script's stderr, as it logs
+        handler.setLevel(logging.WARNING)
+        root.handlers = [handler]
+        root.setLevel(logging.WARNING)
         try:
             with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
                 rc = main(["run", str(path), "-o", str(store), "--scheduler", scheduler,
@@ -248,6 +255,8 @@ def run_case(config: bytes, scheduler: str) -> None:
         finally:
             signal.alarm(0)
             signal.signal(signal.SIGALRM, previous)
+            root.handlers = saved
+            root.setLevel(level)
         check_outcome(rc, err.getvalue(), store, config)
         if os.environ.get("GRIDNOISE_FUZZ_LOG"):
             with open(os.environ["GRIDNOISE_FUZZ_LOG"], "a") as log:
