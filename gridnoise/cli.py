@@ -23,8 +23,9 @@ class UserError(Exception):
 def _user_errors() -> tuple[type[BaseException], ...]:
     errors: list[type[BaseException]] = [UserError]
     from gridnoise.grids import GridError
+    from gridnoise.inertia import InertiaFileError
 
-    errors.append(GridError)
+    errors += [GridError, InertiaFileError]
     try:
         from gridnoise.config import ConfigError
 
@@ -58,10 +59,15 @@ def _cmd_grids(args: argparse.Namespace) -> int:
 
 
 def _cmd_grid(args: argparse.Namespace) -> int:
+    from gridnoise.config import ConfigError, parse_inertia_label
     from gridnoise.summary import grid_summary
 
+    try:
+        inertia = parse_inertia_label(args.inertia)
+    except ConfigError as exc:
+        raise UserError(f"--inertia: {exc}") from None
     print(grid_summary(args.grid, kron=args.kron, merge_below=args.merge_below,
-                       inertia=args.inertia))
+                       inertia=inertia))
     return 0
 
 
@@ -92,8 +98,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="Kron reduction (default: negative)")
     s.add_argument("--merge-below", type=float, default=None, metavar="X",
                    help="merge buses joined by branches with |x| < X pu")
-    s.add_argument("--inertia", default="homogeneous",
-                   help="inertia profile for the time scales (default: homogeneous m=1, d=0.5)")
+    s.add_argument("--inertia", default="homogeneous", metavar="PROFILE",
+                   help="inertia profile for the time scales, spelled as in a store's inertia "
+                        "labels: homogeneous (m=1, d=0.5), 'homogeneous(m=2,d=1)', realistic, "
+                        "'low_inertia(fraction=0.5)', kuramoto, 'file(path=machines.csv)'")
     s.set_defaults(func=_cmd_grid)
 
     _add_sweep_commands(sub)
@@ -161,4 +169,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    # `python -m gridnoise.cli`: run the imported module's main, whose UserError is the one
+    # the sweep commands raise (this file's own copy, __main__.UserError, is another class)
+    from gridnoise.cli import main as _main
+
+    sys.exit(_main())

@@ -43,6 +43,13 @@ INT_FILL = -1
 #: exception: it adds the map variables to every job's result, so jobs get it.
 EXECUTION_KEYS = ("cluster", "report", "limits")
 THEORY_TOL = 1e-6  # relative accuracy of the per-job theory (stationary_cumulants)
+#: A given ``simulation.dt`` beyond this many accuracy steps of the grid's dynamics (τ0
+#: aside: a step far above τ0 holds the noise's exact step average, the white-noise limit
+#: of configs/figS1-above.yaml) is refused: fewer than five steps per slowest relaxation
+#: time, or above 0.2 s. The stiff scheme stays stable at any step, but the statistics are
+#: off by tens of percent (case118, τ0 = 0.5 s: dt = 1 s gives a variance 20% low,
+#: dt = 30 s ninefold low).
+MAX_COARSENING = 20.0
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
 
@@ -212,8 +219,9 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     Raises
     ------
     ConfigError
-        Naming the key, e.g. ``sources.n_sources`` or ``simulation.dt``.
+        Naming the key, e.g. ``sources.n_sources``, ``inertia.0`` or ``simulation.dt``.
     """
+    systems = {entry.name: _system_for(ctx, k, entry) for k, entry in enumerate(cfg.inertia)}
     if cfg.disturbance is not None:
         from gridnoise import disturbance
 
@@ -247,8 +255,9 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
         return
     from gridnoise.dynamics import accuracy_timestep, choose_scheme, max_stable_dt
 
+    coarse_for = []
     for entry in cfg.inertia:
-        system = ctx.system(entry.name)
+        system = systems[entry.name]
         scheme, dt = choose_scheme(system, sim.dt, sim.scheme.kernel)
         bound = max_stable_dt(system, scheme)
         if dt > bound:
@@ -256,12 +265,30 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                 f"simulation.dt: {dt:g} s exceeds the largest stable {scheme.value} step "
                 f"{bound:.3g} s for inertia {entry.name!r} on {grid.name} "
                 "(lower dt, or use scheme: auto / stiff)")
+        coarse = MAX_COARSENING * accuracy_timestep(system)  # the grid's, not tau0's
+        if dt > coarse:  # stable (stiff) but resolving nothing
+            raise ConfigError(
+                f"simulation.dt: {dt:g} s is more than {MAX_COARSENING:g}× the accuracy step "
+                f"{coarse / MAX_COARSENING:.3g} s of the dynamics for inertia {entry.name!r}: "
+                f"fewer than five steps per slowest relaxation time, or above 0.2 s "
+                f"({scheme.value} stays stable, the statistics do not; omit dt for the "
+                "accuracy rule per job)")
         fine = accuracy_timestep(system, min(cfg.noise.tau0))
         if dt > 1.5 * fine:
-            log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
-                        "inertia %r at tau0 = %g s: expect percent-level errors in the "
-                        "variance (omit dt to use the accuracy rule per job)",
-                        dt, fine, entry.name, min(cfg.noise.tau0))
+            coarse_for.append((dt, fine, entry.name))
+    for dt, fine, name in coarse_for:  # once every check passed: a refusal stays one line
+        log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
+                    "inertia %r at tau0 = %g s: expect percent-level errors in the "
+                    "variance (omit dt to use the accuracy rule per job)",
+                    dt, fine, name, min(cfg.noise.tau0))
+
+
+def _system_for(ctx: JobContext, k: int, entry):
+    """The swing system of inertia entry ``k``; its profile's problems as ``inertia.k: ...``."""
+    try:
+        return ctx.system(entry.name)
+    except ValueError as exc:  # InertiaFileError included: a file the user named
+        raise ConfigError(f"inertia.{k}: {exc}") from None
 
 
 def _check_theory_cost(cfg: SweepConfig, ctx: JobContext) -> None:

@@ -63,7 +63,7 @@ def test_overrides_reach_the_workers_are_recorded_and_resume(tiny, tmp_path, cap
                    "sources.candidates=all")
     assert rc == 0 and "0 computed, 4 already done" in out.out
     rc, out = _run(capsys, tiny, over, "noise.sigma=0.2", "noise.tau0=[0.5, 2.0]")
-    assert rc == 2 and "holds a different sweep (config fingerprint" in out.err
+    assert rc == 2 and "holds a sweep of another config (noise.sigma: 0.1 -> 0.2)" in out.err
 
 
 @pytest.mark.parametrize("override, message", [

@@ -120,7 +120,8 @@ def test_a_different_sweep_is_refused_in_one_short_line_naming_the_flag(tmp_path
     for text in (GOOD.replace("seed: 7", "seed: 8"), GOOD.replace("placements: 2", "placements: 3")):
         rc, out = _run(tmp_path, capsys, text, "--workers", "1")
         (line,) = out.err.strip().splitlines()
-        assert rc == 2 and line.startswith("gridnoise: error: ") and "holds a different sweep" in line
+        assert rc == 2 and line.startswith("gridnoise: error: ")
+        assert "holds a sweep of another config (" in line, line
         assert "--overwrite" in line and "overwrite=True" not in line, line
         assert len(line.replace(str(tmp_path / "out.zarr"), "")) < 200, line
 
