@@ -28,7 +28,7 @@ from pydantic import (
 __all__ = [
     "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
     "LognormalNoiseConfig", "SourcesConfig", "SimulationConfig", "DisturbanceConfig",
-    "TheoryConfig", "ReportConfig", "LimitsConfig", "load_config", "parse_config",
+    "TheoryConfig", "ReportConfig", "LimitsConfig", "load_config", "parse_config", "read_mapping",
     "parse_inertia_label", "TAU0_RANGE", "SIGMA_MAX", "MAX_JUMPS_PER_STEP",
 ]
 
@@ -502,15 +502,15 @@ class _UniqueKeyLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-def parse_config(text: str, source: str = "<config>") -> SweepConfig:
-    """Parse and validate YAML text.
+def read_mapping(text: str, source: str = "<config>") -> dict:
+    """The YAML mapping of a config's text, not yet validated.
 
     A key given twice in one mapping is an error (plain YAML keeps the last).
 
     Raises
     ------
     ConfigError
-        One line: the file, the key and what is wrong with it.
+        One line: the text is not YAML, not a mapping, or repeats a key.
     """
     try:
         data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
@@ -522,6 +522,20 @@ def parse_config(text: str, source: str = "<config>") -> SweepConfig:
         raise ConfigError(f"{source}:{where} not valid YAML ({getattr(exc, 'problem', exc)})") from None
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping of keys (name, seed, grid, ...)")
+    return data
+
+
+def parse_config(text: str, source: str = "<config>") -> SweepConfig:
+    """Parse and validate YAML text.
+
+    A key given twice in one mapping is an error (plain YAML keeps the last).
+
+    Raises
+    ------
+    ConfigError
+        One line: the file, the key and what is wrong with it.
+    """
+    data = read_mapping(text, source)
     try:
         return SweepConfig.model_validate(data)
     except ValidationError as exc:

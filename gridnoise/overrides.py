@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from gridnoise.config import ConfigError, SweepConfig, load_config, parse_config
+from gridnoise.config import ConfigError, SweepConfig, load_config, parse_config, read_mapping
 
 __all__ = ["apply_overrides", "dump_config", "load_effective", "parse_override"]
 
@@ -97,13 +97,7 @@ def apply_overrides(text: str, overrides: Sequence[str], source: str = "<config>
     """
     if not overrides:
         return text
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError:
-        parse_config(text, source)  # raises the file's own one-line YAML error
-        raise
-    if not isinstance(data, dict):
-        parse_config(text, source)  # raises: not a mapping
+    data = read_mapping(text, source)  # one line for bad YAML, a repeated key, no mapping
     for item in overrides:
         parts, value = parse_override(item)
         _set(data, parts, value, ".".join(parts))

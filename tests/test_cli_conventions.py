@@ -85,6 +85,16 @@ def test_a_bad_override_is_one_line_exit_2_and_writes_nothing(tiny, tmp_path, ca
     assert sorted(p.name for p in tmp_path.iterdir()) == ["tiny.yaml"]
 
 
+def test_a_key_given_twice_is_refused_with_overrides_too(tmp_path, capsys):
+    """Overrides read the file with the same duplicate-key check as a plain run."""
+    cfg = tmp_path / "twice.yaml"
+    cfg.write_text(TINY + "seed: 8\n")
+    rc, out = _run(capsys, cfg, tmp_path / "x.zarr", "noise.sigma=0.1")
+    (line,) = out.err.strip().splitlines()
+    assert rc == 2 and "seed: key given twice (first on line 2)" in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["twice.yaml"]
+
+
 def test_config_prints_the_effective_validated_config(tiny, capsys):
     """Overrides before and after options; list indices; the output parses back to the
     same config, with every default filled in."""
