@@ -118,6 +118,19 @@ def _add_sweep_commands(sub) -> None:
     _cli_sweep.add_commands(sub)
 
 
+class _StderrHandler(logging.StreamHandler):
+    """A handler on whatever ``sys.stderr`` is when a record comes, not when it was made
+    (``main`` called in-process, under redirected or captured streams, then called again)."""
+
+    @property
+    def stream(self):
+        return sys.stderr
+
+    @stream.setter
+    def stream(self, _value) -> None:
+        pass
+
+
 def _configure_logging(verbosity: int) -> None:
     """What the user sees: warnings (and the dashboard link) by default; ``-q`` errors only;
     ``-v`` gridnoise's and the sweep engine's progress; ``-vv`` their debug output and the
@@ -132,7 +145,7 @@ def _configure_logging(verbosity: int) -> None:
     link = logging.getLogger("sweep.dashboard")  # the dask dashboard's address
     link.setLevel(logging.INFO if verbosity >= 0 else logging.WARNING)
     if not link.handlers:
-        handler = logging.StreamHandler()
+        handler = _StderrHandler()
         handler.setFormatter(logging.Formatter("gridnoise: %(message)s"))
         link.addHandler(handler)
         link.propagate = False

@@ -448,6 +448,8 @@ def run_sweep(
         )
         chunks = tuple(group["done"].chunks)
         check = verify_store(path)
+        for rel in check.unreadable:  # their jobs are recomputed; zarr rewrites them whole
+            (path / rel).unlink(missing_ok=True)
         writer = StoreWriter(
             group, space.dims, space.shape, chunks, schema, masks=(check.done, check.failed)
         )

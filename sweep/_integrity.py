@@ -49,6 +49,10 @@ class IntegrityReport:
         Jobs marked done or failed whose results cannot be trusted (to recompute).
     bad_chunks : tuple of str
         ``"<array>/<chunk key>: <what is wrong>"`` for every bad chunk.
+    unreadable : tuple of str
+        ``"<array>/<chunk key>"``, the store-relative path of every chunk (or shard) file
+        that exists but cannot be decoded: a resume removes them before it writes, since
+        zarr cannot write into a shard whose index is damaged.
     unwritten : int
         Jobs marked done whose data cells all hold the fill value.
     chunks_read : int
@@ -61,6 +65,7 @@ class IntegrityReport:
     failed: np.ndarray
     damaged: np.ndarray
     bad_chunks: tuple[str, ...]
+    unreadable: tuple[str, ...]
     unwritten: int
     chunks_read: int
     seconds: float
@@ -161,6 +166,7 @@ class _Verifier:
         self.shape = tuple(done.shape)
         self.depends = json.loads(attrs.get("sweep_depends_on", "{}") or "{}")
         self.bad: list[str] = []
+        self.unreadable: list[str] = []
         self.read = 0
 
     def _chunks(self, arr: zarr.Array, name: str, need: np.ndarray):
@@ -188,6 +194,7 @@ class _Verifier:
                 values = reader.read(cid, region)
             except Exception as exc:  # truncated, checksum mismatch, undecodable
                 self.bad.append(f"{name}/{key}: unreadable ({type(exc).__name__}: {exc})")
+                self.unreadable.append(f"{name}/{key}")
                 yield region, None
                 continue
             self.read += 1
@@ -211,6 +218,7 @@ class _Verifier:
                 self.read += 1
             except Exception as exc:
                 self.bad.append(f"{name}/{encode(cid)}: unreadable ({type(exc).__name__}: {exc})")
+                self.unreadable.append(f"{name}/{encode(cid)}")
                 lost[region] = True
         return out, lost
 
@@ -270,6 +278,7 @@ def verify_store(store: str | os.PathLike[str]) -> IntegrityReport:
         failed=failed,
         damaged=damaged,
         bad_chunks=tuple(v.bad),
+        unreadable=tuple(v.unreadable),
         unwritten=unwritten,
         chunks_read=v.read,
         seconds=time.perf_counter() - start,

@@ -195,8 +195,10 @@ def _executions(log_dir: Path) -> list[tuple[int, ...]]:
 
 
 @pytest.fixture
-def chunked(address, tmp_path):
-    """A finished store of 12 chunks of 2 jobs (along ``pick``), and a log folder."""
+def chunked(address, tmp_path, monkeypatch):
+    """A finished store of 12 chunks of 2 jobs (along ``pick``), one file per chunk (these
+    tests damage single chunks; tiny chunks are otherwise sharded), and a log folder."""
+    monkeypatch.setattr(sweep._layout, "MIN_FILE_BYTES", 0)
     path = tmp_path / "c.zarr"
     assert _run(path, address, jobs_per_chunk=3).ok
     log = tmp_path / "log"
@@ -212,6 +214,23 @@ def test_chunks_are_checksummed(chunked):
     path, _ = chunked
     meta = json.loads((path / "mean" / "zarr.json").read_text())
     assert {"name": "zstd", "configuration": {"level": 0, "checksum": True}} in meta["codecs"]
+
+
+def test_a_damaged_shard_recomputes_the_jobs_it_holds(address, reference, tmp_path):
+    """Tiny chunks share a shard file, checksummed inside; a damaged shard loses them all."""
+    path, log = tmp_path / "s.zarr", tmp_path / "log"
+    log.mkdir()
+    assert _run(path, address, jobs_per_chunk=3).ok
+    (codec,) = json.loads((path / "mean" / "zarr.json").read_text())["codecs"]
+    assert codec["name"] == "sharding_indexed"
+    zstd = {"name": "zstd", "configuration": {"level": 0, "checksum": True}}
+    assert zstd in codec["configuration"]["codecs"]
+    (shard,) = [p for p in (path / "mean" / "c").rglob("*") if p.is_file()]  # the whole array
+    shard.write_bytes(shard.read_bytes()[:-8])
+    result = _rerun(path, address, log)
+    assert result.ok and (result.computed, result.repaired) == (N_JOBS, N_JOBS)
+    assert len(_executions(log)) == N_JOBS
+    assert_stores_equal(path, reference)
 
 
 @pytest.mark.parametrize("damage", ["delete", "truncate", "flip one byte"])

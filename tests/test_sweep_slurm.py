@@ -244,18 +244,19 @@ def test_adapt_grows_batch_jobs_with_the_queue_and_shrinks_them_when_empty(
     from distributed import Client
 
     from gridnoise._cli_sweep import prepare_sweep
-    from gridnoise.job import store_depends_on
+    from gridnoise.job import store_attrs, store_depends_on
     from sweep import make_jobqueue_cluster, run_sweep
 
     cfg_path = tmp_path / "adapt.yaml"
     cfg_path.write_text(_with_cluster(SMALL, tmp_path, adapt={"minimum_jobs": 0,
                                                                "maximum_jobs": 2}))
-    cfg, _text, _ctx, space, template, job_fn = prepare_sweep(cfg_path)
+    cfg, _text, ctx, space, template, job_fn = prepare_sweep(cfg_path)
     counts = []
     with make_jobqueue_cluster(cfg.cluster) as cluster, Client(cluster) as client:
         assert not _jobs()  # nothing queued: no batch job
         for store in (tmp_path / "a.zarr", tmp_path / "b.zarr"):
             result = run_sweep(space, job_fn, store, template, client=client,
+                               attrs=store_attrs(cfg, ctx),  # as `gridnoise run` gives them
                                depends_on=store_depends_on(cfg, template),
                                progress=lambda *_: counts.append(len(_jobs())))
             assert result.ok and result.computed == 32
