@@ -34,3 +34,14 @@ def shipped_grid():
 def operating_point():
     """``operating_point(name)``: the cached operating point of a shipped grid."""
     return _op
+
+
+@pytest.fixture(scope="module")
+def address():
+    """Address of a real local dask cluster (2 single-threaded worker processes), per module."""
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+    ) as cluster:
+        yield cluster.scheduler_address

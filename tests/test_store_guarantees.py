@@ -23,7 +23,6 @@ import psutil
 import pytest
 import xarray as xr
 import zarr
-from distributed import LocalCluster
 
 import sweep
 from gridnoise.config import ConfigError, parse_config
@@ -50,14 +49,6 @@ QUICK = textwrap.dedent("""\
     sources: {n_sources: [1, 2], placements: 1}
     simulation: false
     """)
-
-
-@pytest.fixture(scope="module")
-def address():
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
-    ) as cluster:
-        yield cluster.scheduler_address
 
 
 def _run(store, address, **kwargs):

@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-from distributed import LocalCluster
 
 import sweep
 from sweep import (
@@ -46,14 +45,6 @@ REPO = Path(sweep.__file__).resolve().parents[1]
 ATTRS = {"config": "name: example\nseed: 2024\n", "title": "example sweep"}
 N_JOBS = example_space().size  # 24
 LABEL_Y = 1  # position of label "y"
-
-
-@pytest.fixture(scope="module")
-def address():
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
-    ) as cluster:
-        yield cluster.scheduler_address
 
 
 def _run(store, address, job_fn=example_job, **kwargs):
