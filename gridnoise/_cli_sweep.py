@@ -178,9 +178,8 @@ def _fingerprint(text: str) -> str:
     import hashlib
 
     from gridnoise.config import parse_config
-    from gridnoise.job import job_config_text
 
-    dump = _result_keys(parse_config(job_config_text(text)))
+    dump = _result_keys(parse_config(text))
     return hashlib.sha256(json.dumps(dump, sort_keys=True).encode()).hexdigest()[:16]
 
 

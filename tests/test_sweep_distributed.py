@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 import xarray as xr
 import zarr
-from distributed import Client, LocalCluster
+from distributed import Client
 
 import sweep
 from sweep import read_runs, run_sweep
@@ -71,17 +71,9 @@ def _log_dir(tmp_path: Path, name: str) -> Path:
 
 
 @pytest.fixture(scope="module")
-def local():
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
-    ) as cluster:
-        yield cluster.scheduler_address
-
-
-@pytest.fixture(scope="module")
-def reference(local, tmp_path_factory):
+def reference(address, tmp_path_factory):
     path = tmp_path_factory.mktemp("ref") / "reference.zarr"
-    assert _run(path, scheduler=local).ok
+    assert _run(path, scheduler=address).ok
     return path
 
 
@@ -158,9 +150,9 @@ def test_external_scheduler_local_cluster_and_one_worker_give_the_same_bits(
     assert_stores_equal(tmp_path / "ext.zarr", tmp_path / "one.zarr")
 
 
-def test_a_worker_killed_mid_sweep_loses_nothing(local, reference, tmp_path):
+def test_a_worker_killed_mid_sweep_loses_nothing(address, reference, tmp_path):
     log_dir = _log_dir(tmp_path, "log")
-    with Client(local) as client:
+    with Client(address) as client:
         pids = list(client.run(os.getpid).values())
     killed = []
 
@@ -170,7 +162,7 @@ def test_a_worker_killed_mid_sweep_loses_nothing(local, reference, tmp_path):
             killed.append(pids[0])
 
     job = functools.partial(example_job, sleep=0.2, log_dir=str(log_dir))
-    result = _run(tmp_path / "k.zarr", job, scheduler=local, progress=progress, batch_size=1)
+    result = _run(tmp_path / "k.zarr", job, scheduler=address, progress=progress, batch_size=1)
     assert killed and result.ok and result.done == N_JOBS
     executions = _executions(log_dir)
     # the job running on the killed worker started (left its file) and ran again elsewhere
@@ -200,11 +192,11 @@ def _flushed_done(store: Path) -> int:
 @pytest.mark.parametrize(
     "signum", [signal.SIGKILL, signal.SIGINT, signal.SIGTERM], ids=["SIGKILL", "SIGINT", "SIGTERM"]
 )
-def test_a_client_killed_mid_sweep_leaves_a_resumable_store(local, reference, tmp_path, signum):
+def test_a_client_killed_mid_sweep_leaves_a_resumable_store(address, reference, tmp_path, signum):
     store, log_dir = tmp_path / "c.zarr", _log_dir(tmp_path, "log")
     script = tmp_path / "client.py"
     script.write_text(CLIENT)
-    args = [sys.executable, str(script), local, str(store), str(log_dir), json.dumps(ATTRS)]
+    args = [sys.executable, str(script), address, str(store), str(log_dir), json.dumps(ATTRS)]
     with subprocess.Popen(args, cwd=tmp_path, env=ENV, stderr=subprocess.PIPE, text=True) as proc:
         deadline = time.monotonic() + 120
         while _flushed_done(store) < 8 and proc.poll() is None and time.monotonic() < deadline:
@@ -228,7 +220,7 @@ def test_a_client_killed_mid_sweep_leaves_a_resumable_store(local, reference, tm
         assert not lock.exists() and runs[-1]["status"] == "interrupted"
 
     rerun_log = _log_dir(tmp_path, "rerun")
-    result = _run(store, functools.partial(example_job, log_dir=str(rerun_log)), scheduler=local)
+    result = _run(store, functools.partial(example_job, log_dir=str(rerun_log)), scheduler=address)
     missing = sorted(map(tuple, np.argwhere(~done).tolist()))
     assert _executions(rerun_log) == missing
     assert result.ok and result.computed == len(missing) and result.skipped == done.sum()
