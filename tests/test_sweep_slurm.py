@@ -54,8 +54,9 @@ SMALL = textwrap.dedent("""\
 #: The same grid with jobs of ~0.5 s: long enough to stop a sweep on one worker midway.
 MEDIUM = SMALL.replace("duration: 20.0", "duration: 150.0").replace("name: slurmtest",
                                                                      "name: slurmmedium")
-#: Jobs of ~2 s: a sweep that outlasts SLURM's time-limit check (every 30 s).
-SLOW = SMALL.replace("duration: 20.0", "duration: 600.0").replace("name: slurmtest",
+#: Jobs of ~4 s: a sweep that outlasts SLURM's time-limit check (every 30 s) with one worker
+#: left after the cancellation (at 2 s per job, a quiet machine finished it first once).
+SLOW = SMALL.replace("duration: 20.0", "duration: 1200.0").replace("name: slurmtest",
                                                                    "name: slurmslow")
 
 
@@ -198,6 +199,8 @@ def test_cancelled_job_and_walltime_are_replaced_nothing_lost_or_duplicated(
         if proc.poll() is None:
             proc.send_signal(signal.SIGTERM)
             proc.wait(60)
+        proc.stdout.close()  # also when a wait above failed: no pipe left for the next test
+        proc.stderr.close()
     assert proc.returncode == 0, err[-3000:]
     assert "32/32 jobs done, 0 failed (32 computed, 0 already done)" in out
     assert_stores_equal(store, reference["slow"], check_attrs=False)
