@@ -209,7 +209,10 @@ class LevyNoiseConfig(_NoiseBase):
 
     def at(self, tau0: float) -> dict[str, float]:
         """Parameters of the process at correlation time ``tau0`` (s), without ``tau0``."""
-        k = int(np.argmin(np.abs(np.asarray(self.tau0) - float(tau0))))
+        return self.at_index(int(np.argmin(np.abs(np.asarray(self.tau0) - float(tau0)))))
+
+    def at_index(self, k: int) -> dict[str, float]:
+        """Parameters of the process at ``tau0[k]``, without ``tau0``."""
         skew, kurt = (v[k] if isinstance(v, list) else v for v in (self.skewness, self.kurtosis))
         return {"sigma": self.sigma, "skewness": skew, "kurtosis": kurt}
 
@@ -223,6 +226,10 @@ class LognormalNoiseConfig(_NoiseBase):
 
     def at(self, tau0: float) -> dict[str, float]:
         """Parameters of the process at correlation time ``tau0`` (s), without ``tau0``."""
+        return self.at_index(0)
+
+    def at_index(self, k: int) -> dict[str, float]:
+        """Parameters of the process at ``tau0[k]``, without ``tau0`` (the same for every k)."""
         return {"sigma": self.sigma, "log_std": self.log_std, "asymmetry": self.asymmetry}
 
 

@@ -14,10 +14,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["MAP_VARIABLES", "bus_layout", "map_variables", "spectral_layout"]
+from gridnoise.contract import MAP_VARIABLES, VARIABLES
 
-#: Store variables that draw a grid: bus positions and branch ends (see :func:`map_variables`).
-MAP_VARIABLES = ("bus_x", "bus_y", "branch_from", "branch_to")
+__all__ = ["MAP_VARIABLES", "bus_layout", "map_variables", "spectral_layout"]
 
 
 def spectral_layout(n: int, edges) -> np.ndarray:
@@ -79,11 +78,8 @@ def map_variables(grid) -> dict:
     ``branch_to`` over ``branch`` (positions on ``node`` of each branch's ends).
     """
     xy = bus_layout(grid)
-    return {
-        "bus_x": ("node", xy[:, 0], {"units": "1", "long_name": "map x of the bus"}),
-        "bus_y": ("node", xy[:, 1], {"units": "1", "long_name": "map y of the bus"}),
-        "branch_from": ("branch", grid.edges[:, 0].astype(np.int64),
-                        {"long_name": "node index (position on node) of a branch's first end"}),
-        "branch_to": ("branch", grid.edges[:, 1].astype(np.int64),
-                      {"long_name": "node index (position on node) of a branch's second end"}),
-    }
+    values = {"bus_x": xy[:, 0], "bus_y": xy[:, 1],
+              "branch_from": grid.edges[:, 0].astype(np.int64),
+              "branch_to": grid.edges[:, 1].astype(np.int64)}
+    return {name: (VARIABLES[name].dims, values[name], VARIABLES[name].attrs())
+            for name in MAP_VARIABLES}

@@ -21,6 +21,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from gridnoise.analysis import agreement, berry_esseen, distance_decay, injected_cumulants
 from gridnoise.analysis._common import config_of
+from gridnoise.contract import JOB_DIMS, NODE
 
 __all__ = ["build_report", "open_store", "write_report"]
 
@@ -67,7 +68,7 @@ def _table(header: list[str], rows: list[list[str]]) -> list[str]:
 
 def _store_section(ds: xr.Dataset, a3, a4) -> list[str]:
     rows = [["grid", str(ds.attrs.get("grid", "—"))], ["seed", str(ds.attrs.get("seed", "—"))]]
-    for dim in ("inertia", "tau0", "n_sources", "placement", "node"):
+    for dim in (*JOB_DIMS, NODE):
         if dim not in ds.coords:
             continue
         values = ds[dim].values

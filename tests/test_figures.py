@@ -46,7 +46,7 @@ def test_figure_config_parses_and_documents_itself(path):
 
 @pytest.mark.parametrize("path", SMALL, ids=lambda p: p.stem)
 def test_small_figure_config_validates_against_its_grid(path):
-    from gridnoise._cli_sweep import prepare_sweep
+    from gridnoise.jobs import prepare_sweep
 
     cfg, _text, ctx, space, template, _job = prepare_sweep(path)
     assert space.size >= 1
@@ -72,7 +72,7 @@ def test_every_shipped_sweep_parses_and_says_how_to_run_it(path):
 
 @pytest.mark.parametrize("path", QUICK, ids=lambda p: p.stem)
 def test_quick_sweep_validates_against_its_grid(path):
-    from gridnoise._cli_sweep import prepare_sweep
+    from gridnoise.jobs import prepare_sweep
 
     _cfg, _text, _ctx, space, _template, _job = prepare_sweep(path)
     assert space.size >= 1
@@ -163,8 +163,8 @@ def test_optional_job_outputs_are_in_the_store(tiny_store):
     assert ds.bus_x.dims == ("node",) and ds.branch_from.dims == ("branch",)  # stored once
     assert ds.bus_x.sizes["node"] == 118 and ds.branch_from.sizes["branch"] > 118
     # the noise sample has its own stream: the simulated statistics do not depend on it
-    from gridnoise._cli_sweep import prepare_sweep
     from gridnoise.job import run_job
+    from gridnoise.jobs import prepare_sweep
 
     text = NOISE_CONFIG.replace(", record_noise: 300", "")
     path = tiny_store.parent / "plain.yaml"
@@ -205,9 +205,9 @@ def test_green_ratio_prefactors_match_the_exact_short_tau0_theory(tmp_path):
         simulation: false
         theory: {green_functions: true}
         """)
-    from gridnoise._cli_sweep import prepare_sweep
     from gridnoise.figures import green_ratios
     from gridnoise.job import run_job
+    from gridnoise.jobs import prepare_sweep
 
     path = tmp_path / "green.yaml"
     path.write_text(text)

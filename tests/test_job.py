@@ -5,8 +5,8 @@ import textwrap
 import numpy as np
 import pytest
 
-from gridnoise._cli_sweep import prepare_sweep
 from gridnoise.job import run_job
+from gridnoise.jobs import prepare_sweep
 
 CONFIG = textwrap.dedent("""\
     name: participation

@@ -16,9 +16,9 @@ import textwrap
 import pytest
 from distributed import LocalCluster
 
-from gridnoise._cli_sweep import _fingerprint
 from gridnoise.cli import main
 from gridnoise.job import EXECUTION_KEYS, job_config_text
+from gridnoise.jobs import fingerprint as _fingerprint
 from sweep import read_runs
 
 GOOD = textwrap.dedent("""\
@@ -58,7 +58,7 @@ def test_a_job_on_a_worker_thread_does_not_import_dask_jobqueue(tmp_path):
     code = textwrap.dedent(f"""\
         import sys, threading
         import numpy as np
-        from gridnoise._cli_sweep import prepare_sweep
+        from gridnoise.jobs import prepare_sweep
         cfg, text, ctx, space, template, job_fn = prepare_sweep({str(cfg)!r})
         from gridnoise.job import context
         context.cache_clear()  # as in a fresh worker process

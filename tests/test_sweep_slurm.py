@@ -246,8 +246,8 @@ def test_adapt_grows_batch_jobs_with_the_queue_and_shrinks_them_when_empty(
 ):
     from distributed import Client
 
-    from gridnoise._cli_sweep import prepare_sweep
     from gridnoise.job import store_attrs, store_depends_on
+    from gridnoise.jobs import prepare_sweep
     from sweep import make_jobqueue_cluster, run_sweep
 
     cfg_path = tmp_path / "adapt.yaml"

@@ -17,6 +17,8 @@ import xarray as xr
 import yaml
 from scipy import stats
 
+from gridnoise.contract import JOB_DIMS, LAYOUT_DIMS, PLACEMENT_COORDS
+
 __all__ = [
     "JOB_DIMS",
     "LAYOUT_DIMS",
@@ -38,13 +40,9 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-#: Dimensions of one sweep job.
-JOB_DIMS = ("inertia", "tau0", "n_sources", "placement")
-#: Dimensions of the source layout variables (`is_source`, `distance`, ...).
-LAYOUT_DIMS = ("n_sources", "placement", "node")
 #: Coordinates a store has beside its dimension coordinates: the placement-only layout and
 #: the inertia entries' profile names.
-_LAYOUT_COORDS = ("is_source", "distance", "resistance_distance")
+_LAYOUT_COORDS = PLACEMENT_COORDS
 _LABEL_COORDS = ("inertia_profile",)
 #: Cumulant order p of each standardized statistic (variance is p = 2).
 STATISTIC_ORDER = {"variance": 2, "skewness": 3, "kurtosis": 4}

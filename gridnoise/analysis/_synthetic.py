@@ -18,6 +18,8 @@ import xarray as xr
 import yaml
 from scipy.sparse.csgraph import shortest_path
 
+from gridnoise.contract import JOB_DIMS, NODE
+
 __all__ = ["synthetic_dataset"]
 
 _UNITS = {
@@ -154,7 +156,7 @@ def synthetic_dataset(
     nodes = 101 + 2 * np.arange(b.shape[0])
     g1, hops, sources, is_source, distance, resistance = _layout(b, n_sources, placements, rng)
     truth = _theory(g1, hops, sources, tau0, inertia, sigma, skewness, kurtosis, ell3, ell4)
-    dims = ("inertia", "tau0", "n_sources", "placement", "node")
+    dims = (*JOB_DIMS, NODE)
     job_shape = tuple(len(v) for v in (inertia, tau0, n_sources)) + (placements,)
     ok = np.ones(job_shape, bool)
     flat = rng.permutation(ok.size)

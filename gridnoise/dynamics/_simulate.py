@@ -48,6 +48,7 @@ from ._system import SwingSystem, locality_order, permuted
 from ._timestep import (
     Dynamics,
     Scheme,
+    check_stable_dt,
     choose_scheme,
     max_stable_dt,
     slowest_relaxation,
@@ -301,13 +302,7 @@ def _resolve(
         dt = whole_step(dt, duration, burn_in)
     if not (math.isfinite(dt) and dt > 0.0):
         raise ValueError(f"dt must be finite and > 0, got {dt!r}")
-    limit = max_stable_dt(system, scheme)
-    if dt > limit:
-        raise ValueError(
-            f"dt = {dt:.3g} s exceeds the {scheme.value} stability limit "
-            f"{limit:.3g} s of this system; use dt <= {limit:.3g} s or "
-            f"scheme='ros34pw2'"
-        )
+    check_stable_dt(system, scheme, dt)
     if int(realisations) != realisations or realisations < 1:
         raise ValueError(f"realisations must be an integer >= 1, got {realisations!r}")
     if int(sample_every) != sample_every or sample_every < 1:

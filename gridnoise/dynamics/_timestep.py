@@ -39,6 +39,8 @@ __all__ = [
     "accuracy_timestep",
     "default_timestep",
     "max_stable_dt",
+    "check_stable_dt",
+    "UnstableStepError",
     "rk4_stability_limit",
     "choose_scheme",
     "jacobian",
@@ -320,6 +322,32 @@ def max_stable_dt(system: SwingSystem, scheme: Scheme | str) -> float:
     if scheme is Scheme.RK4:
         return rk4_stability_limit(system)
     return math.inf
+
+
+class UnstableStepError(ValueError):
+    """A step ``dt`` (s) above the scheme's stability ``limit`` (s) for a system."""
+
+    def __init__(self, dt: float, limit: float, scheme: Scheme) -> None:
+        super().__init__(
+            f"dt = {dt:.3g} s exceeds the {scheme.value} stability limit "
+            f"{limit:.3g} s of this system; use dt <= {limit:.3g} s or "
+            f"scheme='ros34pw2'"
+        )
+        self.dt, self.limit, self.scheme = dt, limit, scheme
+
+
+def check_stable_dt(system: SwingSystem, scheme: Scheme | str, dt: float) -> None:
+    """The one stability check: ``dt`` (s) within :func:`max_stable_dt` of ``scheme``.
+
+    Raises
+    ------
+    UnstableStepError
+        If ``dt`` exceeds the limit (its ``limit`` attribute holds it, in s).
+    """
+    scheme = Scheme.parse(scheme)
+    limit = max_stable_dt(system, scheme)
+    if dt > limit:
+        raise UnstableStepError(dt, limit, scheme)
 
 
 def choose_scheme(

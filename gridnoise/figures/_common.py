@@ -8,10 +8,10 @@ import numpy as np
 import xarray as xr
 from matplotlib.collections import LineCollection
 
+from gridnoise.contract import JOB_DIMS, MAP_VARIABLES
+
 __all__ = ["JOB_DIMS", "fmt", "slug", "first_job", "has_map", "map_of", "draw_map",
            "tau_colours", "table"]
-
-JOB_DIMS = ("inertia", "tau0", "n_sources", "placement")
 
 
 def fmt(x, digits: int = 3) -> str:
@@ -39,7 +39,7 @@ def first_job(da: xr.DataArray) -> xr.DataArray:
 
 
 def has_map(ds: xr.Dataset) -> bool:
-    return all(v in ds for v in ("bus_x", "bus_y", "branch_from", "branch_to"))
+    return all(v in ds for v in MAP_VARIABLES)
 
 
 def map_of(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:

@@ -1,0 +1,150 @@
+"""The dataset contract: dimensions and variables of a gridnoise store, with their units.
+
+One place says what a store holds: the job templates (:mod:`gridnoise.jobs`) build each
+job's result from :data:`VARIABLES`, and the readers (:mod:`gridnoise.analysis`,
+:mod:`gridnoise.figures`, :mod:`gridnoise.report`) name dimensions and variables by the
+constants here. A new observable is a new entry in :data:`VARIABLES` (and a group such as
+:data:`SIMULATED` if readers handle it as one), filled by the job kind that computes it.
+
+``units`` follow UDUNITS spelling (``rad2``, ``rad s-2``, ``1`` for dimensionless);
+``None`` means no ``units`` attribute (booleans, counts, node indices). A ``long_name``
+with ``{…}`` fields is completed by the template from the config (e.g. the window length).
+
+Examples
+--------
+>>> VARIABLES["variance"].attrs()
+{'units': 'rad2', 'long_name': 'variance kappa2 of the angle deviation'}
+>>> VARIABLES["max_rocof"].dims
+('window', 'node')
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = [
+    "AXES", "BRANCH", "COORDINATES", "DISTURBANCE_DIMS", "DISTURBANCE_DISTANCE", "DISTURBANCE_VARIABLES", "EXPLICIT_PLACEMENT", "GREEN", "INERTIA",
+    "INT_FILL", "JOB_DIMS", "LAYOUT_DIMS", "MAP_VARIABLES", "NODE", "NODE_ATTRS", "N_SOURCES",
+    "PLACEMENT", "PLACEMENT_COORDS", "PLACEMENT_VARIABLES", "PROFILE_VARIABLES", "SIMULATED",
+    "TAU0", "THEORY", "VARIABLES", "Variable",
+]
+
+# --- dimensions ---------------------------------------------------------------------------
+INERTIA, TAU0, N_SOURCES, PLACEMENT = "inertia", "tau0", "n_sources", "placement"
+NODE, BRANCH = "node", "branch"
+#: Sweep dimensions of a noise job (the parameter space, in store order).
+JOB_DIMS = (INERTIA, TAU0, N_SOURCES, PLACEMENT)
+#: Sweep dimensions of a disturbance job.
+DISTURBANCE_DIMS = (INERTIA,)
+#: Dimensions of the source layout variables (``is_source``, ``distance``, ...).
+LAYOUT_DIMS = (N_SOURCES, PLACEMENT, NODE)
+#: ``(units, long_name)`` of the sweep axes' coordinates (``placement``: random draws; an
+#: explicit ``sources.nodes`` list is :data:`EXPLICIT_PLACEMENT`).
+AXES = {
+    INERTIA: ("1", "inertia profile (config entry or its label)"),
+    TAU0: ("s", "noise correlation time tau0"),
+    N_SOURCES: ("1", "number of noise sources M"),
+    PLACEMENT: ("1", "random source placement index"),
+}
+EXPLICIT_PLACEMENT = ("1", "source placement (explicit set index)")
+#: Attributes of the ``node`` coordinate (the case's bus numbers).
+NODE_ATTRS = {"long_name": "bus number of the case", "units": "1"}
+#: Fill value of integer variables (``distance``, ``histogram``) where no job wrote them.
+INT_FILL = -1
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One store variable of one job: its dimensions, units and ``long_name``."""
+
+    dims: tuple[str, ...]
+    units: str | None
+    long_name: str
+
+    def attrs(self, **fields) -> dict[str, str]:
+        """``{"units": ..., "long_name": ...}``, the long name's ``{…}`` filled from ``fields``."""
+        name = self.long_name.format(**fields) if fields else self.long_name
+        return {"long_name": name} if self.units is None else {"units": self.units, "long_name": name}
+
+
+_N = (NODE,)
+#: Every variable a job kind writes, by name.
+VARIABLES: dict[str, Variable] = {
+    # noise jobs: statistics of the simulated angle deviation (per node)
+    "mean": Variable(_N, "rad", "mean angle deviation from the operating point, relative to "
+                     "the network mean"),
+    "variance": Variable(_N, "rad2", "variance kappa2 of the angle deviation"),
+    "skewness": Variable(_N, "1", "standardized skewness kappa3/kappa2^1.5 of the angle deviation"),
+    "kurtosis": Variable(_N, "1", "standardized excess kurtosis kappa4/kappa2^2 of the angle "
+                         "deviation"),
+    "variance_stderr": Variable(_N, "rad2", "standard error of variance (batch means)"),
+    "skewness_stderr": Variable(_N, "1", "standard error of skewness (batch means)"),
+    "kurtosis_stderr": Variable(_N, "1", "standard error of kurtosis (batch means)"),
+    # noise jobs: the exact theory
+    "theory_variance": Variable(_N, "rad2", "exact stationary variance of the linearised dynamics"),
+    "theory_skewness": Variable(_N, "1", "exact stationary standardized skewness (linearised "
+                                "dynamics)"),
+    "theory_kurtosis": Variable(_N, "1", "exact stationary standardized excess kurtosis "
+                                "(linearised)"),
+    # noise jobs: the source placement and the profile
+    "resistance_distance": Variable(_N, "1/pu", "resistance distance to the nearest source (rad "
+                                    "per pu power)"),
+    "participation_number": Variable(_N, "1", "participation number (sum_s G1~^2)^2 / sum_s "
+                                     "G1~^4 of the sources (long-tau0 Green's functions, "
+                                     "eq_moments)"),
+    "is_source": Variable(_N, None, "bus is a noise source"),
+    "distance": Variable(_N, "1", "hops to the nearest source"),
+    **{f"green_g{p}": Variable(_N, "pu-1", f"{p}-particle Green's function summed over the "
+                               f"sources, sum_s G_{p}(s, i) (unweighted Laplacian modes)")
+       for p in range(1, 5)},
+    # noise jobs: the simulated noise itself
+    "noise_skewness": Variable((), "1", "measured a3 of dP (mean over sources)"),
+    "noise_kurtosis": Variable((), "1", "measured a4 of dP (mean over sources)"),
+    "histogram": Variable(("observer", "bin"), None, "counts of the angle deviation at "
+                          "observation buses (first and last bins: below and above the range)"),
+    "histogram_edges": Variable(("observer", "bin_edge"), "rad", "histogram bin edges (±6 "
+                                "standard deviations of the node)"),
+    "noise_series": Variable(("step",), "pu", "sample of the job's noise process dP, held step "
+                             "values (first source's process, own random stream)"),
+    "noise_dt": Variable((), "s", "time step of noise_series"),
+    # disturbance jobs
+    "max_rocof": Variable(("window", NODE), "rad s-2", "largest |d2theta/dt2| in the window"),
+    "arrival_time": Variable(_N, "s", "arrival time of the wave after the step (|RoCoF| first "
+                             "reaches {arrival_fraction:g} of its maximum)"),
+    "max_frequency_deviation": Variable(_N, "Hz", "largest |dtheta/dt|/2pi after the step"),
+    "rocof_at_step": Variable(_N, "rad s-2", "d2theta/dt2 just after the step (inertial nodes; "
+                              "NaN at first-order nodes)"),
+    # the map (``report.map``; always in a disturbance store)
+    "bus_x": Variable(_N, "1", "map x of the bus"),
+    "bus_y": Variable(_N, "1", "map y of the bus"),
+    "branch_from": Variable((BRANCH,), None, "node index (position on node) of a branch's "
+                            "first end"),
+    "branch_to": Variable((BRANCH,), None, "node index (position on node) of a branch's "
+                          "second end"),
+}
+
+#: Coordinates of a job's own dimensions (``node`` is :data:`NODE_ATTRS`).
+COORDINATES: dict[str, Variable] = {
+    "observer": Variable(("observer",), None, "observation bus number"),
+    "window": Variable(("window",), "s", "window start after the step (windows of {window:g} s)"),
+}
+
+#: Simulated statistics (absent from a ``simulation: false`` store).
+SIMULATED = ("mean", "variance", "skewness", "kurtosis",
+             "variance_stderr", "skewness_stderr", "kurtosis_stderr")
+#: The exact theory's standardized cumulants.
+THEORY = ("theory_variance", "theory_skewness", "theory_kurtosis")
+#: Green's functions summed over the sources (``theory.green_functions``).
+GREEN = ("green_g1", "green_g2", "green_g3", "green_g4")
+#: Placement-only variables stored as coordinates (``ds.where(ds.done)`` leaves them be).
+PLACEMENT_COORDS = ("is_source", "distance", "resistance_distance")
+#: Variables that depend on the sources only (stored over ``n_sources``, ``placement``).
+PLACEMENT_VARIABLES = PLACEMENT_COORDS + GREEN
+#: Variables that depend on the sources and the damping profile, not on tau0.
+PROFILE_VARIABLES = ("participation_number",)
+#: Store variables that draw a grid: bus positions and branch ends.
+MAP_VARIABLES = ("bus_x", "bus_y", "branch_from", "branch_to")
+#: ``distance`` of a disturbance store: hops to the disturbed bus, not to a source.
+DISTURBANCE_DISTANCE = Variable(_N, "1", "hops to the disturbed bus")
+#: What a disturbance job computes (``distance`` is to the disturbed bus there).
+DISTURBANCE_VARIABLES = ("max_rocof", "arrival_time", "max_frequency_deviation", "rocof_at_step")

@@ -1,0 +1,54 @@
+"""Sweep job kinds and the pipeline from a config to what the sweep engine runs.
+
+Data flow: config → :func:`prepare_sweep` (one parse, validation against the grid, the
+kind chosen once by :func:`kind_for`) → the kind's parameter space and result template →
+``run_job(params, seed)`` per job (pure functions of their parameters and seed) → per-job
+datasets matching the template (:mod:`gridnoise.contract`) → one Zarr store
+(:func:`sweep.run_sweep`).
+
+Kinds (one module each, each a :class:`JobKind`):
+
+- :mod:`gridnoise.jobs.noise` — stochastic feed-in: ``inertia × tau0 × n_sources ×
+  placement``, simulation and exact theory;
+- :mod:`gridnoise.jobs.disturbance` — the wave after a step loss of power: ``inertia``.
+"""
+
+from gridnoise.jobs import disturbance, noise
+from gridnoise.jobs._context import (
+    EXECUTION_KEYS,
+    JobContext,
+    build_context,
+    context,
+    inertia_axis,
+    job_config,
+    job_config_text,
+)
+from gridnoise.jobs._kind import JobKind, kind_for
+from gridnoise.jobs._prepare import (
+    PreparedSweep,
+    fingerprint,
+    prepare_sweep,
+    result_keys,
+    store_attributes,
+    versions,
+)
+
+__all__ = [
+    "EXECUTION_KEYS",
+    "JobContext",
+    "JobKind",
+    "PreparedSweep",
+    "build_context",
+    "context",
+    "disturbance",
+    "fingerprint",
+    "inertia_axis",
+    "job_config",
+    "job_config_text",
+    "kind_for",
+    "noise",
+    "prepare_sweep",
+    "result_keys",
+    "store_attributes",
+    "versions",
+]

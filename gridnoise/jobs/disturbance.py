@@ -1,0 +1,144 @@
+"""The disturbance job kind: one inertia profile's wave after a step loss of power.
+
+Parameter space: the axis ``inertia`` only. A job integrates the nonlinear swing
+equations through the step (:func:`gridnoise.disturbance.step_response`, the physics)
+and stores the RoCoF variables of :mod:`gridnoise.contract` per node and window; the
+map and the distances to the disturbed bus are the same for every job (stored once).
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import xarray as xr
+
+from gridnoise.config import ConfigError, SweepConfig
+from gridnoise.contract import (
+    COORDINATES,
+    DISTURBANCE_DISTANCE,
+    DISTURBANCE_VARIABLES,
+    MAP_VARIABLES,
+    NODE,
+    NODE_ATTRS,
+    VARIABLES,
+)
+from gridnoise.jobs._context import JobContext, check_stable_step, context, inertia_axis, systems
+
+__all__ = ["LAYOUT_VARIABLES", "build_space", "validate_for_grid", "job_template",
+           "store_depends_on", "store_attrs", "run_job", "run"]
+
+log = logging.getLogger(__name__)
+
+#: Variables that depend on no physics axis (the map and the distances): stored once, over
+#: ``node`` or ``branch`` only.
+LAYOUT_VARIABLES = (*MAP_VARIABLES, "distance")
+
+
+def build_space(cfg: SweepConfig, ctx: JobContext | None = None):
+    """The parameter space of a disturbance sweep: the axis ``inertia`` only."""
+    from sweep import ParameterSpace
+
+    return ParameterSpace([inertia_axis(cfg)], seed=cfg.seed)
+
+
+def _resolve(cfg: SweepConfig, ctx: JobContext, label: str):
+    from gridnoise.dynamics import choose_scheme
+
+    dist = cfg.disturbance
+    return choose_scheme(ctx.system(label), dist.dt, dist.scheme.kernel)
+
+
+def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
+    """The disturbed bus exists; every profile's step is stable and fits the times.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``inertia.k``, ``disturbance.bus``, ``disturbance.dt`` or the time key.
+    """
+    from gridnoise.disturbance import _steps  # the physics' own rule (step_response)
+
+    by_label = systems(cfg, ctx)
+    dist, grid = cfg.disturbance, ctx.grid
+    if dist.bus not in set(grid.bus_numbers.tolist()):
+        raise ConfigError(f"disturbance.bus: bus {dist.bus} is not in grid {grid.name!r} "
+                          "(after preparation)")
+    for entry in cfg.inertia:
+        scheme, dt = _resolve(cfg, ctx, entry.name)
+        check_stable_step("disturbance.dt", by_label[entry.name], scheme, dt, entry.name,
+                          grid.name)
+        for key in ("at", "window", "duration"):
+            try:
+                _steps(getattr(dist, key), dt, key)
+            except ValueError as exc:
+                raise ConfigError(f"disturbance.{key}: {exc} (inertia {entry.name!r})") from None
+
+
+def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
+    """One disturbance job's result (and the map of the grid, stored once)."""
+    from gridnoise.layout import map_variables
+    from gridnoise.network import nearest_source_distance
+
+    grid, dist = ctx.grid, cfg.disturbance
+    n, w = grid.n_buses, dist.n_windows
+    bus = int(grid.index_of([dist.bus])[0])
+    shapes = {"max_rocof": (w, n)}
+    fields = {"arrival_time": {"arrival_fraction": dist.arrival_fraction}}
+    data = {name: (VARIABLES[name].dims, np.full(shapes.get(name, n), np.nan),
+                   VARIABLES[name].attrs(**fields.get(name, {})))
+            for name in DISTURBANCE_VARIABLES}
+    hops = nearest_source_distance(n, grid.edges, np.array([bus])).astype(np.int64)
+    data["distance"] = (DISTURBANCE_DISTANCE.dims, hops, DISTURBANCE_DISTANCE.attrs())
+    data.update(map_variables(grid))
+    window = COORDINATES["window"]
+    coords = {
+        NODE: (NODE, grid.bus_numbers, dict(NODE_ATTRS)),
+        "window": ("window", np.arange(w) * dist.window, window.attrs(window=dist.window)),
+    }
+    return xr.Dataset(data, coords=coords)
+
+
+def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]:
+    """Layout variables: the same for every job, stored once (on no sweep axis)."""
+    return {v: () for v in LAYOUT_VARIABLES if v in template}
+
+
+def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
+    """Dataset attributes of a disturbance store."""
+    dist, grid = cfg.disturbance, ctx.grid
+    return {
+        "job": "disturbance", "disturbance_bus": dist.bus, "delta_p_mw": dist.delta_p,
+        "delta_p_pu": dist.delta_p / grid.base_mva, "base_mva": grid.base_mva,
+        "disturbance_at": dist.at, "window": dist.window, "duration": dist.duration,
+        "arrival_fraction": dist.arrival_fraction,
+        "title": f"gridnoise disturbance {cfg.name!r} on {grid.name}: "
+                 f"{dist.delta_p:g} MW lost at bus {dist.bus}",
+        "conventions": "RoCoF = d2theta/dt2 in the frame rotating at the rated frequency "
+                       "(absolute, not relative to the network mean); times after the step",
+    }
+
+
+def run_job(params: dict, seed, *, config_text: str) -> xr.Dataset:
+    """One inertia profile's step response (deterministic: ``seed`` is unused)."""
+    from gridnoise.disturbance import step_response
+
+    ctx = context(config_text)
+    cfg, grid = ctx.cfg, ctx.grid
+    dist = cfg.disturbance
+    label = params["inertia"]
+    scheme, dt = _resolve(cfg, ctx, label)
+    res = step_response(ctx.system(label), int(grid.index_of([dist.bus])[0]),
+                        dist.delta_p / grid.base_mva, at=dist.at, duration=dist.duration,
+                        window=dist.window, dt=dt, scheme=scheme.value,
+                        arrival_fraction=dist.arrival_fraction)
+    out = job_template(cfg, ctx)
+    for name in DISTURBANCE_VARIABLES:
+        out[name][:] = getattr(res, name)
+    log.info("disturbance %s: dt %g s (%s), peak RoCoF %.3g rad/s2", label, dt, scheme.value,
+             float(np.nanmax(res.max_rocof)))
+    return out
+
+
+#: The :class:`~gridnoise.jobs.JobKind` entry point.
+run = run_job
