@@ -10,7 +10,9 @@ Subpackages (imported on demand, so that ``gridnoise grids`` answers fast):
 - :mod:`gridnoise.dynamics` — the ensemble integrator;
 - :mod:`gridnoise.statistics` — streaming cumulants with error bars;
 - :mod:`gridnoise.theory` — Green's functions and exact cumulant predictions;
-- :mod:`gridnoise.analysis` — distance decay, Berry–Esseen, agreement.
+- :mod:`gridnoise.analysis` — distance decay, Berry–Esseen, agreement;
+- :mod:`gridnoise.contract` — the dataset's dims and variables (units, ``long_name``);
+- :mod:`gridnoise.jobs` — the sweep job kinds and ``prepare_sweep``.
 """
 
 __version__ = "0.1.0"
