@@ -82,6 +82,7 @@ def _add_verbosity(p: argparse.ArgumentParser, suffix: str = "") -> None:
 
 def _parser() -> argparse.ArgumentParser:
     from gridnoise import __version__
+    from gridnoise.options import KronMode
 
     p = argparse.ArgumentParser(prog="gridnoise", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"gridnoise {__version__}")
@@ -93,8 +94,7 @@ def _parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("grid", help="summarise one grid after preparation")
     s.add_argument("grid", help="shipped grid name or MATPOWER .m file")
-    s.add_argument("--kron", default="negative",
-                   choices=["negative", "zero_injection", "generators", "none"],
+    s.add_argument("--kron", default="negative", choices=[m.value for m in KronMode],
                    help="Kron reduction (default: negative)")
     s.add_argument("--merge-below", type=float, default=None, metavar="X",
                    help="merge buses joined by branches with |x| < X pu")

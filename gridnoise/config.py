@@ -17,13 +17,18 @@ import numpy as np
 import yaml
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
     Field,
+    PlainSerializer,
     StrictInt,
     ValidationError,
     field_validator,
     model_validator,
 )
+
+from gridnoise.inertia import PROFILE_PARAMETERS, REQUIRED_PARAMETERS, InertiaProfile
+from gridnoise.options import Dynamics, KronMode, Scheme
 
 __all__ = [
     "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
@@ -59,22 +64,11 @@ MAX_JUMPS_PER_STEP = 100.0
 _STEP_TOL = 1e-6
 
 
-# The config's spellings of gridnoise.dynamics.Dynamics and Scheme, kept here so that
-# reading a config does not import the numba kernels (`gridnoise grids` stays fast).
-class Dynamics(enum.StrEnum):
-    nonlinear = "nonlinear"
-    linear = "linear"
-
-
-class Scheme(enum.StrEnum):
-    auto = "auto"
-    rk4 = "rk4"
-    stiff = "stiff"
-
-    @property
-    def kernel(self) -> str:
-        """The :class:`gridnoise.dynamics.Scheme` value: ``stiff`` is ``ros34pw2``."""
-        return "ros34pw2" if self is Scheme.stiff else self.value
+#: A scheme as a config spells it (``auto | rk4 | stiff``), read into the one
+#: :class:`gridnoise.options.Scheme` (``stiff`` is ROS34PW2) and written back as spelt.
+SchemeSetting = Annotated[
+    Scheme, BeforeValidator(Scheme.from_config), PlainSerializer(lambda s: s.config_name, return_type=str)
+]
 
 
 class Candidates(enum.StrEnum):
@@ -88,7 +82,7 @@ class GridConfig(_Frozen):
 
     case: str | None = None
     file: Path | None = None
-    kron: Literal["negative", "zero_injection", "generators", "none"] = "negative"
+    kron: KronMode = KronMode.NEGATIVE
     merge_below: PositiveFloat | None = None
 
     @model_validator(mode="after")
@@ -102,10 +96,16 @@ class GridConfig(_Frozen):
         return self.case if self.case is not None else str(self.file)
 
 
+#: The profile parameters an ``inertia:`` entry can give (a subset of each profile's
+#: parameters in :data:`gridnoise.inertia.PROFILE_PARAMETERS`), in the order labels show them.
+_PROFILE_KEYS = ("m", "d", "H", "fraction", "seed", "path")
+_REQUIRED_HINTS = {"fraction": "0..1", "path": "CSV of bus, m, d"}
+
+
 class InertiaConfig(_Frozen):
     """One entry of ``inertia:`` — a named profile and its parameters (sweep axis ``inertia``)."""
 
-    profile: Literal["homogeneous", "realistic", "low_inertia", "kuramoto", "file"]
+    profile: InertiaProfile
     label: str | None = None
     m: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
     d: PositiveFloat | None = None
@@ -116,23 +116,22 @@ class InertiaConfig(_Frozen):
 
     @model_validator(mode="after")
     def _params(self):
-        allowed = {"homogeneous": {"m", "d"}, "realistic": {"H"}, "low_inertia": {"fraction", "seed", "H"},
-                   "kuramoto": set(), "file": {"path"}}[self.profile]
-        given = {k for k in ("m", "d", "H", "fraction", "seed", "path") if getattr(self, k) is not None}
+        # the profile's parameters (gridnoise.inertia's table) that a config entry can give
+        allowed = PROFILE_PARAMETERS[self.profile] & set(_PROFILE_KEYS)
+        given = {k for k in _PROFILE_KEYS if getattr(self, k) is not None}
         extra = given - allowed
         if extra:
-            raise ValueError(f"profile {self.profile!r} takes {sorted(allowed) or 'no parameters'}, "
+            raise ValueError(f"profile {self.profile.value!r} takes {sorted(allowed) or 'no parameters'}, "
                              f"not {sorted(extra)}")
-        if self.profile == "low_inertia" and self.fraction is None:
-            raise ValueError("profile 'low_inertia' needs 'fraction' (0..1)")
-        if self.profile == "file" and self.path is None:
-            raise ValueError("profile 'file' needs 'path' (CSV of bus, m, d)")
+        required = REQUIRED_PARAMETERS.get(self.profile)
+        if required is not None and getattr(self, required) is None:
+            raise ValueError(f"profile {self.profile.value!r} needs {required!r} "
+                             f"({_REQUIRED_HINTS[required]})")
         return self
 
     def params(self) -> dict[str, Any]:
         """Profile parameters for :func:`gridnoise.inertia.inertia_profile`."""
-        return {k: getattr(self, k) for k in ("m", "d", "H", "fraction", "seed", "path")
-                if getattr(self, k) is not None}
+        return {k: getattr(self, k) for k in _PROFILE_KEYS if getattr(self, k) is not None}
 
     @property
     def name(self) -> str:
@@ -140,7 +139,7 @@ class InertiaConfig(_Frozen):
         if self.label:
             return self.label
         p = ",".join(f"{k}={v}" for k, v in self.params().items())
-        return f"{self.profile}({p})" if p else self.profile
+        return f"{self.profile.value}({p})" if p else self.profile.value
 
 
 def _tau_list(v):
@@ -264,8 +263,8 @@ class SourcesConfig(_Frozen):
 class SimulationConfig(_Frozen):
     """``simulation:`` — the ensemble integration of every job (``false``: theory only)."""
 
-    dynamics: Dynamics = Dynamics.nonlinear
-    scheme: Scheme = Scheme.auto
+    dynamics: Dynamics = Dynamics.NONLINEAR
+    scheme: SchemeSetting = Scheme.AUTO
     dt: PositiveFloat | None = None
     duration: PositiveFloat = 500.0
     burn_in: Annotated[float, Field(ge=0)] = 20.0
@@ -305,7 +304,7 @@ class DisturbanceConfig(_Frozen):
     window: PositiveFloat = 0.5
     duration: PositiveFloat = 2.5
     dt: PositiveFloat | None = None
-    scheme: Scheme = Scheme.auto
+    scheme: SchemeSetting = Scheme.AUTO
     arrival_fraction: Annotated[float, Field(gt=0, lt=1)] = 0.1
 
     @model_validator(mode="after")

@@ -206,7 +206,7 @@ def _resolve(cfg: SweepConfig, ctx, label: str):
     from gridnoise.dynamics import choose_scheme
 
     dist = cfg.disturbance
-    return choose_scheme(ctx.system(label), dist.dt, dist.scheme.kernel)
+    return choose_scheme(ctx.system(label), dist.dt, dist.scheme)
 
 
 def validate_for_grid(cfg: SweepConfig, ctx) -> None:

@@ -30,6 +30,8 @@ from typing import Protocol
 import numpy as np
 
 __all__ = [
+    "PROFILE_PARAMETERS",
+    "REQUIRED_PARAMETERS",
     "GridLike",
     "InertiaFileError",
     "InertiaProfile",
@@ -266,7 +268,7 @@ def low_inertia(
     m, d : ndarray, shape (N,)
         pu s^2 and pu s.
     """
-    unknown = set(realistic_params) - _PARAMETERS[InertiaProfile.REALISTIC]
+    unknown = set(realistic_params) - _REALISTIC
     if unknown:
         raise ValueError(f"low_inertia: unknown parameter {sorted(unknown)[0]!r}")
     m, d_gen, d_bus = _realistic_parts(grid, **_realistic_defaults(realistic_params))
@@ -328,12 +330,22 @@ def file(grid: GridLike, path) -> tuple[np.ndarray, np.ndarray]:
 
 # --------------------------------------------------------------------------- by name
 
-_PARAMETERS: dict[InertiaProfile, frozenset[str]] = {
+_REALISTIC = frozenset({"H", "gamma", "load_damping", "damping_floor", "load_mw"})
+
+#: The keyword parameters each profile function takes (``low_inertia`` also takes those of
+#: ``realistic``): the one table the config's ``inertia:`` entries are checked against.
+PROFILE_PARAMETERS: dict[InertiaProfile, frozenset[str]] = {
     InertiaProfile.HOMOGENEOUS: frozenset({"m", "d"}),
-    InertiaProfile.REALISTIC: frozenset({"H", "gamma", "load_damping", "damping_floor", "load_mw"}),
-    InertiaProfile.LOW_INERTIA: frozenset({"fraction", "seed", "selection", "inverter_droop"}),
+    InertiaProfile.REALISTIC: _REALISTIC,
+    InertiaProfile.LOW_INERTIA: frozenset({"fraction", "seed", "selection", "inverter_droop"})
+    | _REALISTIC,
     InertiaProfile.KURAMOTO: frozenset(),
     InertiaProfile.FILE: frozenset({"path"}),
+}
+#: The parameter a profile cannot do without, where it has one.
+REQUIRED_PARAMETERS: dict[InertiaProfile, str] = {
+    InertiaProfile.LOW_INERTIA: "fraction",
+    InertiaProfile.FILE: "path",
 }
 
 _FUNCTIONS = {
@@ -378,16 +390,14 @@ def inertia_profile(grid: GridLike, name, **params) -> tuple[np.ndarray, np.ndar
     except ValueError:
         choices = ", ".join(p.value for p in InertiaProfile)
         raise ValueError(f"unknown inertia profile {name!r}; choose one of: {choices}") from None
-    allowed = _PARAMETERS[profile]
-    if profile is InertiaProfile.LOW_INERTIA:
-        allowed = allowed | _PARAMETERS[InertiaProfile.REALISTIC]
+    allowed = PROFILE_PARAMETERS[profile]
     for key in params:
         if key not in allowed:
             listed = ", ".join(sorted(allowed)) or "none"
             raise ValueError(
                 f"unknown parameter {key!r} for inertia profile '{profile}'; allowed: {listed}"
             )
-    required = {InertiaProfile.LOW_INERTIA: "fraction", InertiaProfile.FILE: "path"}.get(profile)
+    required = REQUIRED_PARAMETERS.get(profile)
     if required is not None and required not in params:
         raise ValueError(f"inertia profile '{profile}' needs the parameter {required!r}")
     return _FUNCTIONS[profile](grid, **params)

@@ -258,7 +258,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     coarse_for = []
     for entry in cfg.inertia:
         system = systems[entry.name]
-        scheme, dt = choose_scheme(system, sim.dt, sim.scheme.kernel)
+        scheme, dt = choose_scheme(system, sim.dt, sim.scheme)
         bound = max_stable_dt(system, scheme)
         if dt > bound:
             raise ConfigError(
@@ -540,8 +540,9 @@ def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.
     A sample of the same process the job integrates (stationary start), drawn from a seed
     derived from the job's seed and a fixed word, so the simulation's stream is untouched.
     """
-    entropy = [int(x) for x in seed.generate_state(4)] + [_NOISE_RECORD_KEY]
-    rng = np.random.default_rng(np.random.SeedSequence(entropy))
+    from gridnoise.noise import noise_seed
+
+    rng = np.random.default_rng(noise_seed(seed, key=_NOISE_RECORD_KEY))
     state = noise.initial_state(1, rng)
     avg, _end, _state = noise.sample_block(state, k, dt, rng)
     return avg[:, 0]
@@ -549,13 +550,13 @@ def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.
 
 def _simulate(ctx, cfg, label, noise, sources, seed):
     from gridnoise.dynamics import simulate
+    from gridnoise.noise import noise_seed
 
     sim = cfg.simulation
     observe = ctx.grid.index_of(sim.observe) if sim.observe else None
     return simulate(
         ctx.system(label), noise, sources, dt=sim.dt, duration=sim.duration,
         burn_in=sim.burn_in, realisations=sim.realisations,
-        seed=[int(x) for x in seed.generate_state(4)], dynamics=sim.dynamics.value,
-        scheme=sim.scheme.kernel, observe=observe,
+        seed=noise_seed(seed), dynamics=sim.dynamics, scheme=sim.scheme, observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
     )

@@ -11,8 +11,10 @@ import pytest
 import xarray as xr
 
 from gridnoise.cli import main
+from gridnoise.config import ConfigError, parse_config
 
 DATA = Path(__file__).parent / "data"
+QUICKSTART = Path(__file__).parents[1] / "configs" / "quickstart.yaml"
 
 GOOD = textwrap.dedent("""\
     name: clitest
@@ -78,14 +80,29 @@ def test_bad_config_exits_2_with_message_and_writes_nothing(tmp_path, capsys, te
     assert sorted(p.name for p in tmp_path.iterdir()) == ["c.yaml"]
 
 
-def test_config_spellings_name_the_integrators_choices():
-    # the config keeps its own enums (reading a config imports no numba kernels); every
-    # spelling must name a member of gridnoise.dynamics' enums, and `stiff` is ROS34PW2
-    from gridnoise import config, dynamics
+def test_config_choices_are_the_integrators_enums_and_stiff_is_ros34pw2():
+    # one enum per choice (gridnoise.options): the config holds gridnoise.dynamics' and
+    # gridnoise.grids' members; YAML's `stiff` is ROS34PW2 and is written back as `stiff`
+    from gridnoise import dynamics, grids
+    from gridnoise.overrides import dump_config
 
-    assert {dynamics.Scheme(s.kernel) for s in config.Scheme} == set(dynamics.Scheme)
-    assert config.Scheme.stiff.kernel == dynamics.Scheme.ROS34PW2
-    assert {dynamics.Dynamics(d.value) for d in config.Dynamics} == set(dynamics.Dynamics)
+    text = QUICKSTART.read_text().replace("scheme: auto", "scheme: stiff")
+    cfg = parse_config(text)
+    assert cfg.simulation.scheme is dynamics.Scheme.ROS34PW2
+    assert cfg.simulation.dynamics is dynamics.Dynamics.NONLINEAR
+    assert cfg.grid.kron is grids.KronMode.NEGATIVE
+    assert "scheme: stiff" in dump_config(cfg)
+    assert parse_config(dump_config(cfg)) == cfg
+    with pytest.raises(ConfigError, match="scheme: Input should be 'auto', 'rk4' or 'stiff'"):
+        parse_config(text.replace("scheme: stiff", "scheme: ros34pw2"))
+
+
+def test_reading_a_config_imports_no_numba_kernels_and_no_grid_reader():
+    code = ("import sys, gridnoise.config; "
+            "print(sorted(m for m in ('numba', 'gridnoise.dynamics', 'gridnoise.grids', "
+            "'pandapower') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
 
 
 def test_missing_config_file(tmp_path, capsys):

@@ -22,12 +22,14 @@ class NoiseStream:
     averages, i.e. exactly the average of δP over the step.
     """
 
-    def __init__(self, processes, seed, n_real: int, dt: float, substeps: int) -> None:
+    def __init__(
+        self, processes, seed: np.random.SeedSequence, n_real: int, dt: float, substeps: int
+    ) -> None:
         m = len(processes)
         self.processes = processes
         self.fine_dt = dt / substeps
         self.substeps = substeps
-        children = np.random.SeedSequence(seed).spawn(m)
+        children = _children(seed, m)
         self.rngs = [np.random.Generator(np.random.PCG64(c)) for c in children]
         self.states = [
             p.initial_state(n_real, g) for p, g in zip(processes, self.rngs, strict=True)
@@ -55,6 +57,18 @@ class NoiseStream:
         if self.substeps == 1:
             return np.ascontiguousarray(fine)
         return fine.reshape(n_steps, self.substeps, *fine.shape[1:]).mean(axis=1)
+
+
+def _children(seed: np.random.SeedSequence, m: int) -> list[np.random.SeedSequence]:
+    """``seed.spawn(m)`` of a fresh ``seed``, without counting the children on ``seed``.
+
+    The same children however often a job's seed is used (``spawn`` would number them
+    on from the last call).
+    """
+    return [
+        np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, q), pool_size=seed.pool_size)
+        for q in range(m)
+    ]
 
 
 class Histogram:

@@ -31,7 +31,6 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -87,7 +86,7 @@ class _Job:
     burn_steps: int
     sample_every: int
     n_real: int
-    seed: int | Sequence[int]
+    seed: np.random.SeedSequence
     chunk: int
     parameters: dict
     noise_substeps: int = 1
@@ -134,8 +133,9 @@ def simulate(
         Initial time (s) not sampled (the run starts at θ⁰ with stationary noise).
     realisations : int
         R, advanced together.
-    seed : int or sequence of int
-        Entropy of the job's ``numpy.random.SeedSequence``.
+    seed : numpy.random.SeedSequence, int or sequence of int
+        The job's ``SeedSequence`` (an int or a sequence of ints is its entropy); the
+        sources' noise streams are its children ``spawn_key + (q,)``, q = 0..M-1.
     dynamics : {"nonlinear", "linear"}
         `eq:generators` or its linearisation `eq:swinglin`.
     scheme : {"auto", "rk4", "ros34pw2"}
@@ -293,6 +293,7 @@ def _resolve(
     if len(processes) != len(sources):
         raise ValueError(f"{len(processes)} noise processes for {len(sources)} sources")
     dynamics = Dynamics.parse(dynamics)
+    seed = _seed_sequence(seed)
     tau0 = min(float(p.tau0) for p in processes)
     ruled = dt is None
     scheme, dt = choose_scheme(system, dt, scheme, tau0=tau0)
@@ -325,7 +326,7 @@ def _resolve(
         "scheme": scheme.value,
         "dynamics": dynamics.value,
         "dt": dt,
-        "seed": seed,
+        "seed": _seed_words(seed),
         "sources": sources.tolist(),
         "realisations": int(realisations),
         "duration": duration,
@@ -349,6 +350,25 @@ def _resolve(
         parameters=params,
         noise_substeps=int(noise_substeps),
     )
+
+
+def _seed_sequence(seed) -> np.random.SeedSequence:
+    """The job's ``SeedSequence``: ``seed`` itself, or the sequence of its entropy."""
+    if isinstance(seed, np.random.SeedSequence):
+        return seed
+    try:
+        return np.random.SeedSequence(seed)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"seed must be a numpy.random.SeedSequence or non-negative integer(s), got {seed!r}"
+        ) from None
+
+
+def _seed_words(seed: np.random.SeedSequence):
+    """The seed as the job's parameters show it: its entropy (and spawn key, if any)."""
+    if not seed.spawn_key:
+        return seed.entropy
+    return {"entropy": seed.entropy, "spawn_key": list(seed.spawn_key)}
 
 
 def _batch_length(job: _Job, batch_length: int | None, n_per_real: int) -> int:
@@ -600,7 +620,7 @@ def propagate(
         burn_steps=int(n_steps),
         sample_every=1,
         n_real=r,
-        seed=0,
+        seed=np.random.SeedSequence(0),
         chunk=DEFAULT_CHUNK,
         parameters={"scheme": sch.value, "dt": dt},
     )

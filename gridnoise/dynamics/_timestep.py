@@ -20,7 +20,6 @@ Jacobian's exact spectrum (``rk4_stability_limit(..., exact=True)``), never more
 
 from __future__ import annotations
 
-import enum
 import logging
 import math
 from functools import lru_cache
@@ -28,6 +27,8 @@ from functools import lru_cache
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from gridnoise.options import Dynamics, Scheme
 
 from ._system import SwingSystem
 
@@ -55,41 +56,6 @@ STEPS_PER_TAU = 20
 RK4_SAFETY = 0.9
 #: Number of stiffness values k sampled in (0, κ_i] per node.
 _N_K = 64
-
-
-class Scheme(enum.StrEnum):
-    """Time-stepping schemes: ``rk4`` (explicit), ``ros34pw2`` (stiff), ``auto``."""
-
-    AUTO = "auto"
-    RK4 = "rk4"
-    ROS34PW2 = "ros34pw2"
-
-    @classmethod
-    def parse(cls, value: str | Scheme) -> Scheme:
-        """The member for ``value``; ValueError listing the choices otherwise."""
-        try:
-            return cls(value)
-        except ValueError:
-            raise ValueError(
-                f"scheme must be one of {[m.value for m in cls]}, got {value!r}"
-            ) from None
-
-
-class Dynamics(enum.StrEnum):
-    """``nonlinear`` (`eq:generators`) or ``linear`` (`eq:swinglin`)."""
-
-    NONLINEAR = "nonlinear"
-    LINEAR = "linear"
-
-    @classmethod
-    def parse(cls, value: str | Dynamics) -> Dynamics:
-        """The member for ``value``; ValueError listing the choices otherwise."""
-        try:
-            return cls(value)
-        except ValueError:
-            raise ValueError(
-                f"dynamics must be one of {[m.value for m in cls]}, got {value!r}"
-            ) from None
 
 
 def rk4_amplification(z: np.ndarray) -> np.ndarray:

@@ -6,10 +6,12 @@ import logging
 import time
 from pathlib import Path
 
+from gridnoise.options import KronMode
+
 from ._catalog import case_info
 from ._model import Grid
 from ._pandapower import grid_from_net, net_from_case, net_from_matpower_file
-from ._prepare import KronMode, Preparation, prepare
+from ._prepare import Preparation, prepare
 
 __all__ = ["load_grid", "load_raw"]
 

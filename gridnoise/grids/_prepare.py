@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import enum
 import logging
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from gridnoise.options import KronMode
 
 from ._model import Grid, GridError
 from ._pandapower import aggregate_edges
@@ -19,15 +20,6 @@ __all__ = ["KronMode", "Preparation", "prepare", "check_islands", "check_definit
 log = logging.getLogger(__name__)
 
 _ZERO = 1e-12  # |P| below this (pu) counts as a zero-injection bus
-
-
-class KronMode(enum.Enum):
-    """Which buses a Kron reduction eliminates."""
-
-    NONE = "none"
-    NEGATIVE = "negative"  # zero-injection buses at the ends of negative-reactance branches
-    ZERO_INJECTION = "zero_injection"  # every zero-injection bus
-    GENERATORS = "generators"  # keep generator buses only (injections redistributed)
 
 
 @dataclass(frozen=True)

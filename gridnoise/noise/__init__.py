@@ -4,7 +4,8 @@
 - :class:`LognormalNoise` — the reference paper's discrete recursion (Supplement,
   `eq:noise`) with log-normal innovations; a3, a4 depend on dt.
 
-Both follow the :class:`NoiseProcess` interface used by the integrator.
+Both follow the :class:`NoiseProcess` interface used by the integrator;
+:func:`noise_seed` is the root ``SeedSequence`` of a job's noise streams.
 """
 
 from enum import StrEnum
@@ -12,8 +13,12 @@ from enum import StrEnum
 from ._base import NoiseProcess
 from ._levy import LevyNoise
 from ._lognormal import LognormalNoise, xi_cumulants
+from ._seeds import noise_seed
 
-__all__ = ["LevyNoise", "LognormalNoise", "NoiseKind", "NoiseProcess", "make_noise", "xi_cumulants"]
+__all__ = [
+    "LevyNoise", "LognormalNoise", "NoiseKind", "NoiseProcess", "make_noise", "noise_seed",
+    "xi_cumulants",
+]
 
 
 class NoiseKind(StrEnum):
