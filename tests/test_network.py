@@ -217,7 +217,7 @@ def test_negative_count_on_disconnected_and_positive_graphs():
 
 
 def test_negative_count_falls_back_to_dense_when_the_pivots_fail(monkeypatch):
-    monkeypatch.setattr(network, "_sparse_inertia", lambda A: None)
+    monkeypatch.setattr(network._spectra, "_sparse_inertia", lambda A: None)
     L = laplacian(4, ring_edges(4), [1.0, 1.0, 1.0, -3.0])
     assert count_negative_eigenvalues(L) == dense_negative_count(L) == 1
 
@@ -268,7 +268,7 @@ def test_sparse_and_dense_spectrum_routes_agree_on_heterogeneous_weights(monkeyp
     dense = extreme_eigenvalues(L)
     expected = np.linalg.eigvalsh(L.toarray())
     np.testing.assert_allclose(dense[1], expected[-1], rtol=1e-10)
-    monkeypatch.setattr(network, "DENSE_SPECTRUM_MAX_NODES", 10)
+    monkeypatch.setattr(network._spectra, "DENSE_SPECTRUM_MAX_NODES", 10)
     sparse = extreme_eigenvalues(L)
     np.testing.assert_allclose(sparse, dense, rtol=1e-7)
     assert (dense[0] < 0) == negative
@@ -334,7 +334,7 @@ def test_laplacian_solver_reuses_one_factorisation_for_every_product():
 
 
 def test_resistance_distance_by_linear_solves_equals_the_pseudoinverse_route(monkeypatch):
-    monkeypatch.setattr(network, "SOLVE_BLOCK", 7)  # exercise the blocked diagonal solves
+    monkeypatch.setattr(network._resistance, "SOLVE_BLOCK", 7)  # exercise the blocked diagonal solves
     L, _ = random_laplacian(80, 100, seed=5)
     full = resistance_distance(L)
     sources = np.array([0, 13, 79])
