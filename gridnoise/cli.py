@@ -42,7 +42,7 @@ def _user_errors() -> tuple[type[BaseException], ...]:
 
 
 def _cmd_grids(args: argparse.Namespace) -> int:
-    from gridnoise.grids._catalog import CATALOG
+    from gridnoise.grids import CATALOG
 
     rows = [("name", "buses (raw)", "buses (prepared)", "branches (raw)", "generator buses",
              "licence", "source")]

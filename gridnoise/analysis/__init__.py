@@ -6,7 +6,7 @@ dask-backed, or in memory) and returns an ``xarray.Dataset``.
 
 from ._agreement import agreement
 from ._berry_esseen import berry_esseen, participation_number
-from ._common import NodeClass, Source, injected_cumulants
+from ._common import NodeClass, Source, as_variables, config_of, injected_cumulants, ols
 from ._correlation import CorrelationMethod, correlation_time, correlator
 from ._decay import Metric, distance_decay, fit_exponential_decay
 from ._feed_in import FEED_IN_EXAMPLES, feed_in_example, production_windows
@@ -19,13 +19,16 @@ __all__ = [
     "NodeClass",
     "Source",
     "agreement",
+    "as_variables",
     "berry_esseen",
+    "config_of",
     "correlation_time",
     "correlator",
     "distance_decay",
     "feed_in_example",
     "fit_exponential_decay",
     "injected_cumulants",
+    "ols",
     "participation_number",
     "production_windows",
     "synthetic_dataset",

@@ -1,5 +1,11 @@
-"""The reference paper's figures, drawn from sweep stores by ``gridnoise report``.
+"""Every figure of ``gridnoise report``: the report's own and the reference paper's.
 
+- :func:`distance_decay_figure` — per-node |skewness|, |kurtosis| against hops, fitted
+  decays (``distance_decay_<inertia>.png``);
+- :func:`berry_esseen_figure` — log–log cumulants against M and against the
+  participation number (``berry_esseen_<inertia>.png``);
+- :func:`theory_vs_simulation_figure` — Fig. S1: simulation against theory per node
+  (``theory_vs_simulation.png``);
 - :func:`disturbance_figures` — Fig. 1: RoCoF maps per time window and arrival times of
   the wave after a step loss of power (stores of ``disturbance:`` configs);
 - :func:`node_panels` — Fig. 3: skewness and kurtosis per node for each M and τ0
@@ -11,15 +17,18 @@
 - :func:`noise_series_figure` — Fig. S2: sample noise sequences
   (``simulation: {record_noise: K}``).
 
-:func:`extra_figures` selects what a noise store holds. Fig. S1 is the report's
-``theory_vs_simulation.png``.
+:func:`extra_figures` selects the paper figures a noise store holds. :func:`fmt`, :func:`slug` and :func:`table` format numbers,
+file names and Markdown tables for the report's summary.
 """
 
 from __future__ import annotations
 
 import xarray as xr
 
-from ._common import draw_map, slug
+from ._agreement import theory_vs_simulation_figure
+from ._berry_esseen import berry_esseen_figure
+from ._common import draw_map, fmt, slug, table
+from ._decay import distance_decay_figure
 from ._distributions import distribution_figure, normalized_density, suggest_observers
 from ._green import green_ratio_figure, green_ratios, short_tau_prefactors
 from ._nodes import node_panels
@@ -28,10 +37,13 @@ from ._rocof import arrival_figure, disturbance_figures, rocof_maps
 
 __all__ = [
     "arrival_figure",
+    "berry_esseen_figure",
+    "distance_decay_figure",
     "disturbance_figures",
     "distribution_figure",
     "draw_map",
     "extra_figures",
+    "fmt",
     "green_ratio_figure",
     "green_ratios",
     "node_panels",
@@ -39,12 +51,15 @@ __all__ = [
     "normalized_density",
     "rocof_maps",
     "short_tau_prefactors",
+    "slug",
     "suggest_observers",
+    "table",
+    "theory_vs_simulation_figure",
 ]
 
 
 def _wants_node_panels(ds: xr.Dataset) -> bool:
-    from gridnoise.analysis._common import config_of
+    from gridnoise.analysis import config_of
 
     report = config_of(ds).get("report")
     return isinstance(report, dict) and bool(report.get("node_panels"))

@@ -7,11 +7,14 @@ import re
 import numpy as np
 import xarray as xr
 from matplotlib.collections import LineCollection
+from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
-__all__ = ["JOB_DIMS", "fmt", "slug", "first_job", "has_map", "map_of", "draw_map",
-           "tau_colours", "table"]
+__all__ = ["JOB_DIMS", "STATISTIC_NAMES", "fmt", "slug", "first_job", "has_map", "map_of",
+           "draw_map", "log_axes", "tau_colours", "table"]
 
 JOB_DIMS = ("inertia", "tau0", "n_sources", "placement")
+#: How axis labels name the statistics of the dataset contract.
+STATISTIC_NAMES = {"skewness": "skewness", "kurtosis": "excess kurtosis", "variance": "variance"}
 
 
 def fmt(x, digits: int = 3) -> str:
@@ -81,3 +84,16 @@ def tau_colours(taus) -> dict:
     order = sorted((float(t) for t in taus), reverse=True)
     palette = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange"]
     return {t: palette[k % len(palette)] for k, t in enumerate(order)}
+
+
+def log_axes(ax, xticks=None) -> None:
+    """Log–log axes labelled with plain numbers at 1, 2, 5 × 10^k (or at `xticks`)."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    plain = FuncFormatter(lambda v, _: f"{v:g}")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(plain)
+        axis.set_minor_formatter(NullFormatter())
+    if xticks is not None:
+        ax.set_xticks(xticks)

@@ -7,7 +7,7 @@ import xarray as xr
 from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
-from gridnoise.analysis._common import ols
+from gridnoise.analysis import ols
 
 from ._common import draw_map, first_job, fmt, has_map, slug, table
 
