@@ -296,11 +296,10 @@ def _check_theory_cost(cfg: SweepConfig, ctx: JobContext) -> None:
 
     The theory's quadrature needs panels in proportion to the quality factor of the
     slowest-decaying oscillation (:func:`gridnoise.theory.quadrature_panels_bound`) and
-    stops past :data:`~gridnoise.theory._quadrature.MAX_PANELS`; other profiles meet that
+    stops past :data:`~gridnoise.theory.MAX_PANELS`; other profiles meet that
     limit in the job (recorded failed with the reason).
     """
-    from gridnoise.theory import quadrature_panels_bound
-    from gridnoise.theory._quadrature import MAX_PANELS
+    from gridnoise.theory import MAX_PANELS, quadrature_panels_bound
 
     for k, entry in enumerate(cfg.inertia):
         m, d = ctx.profile(entry.name)

@@ -153,7 +153,7 @@ def _check_file_islands(path: Path, frames) -> None:
     this is checked on the file's own tables (``check_islands`` keeps the main island of
     a grid after preparation; a user's file is refused instead of silently shrunk).
     """
-    from ._prepare import _components
+    from gridnoise.network import connected_components
 
     numbers = np.asarray(frames.bus.index, dtype=np.int64)
     br = frames.branch
@@ -165,7 +165,7 @@ def _check_file_islands(path: Path, frames) -> None:
         raise GridError(f"case file {str(path)!r}: a branch names bus {exc.args[0]}, "
                         "which is not in mpc.bus") from None
     edges = np.stack([np.asarray(e, dtype=np.int64) for e in ends], axis=1).reshape(-1, 2)
-    labels = _components(len(numbers), edges)
+    _, labels = connected_components(len(numbers), edges)
     sizes = np.bincount(labels)
     if len(sizes) > 1:
         small = np.argsort(-sizes, kind="stable")[1:]

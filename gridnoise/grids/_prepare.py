@@ -50,13 +50,6 @@ class Preparation:
             raise GridError(f"merge_below: must be a positive reactance (pu), got {self.merge_below}")
 
 
-def _components(n: int, edges: np.ndarray) -> np.ndarray:
-    from scipy.sparse.csgraph import connected_components
-
-    a = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    return connected_components(a, directed=False)[1]
-
-
 def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray, **meta) -> Grid:
     """Grid restricted to the buses ``keep`` (sorted indices) with new edges (old indices)."""
     new_index = np.full(grid.n_buses, -1, dtype=np.int64)
@@ -76,7 +69,9 @@ def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray, **me
 
 def check_islands(grid: Grid) -> Grid:
     """Keep the largest synchronous island; record the buses dropped (islands, isolated)."""
-    labels = _components(grid.n_buses, grid.edges)
+    from gridnoise.network import connected_components
+
+    _, labels = connected_components(grid.n_buses, grid.edges)
     sizes = np.bincount(labels)
     if len(sizes) == 1:
         return grid

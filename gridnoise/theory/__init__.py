@@ -8,7 +8,8 @@
   number of sources; :func:`standardize` turns them into variance, skewness, kurtosis;
 - ``eq_*`` — the reference paper's closed forms as published (named by equation label);
   :func:`short_tau_cumulant`, :func:`multisource_moments` — correct forms where the
-  printed ones differ (``docs/theory.md``).
+  printed ones differ (``docs/theory.md``);
+- :data:`MAX_PANELS` — the most quadrature panels a Green's function may need.
 """
 
 from ._exact import (
@@ -33,9 +34,11 @@ from ._published import (
     eq_variance,
     eq_varshort,
 )
+from ._quadrature import MAX_PANELS
 from ._response import StateSpaceSystem, state_space_modes
 
 __all__ = [
+    "MAX_PANELS",
     "Modes",
     "StateSpaceSystem",
     "damped_green_function",
