@@ -440,14 +440,15 @@ class SweepConfig(_Frozen):
         sim = self.simulation
         if sim is not False and sim.burn_in >= sim.duration:
             raise ValueError("simulation.burn_in must be shorter than simulation.duration")
-        if sim is not False and self.noise.model == "levy":
-            self._jumps_per_step(sim)
+        if sim is not False and isinstance(self.noise, LevyNoiseConfig):
+            self._jumps_per_step(self.noise, sim)
         return self
 
-    def _jumps_per_step(self, sim: SimulationConfig) -> None:
+    @staticmethod
+    def _jumps_per_step(noise: LevyNoiseConfig, sim: SimulationConfig) -> None:
         """The Lévy sampler draws dt/(a4 τ0) jumps per step and source: bound them."""
-        for tau0 in self.noise.tau0:
-            a4 = self.noise.at(tau0)["kurtosis"]
+        for tau0 in noise.tau0:
+            a4 = noise.at(tau0)["kurtosis"]
             dt = sim.dt if sim.dt is not None else min(0.01, tau0 / 20)  # the rule's largest
             if a4 > 0 and dt / (a4 * tau0) > MAX_JUMPS_PER_STEP:
                 raise ValueError(

@@ -24,6 +24,7 @@ import csv
 import enum
 import logging
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Protocol
 
@@ -348,7 +349,7 @@ REQUIRED_PARAMETERS: dict[InertiaProfile, str] = {
     InertiaProfile.FILE: "path",
 }
 
-_FUNCTIONS = {
+_FUNCTIONS: dict[InertiaProfile, Callable[..., tuple[np.ndarray, np.ndarray]]] = {
     InertiaProfile.HOMOGENEOUS: homogeneous,
     InertiaProfile.REALISTIC: realistic,
     InertiaProfile.LOW_INERTIA: low_inertia,

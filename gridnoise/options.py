@@ -20,8 +20,18 @@ Examples
 from __future__ import annotations
 
 import enum
+from typing import TypeVar
 
 __all__ = ["Dynamics", "KronMode", "Scheme"]
+
+_E = TypeVar("_E", bound=enum.Enum)
+
+
+def _member(cls: type[_E], value: object, what: str) -> _E:
+    try:
+        return cls(value)
+    except ValueError:
+        raise ValueError(f"{what} must be one of {[m.value for m in cls]}, got {value!r}") from None
 
 
 class Scheme(enum.StrEnum):
@@ -37,12 +47,7 @@ class Scheme(enum.StrEnum):
     @classmethod
     def parse(cls, value: str | Scheme) -> Scheme:
         """The member for ``value``; ValueError listing the choices otherwise."""
-        try:
-            return cls(value)
-        except ValueError:
-            raise ValueError(
-                f"scheme must be one of {[m.value for m in cls]}, got {value!r}"
-            ) from None
+        return _member(cls, value, "scheme")
 
     @property
     def config_name(self) -> str:
@@ -70,12 +75,7 @@ class Dynamics(enum.StrEnum):
     @classmethod
     def parse(cls, value: str | Dynamics) -> Dynamics:
         """The member for ``value``; ValueError listing the choices otherwise."""
-        try:
-            return cls(value)
-        except ValueError:
-            raise ValueError(
-                f"dynamics must be one of {[m.value for m in cls]}, got {value!r}"
-            ) from None
+        return _member(cls, value, "dynamics")
 
 
 class KronMode(enum.StrEnum):

@@ -85,7 +85,7 @@ def _jobqueue_class(kind: str) -> type | None:
     return getattr(dask_jobqueue, JOBQUEUE_KINDS[kind])
 
 
-def _allowed_keys(cls: type) -> set[str]:
+def _allowed_keys(cls: Any) -> set[str]:  # a dask-jobqueue cluster class
     import dask_jobqueue.core
 
     keys: set[str] = set()
@@ -103,7 +103,7 @@ def _count(spec: Mapping[str, Any], key: str, where: str = "cluster") -> int:
 
 def check_jobqueue_spec(
     spec: Mapping[str, Any],
-) -> tuple[type, dict[str, Any], int | None, dict[str, int] | None]:
+) -> tuple[type | None, dict[str, Any], int | None, dict[str, int] | None]:
     """Validate a ``cluster:`` section without starting anything.
 
     Returns
@@ -259,7 +259,7 @@ class Placement:
 
     def observe(self) -> None:
         """Note the batch jobs the cluster holds now (cheap: call it often)."""
-        if self.kind not in JOBQUEUE_KINDS:
+        if self.kind not in JOBQUEUE_KINDS or self._cluster is None:
             return
         for _ in range(3):  # the cluster's event loop may change the dict meanwhile
             try:

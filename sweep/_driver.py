@@ -33,7 +33,7 @@ from ._limits import JobLimits
 from ._lock import StoreLock
 from ._progress import ProgressHook
 from ._space import ParameterSpace
-from ._store import prepare_store, store_path, write_run
+from ._store import prepare_store, store_array, store_path, write_run
 from ._worker import format_error, run_batch
 from ._writer import StoreWriter
 
@@ -446,7 +446,7 @@ def run_sweep(
             config_fingerprint=fingerprint,
             overwrite=overwrite,
         )
-        chunks = tuple(group["done"].chunks)
+        chunks = tuple(store_array(group, "done").chunks)
         check = verify_store(path)
         for rel in check.unreadable:  # their jobs are recomputed; zarr rewrites them whole
             (path / rel).unlink(missing_ok=True)

@@ -28,9 +28,11 @@ from typing import Any
 
 import numpy as np
 import zarr
+from zarr.core.metadata import ArrayV3Metadata
 
+from ._errors import StoreMismatchError
 from ._layout import COMPLETE_CHUNKS
-from ._store import quiet_zarr
+from ._store import quiet_zarr, store_array
 
 __all__ = ["IntegrityReport", "verify_store"]
 
@@ -102,7 +104,7 @@ def _region(cid: tuple[int, ...], chunks: tuple[int, ...], shape: tuple[int, ...
 
 def _chunk_files(folder: Path) -> set[str]:
     """Keys (``c/0/1``) of the chunk files of one array, from one walk of its folder."""
-    found = set()
+    found: set[str] = set()
     top = folder / "c"
     for root, _dirs, files in os.walk(top):
         rel = Path(root).relative_to(folder).as_posix()
@@ -154,6 +156,14 @@ class _SlabReader:
         return values[local]
 
 
+def _v3(arr: zarr.Array) -> ArrayV3Metadata:
+    """The Zarr v3 metadata of a store's array (sweep stores are v3)."""
+    meta = arr.metadata
+    if not isinstance(meta, ArrayV3Metadata):
+        raise StoreMismatchError(f"{arr.name!r}: not a Zarr v3 array of a sweep store")
+    return meta
+
+
 class _Verifier:
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -161,10 +171,10 @@ class _Verifier:
             self.group = zarr.open_group(str(path), mode="r")
         attrs = self.group.attrs.asdict()
         self.complete = attrs.get(COMPLETE_CHUNKS[0]) == COMPLETE_CHUNKS[1]
-        done = self.group["done"]
-        self.dims = tuple(done.metadata.dimension_names)
+        done = store_array(self.group, "done")
+        self.dims = tuple(_v3(done).dimension_names or ())
         self.shape = tuple(done.shape)
-        self.depends = json.loads(attrs.get("sweep_depends_on", "{}") or "{}")
+        self.depends = json.loads(str(attrs.get("sweep_depends_on", "{}") or "{}"))
         self.bad: list[str] = []
         self.unreadable: list[str] = []
         self.read = 0
@@ -174,7 +184,7 @@ class _Verifier:
         unit = tuple(getattr(arr, "shards", None) or arr.chunks)
         k = need.ndim
         files = _chunk_files(self.path / name)
-        encode = arr.metadata.chunk_key_encoding.encode_chunk_key
+        encode = _v3(arr).chunk_key_encoding.encode_chunk_key
         reader = _SlabReader(arr, unit, k)
         for cid in _grid(need.shape, unit[:k]):
             region = _region(cid, unit[:k], need.shape)
@@ -202,11 +212,11 @@ class _Verifier:
 
     def _mask(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """A mask over the space, and the jobs of its unreadable chunks."""
-        arr = self.group[name]
+        arr = store_array(self.group, name)
         out = np.zeros(self.shape, dtype=bool)
         lost = np.zeros(self.shape, dtype=bool)
         files = _chunk_files(self.path / name)
-        encode = arr.metadata.chunk_key_encoding.encode_chunk_key
+        encode = _v3(arr).chunk_key_encoding.encode_chunk_key
         unit = tuple(getattr(arr, "shards", None) or arr.chunks)
         reader = _SlabReader(arr, unit, len(self.shape))
         for cid in _grid(self.shape, unit):
@@ -228,7 +238,7 @@ class _Verifier:
         failed, lost_failed = self._mask("failed")
         damaged = lost_done | lost_failed
         if failed.any():  # the messages of failed jobs must be readable
-            for region, values in self._chunks(self.group["error"], "error", failed):
+            for region, values in self._chunks(store_array(self.group, "error"), "error", failed):
                 if values is None:
                     damaged[region] |= failed[region]
         all_fill = done.copy()
@@ -236,13 +246,13 @@ class _Verifier:
             axes = tuple(self.dims.index(d) for d in space_dims)
             others = tuple(a for a in range(len(self.dims)) if a not in axes)
             need = done.any(axis=others) if others else done
-            arr = self.group[name]
+            arr = store_array(self.group, name)
             full = len(axes) == len(self.dims)
             for region, values in self._chunks(arr, name, np.asarray(need)):
-                where = [slice(None)] * len(self.dims)
+                spots = [slice(None)] * len(self.dims)
                 for a, r in zip(axes, region, strict=True):
-                    where[a] = r
-                where = tuple(where)
+                    spots[a] = r
+                where = tuple(spots)
                 if values is None:
                     damaged[where] |= done[where]
                 elif full:

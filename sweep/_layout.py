@@ -151,11 +151,12 @@ def make_schema(
         raise TemplateError("template has no data variables")
     space_dims = tuple(space_dims)
     depends_on = dict(depends_on or {})
-    unknown = sorted(set(depends_on) - set(template.data_vars))
+    unknown = sorted(set(depends_on) - set(map(str, template.data_vars)))
     if unknown:
         raise TemplateError(f"depends_on names variables not in the template: {unknown}")
     clash = sorted(
-        (set(template.dims) | set(template.variables)) & (set(space_dims) | RESERVED_NAMES)
+        (set(map(str, template.dims)) | set(map(str, template.variables)))
+        & (set(space_dims) | RESERVED_NAMES)
     )
     if clash:
         raise TemplateError(
@@ -164,7 +165,7 @@ def make_schema(
         )
     specs = []
     for name, var in template.data_vars.items():
-        deps = depends_on.get(name, space_dims)
+        deps = depends_on.get(str(name), space_dims)
         deps = (deps,) if isinstance(deps, str) else tuple(deps)
         bad = sorted(set(deps) - set(space_dims))
         if bad:
@@ -253,7 +254,7 @@ def choose_shards(
     if chunk_bytes >= MIN_FILE_BYTES or not shape:
         return None
     factor = max(TARGET_CHUNK_BYTES // max(chunk_bytes, 1), 1)
-    shards = list(chunks)
+    grown = list(chunks)
     for d in reversed(range(len(shape))):
         if factor <= 1:
             break
@@ -261,9 +262,9 @@ def choose_shards(
         if n_chunks <= 1:
             continue
         k = min(factor, n_chunks)
-        shards[d] = chunks[d] * k
+        grown[d] = chunks[d] * k
         factor //= k
-    shards = tuple(shards)
+    shards = tuple(grown)
     return None if shards == tuple(chunks) else shards
 
 
@@ -296,9 +297,9 @@ def extract_result(
         With one message naming the first mismatch.
     """
     if isinstance(result, xr.Dataset):
-        names = set(result.data_vars)
+        names = set(map(str, result.data_vars))
     elif isinstance(result, Mapping):
-        names = set(result)
+        names = set(map(str, result))
     else:
         raise TemplateError(f"job returned {type(result).__name__}, expected an xarray.Dataset")
     missing, extra = sorted(set(schema.names) - names), sorted(names - set(schema.names))

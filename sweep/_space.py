@@ -85,11 +85,13 @@ class Axis:
     """
 
     name: str
-    values: tuple[Any, ...]
+    values: Sequence[Any]  # a tuple once constructed
     units: str | None = None
     long_name: str | None = None
-    labels: tuple[bool | int | float | str, ...] | None = None
-    coords: Mapping[str, Sequence[bool | int | float | str]] | None = None
+    # given or not, a tuple once constructed (the values when not given)
+    labels: tuple[bool | int | float | str, ...] = None  # type: ignore[assignment]
+    # given or not, a mapping of tuples once constructed
+    coords: Mapping[str, Sequence[bool | int | float | str]] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         _check_name(self.name)
@@ -383,16 +385,22 @@ class ParameterSpace:
         self, axis: RandomAxis, k: int, dep_labels: Mapping[str, Any]
     ) -> np.random.SeedSequence:
         """Seed of draw ``k`` of ``axis`` for the given labels of its ``depends_on`` axes."""
-        key = (_DRAW_STREAM, digest_int(axis.name), k)
+        key: tuple[int, ...] = (_DRAW_STREAM, digest_int(axis.name), k)
         if axis.depends_on and not axis.nested:
             key += (digest_int(dict(dep_labels)),)
         return np.random.SeedSequence(self.seed, spawn_key=key)
+
+    def _explicit(self, name: str) -> Axis:
+        """The explicit axis ``name`` (a random axis depends only on those: checked at init)."""
+        axis = self[name]
+        assert isinstance(axis, Axis)
+        return axis
 
     def _draw(self, axis: RandomAxis, k: int, index: tuple[int, ...]) -> Any:
         dep_pos = tuple(index[self._pos[d]] for d in axis.depends_on)
         cache_key = (axis.name, k, dep_pos)
         if cache_key not in self._draws:
-            deps = [self[d] for d in axis.depends_on]
+            deps = [self._explicit(d) for d in axis.depends_on]
             dep_labels = {a.name: a.labels[i] for a, i in zip(deps, dep_pos, strict=True)}
             dep_values = {a.name: a.values[i] for a, i in zip(deps, dep_pos, strict=True)}
             rng = np.random.default_rng(self.draw_seed(axis, k, dep_labels))

@@ -66,6 +66,14 @@ def quiet_zarr() -> Iterator[None]:
         yield
 
 
+def store_array(group: zarr.Group, name: str) -> zarr.Array:
+    """The array ``name`` of a sweep store's group (a store's members are all arrays)."""
+    member = group[name]
+    if not isinstance(member, zarr.Array):
+        raise StoreMismatchError(f"{name!r} is a group, not an array of a sweep store")
+    return member
+
+
 def structure_fingerprint(space: ParameterSpace, schema: ResultSchema) -> str:
     """Digest of what fixes the store's layout and contents: axes, seed, draws, schema."""
     return digest({"space": space.fingerprint(), "schema": schema.describe()})
@@ -131,11 +139,14 @@ def _skeleton(
     """A lazy dataset of fill values and its zarr encoding (chunks, fill values)."""
     size = dict(zip(space.dims, space.shape, strict=True))
     chunk = dict(zip(space.dims, chunks, strict=True))
-    coords = {a.name: (a.name, a.coordinate(), a.coordinate_attrs()) for a in space.axes}
+    coords: dict[str, tuple[Any, ...]] = {
+        a.name: (a.name, a.coordinate(), a.coordinate_attrs()) for a in space.axes
+    }
     for a in space.axes:  # non-dimension coordinates along an axis
         for key, column in getattr(a, "extra_coordinates", dict)().items():
             coords[key] = (a.name, column)
-    data_vars, encoding = {}, {}
+    data_vars: dict[str, tuple[Any, ...]] = {}
+    encoding: dict[str, dict[str, Any]] = {}
     for v in schema.variables:
         shape = tuple(size[d] for d in v.space_dims) + v.shape
         data = da.full(shape, v.fill, dtype=v.dtype, chunks=-1)  # never computed
@@ -147,7 +158,7 @@ def _skeleton(
         if v.dtype.kind in "fc" or "_FillValue" in template[v.name].encoding:
             encoding[v.name]["_FillValue"] = v.fill
             encoding[v.name]["fill_value"] = v.fill  # chunks never written read as it too
-    masks = {
+    masks: dict[str, tuple[str, Any, Any]] = {
         "done": ("job finished and its results written", False, bool),
         "failed": ("job raised; its message is in `error`", False, bool),
         "error": ("error message of the failed job, empty if none", "", _STRING),
@@ -162,8 +173,8 @@ def _skeleton(
         _add_shards(encoding[name], space.shape, np.dtype(dtype))
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
     ds = ds.assign_coords(template.coords.to_dataset().coords)
-    for name in ds.variables:  # checksummed chunks (verified on every read)
-        encoding.setdefault(str(name), {})["compressors"] = CHUNK_COMPRESSORS
+    for var in ds.variables:  # checksummed chunks (verified on every read)
+        encoding.setdefault(str(var), {})["compressors"] = CHUNK_COMPRESSORS
     return ds, encoding
 
 
@@ -350,13 +361,18 @@ def read_runs(path: Path) -> list[dict[str, Any]]:
         group = zarr.open_group(str(Path(path) / LOG_GROUP), mode="r")
     except (FileNotFoundError, zarr.errors.BaseZarrError):
         return []
-    return list(group.attrs.get("runs", []))
+    return _runs(group)
+
+
+def _runs(group: zarr.Group) -> list[Any]:
+    runs = group.attrs.get("runs", [])
+    return list(runs) if isinstance(runs, list) else []
 
 
 def write_run(path: Path, record: Mapping[str, Any], index: int | None = None) -> int:
     """Append a run record (or replace record ``index``); returns its index."""
     group = zarr.open_group(str(Path(path) / LOG_GROUP), mode="a", zarr_format=3)
-    runs = list(group.attrs.get("runs", []))
+    runs = _runs(group)
     if index is None or index >= len(runs):
         runs.append(to_builtin(dict(record)))
         index = len(runs) - 1

@@ -139,7 +139,7 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
     ds = open_store(store)
     integrity = verify_store(store)
     done, failed = integrity.done, integrity.failed  # damaged jobs count as pending
-    dims = tuple(ds["done"].dims)
+    dims = tuple(map(str, ds["done"].dims))
     axes = tuple(
         AxisSummary(
             name=d,

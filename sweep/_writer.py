@@ -22,6 +22,7 @@ import numpy as np
 import zarr
 
 from ._layout import ResultSchema, VariableSpec
+from ._store import store_array
 
 __all__ = ["StoreWriter"]
 
@@ -48,16 +49,26 @@ class _Buffer:
     region: tuple[slice, ...]
     arrays: dict[str, np.ndarray]
     dirty: bool = False
-    # main chunks only
-    error: np.ndarray | None = None
+
+
+@dataclass(kw_only=True)
+class _MainBuffer(_Buffer):
+    """A chunk of the space: the variables over every space dimension and the errors."""
+
+    error: np.ndarray
     expected: int = 0
     resolved: int = 0
-    # subset chunks only
-    filled: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def complete(self) -> bool:
-        return self.error is not None and self.resolved >= self.expected
+        return self.resolved >= self.expected
+
+
+@dataclass(kw_only=True)
+class _SubsetBuffer(_Buffer):
+    """A chunk of the variables over fewer space dimensions, and which entries are set."""
+
+    filled: np.ndarray = field(repr=False)
 
 
 def _region(
@@ -112,13 +123,14 @@ class StoreWriter:
         self._dims, self._shape, self._chunks = space_dims, space_shape, chunks
         # every chunk is written, all-fill ones too: a missing chunk is damage (_integrity)
         self._arrays = {
-            name: group[name].with_config({"write_empty_chunks": True})
+            name: store_array(group, name).with_config({"write_empty_chunks": True})
             for name in (*schema.names, "done", "failed", "error")
         }
-        if masks is None:
-            masks = (self._arrays["done"][...], self._arrays["failed"][...])
-        self.done = np.array(masks[0], dtype=bool).reshape(space_shape)
-        self.failed = np.array(masks[1], dtype=bool).reshape(space_shape)
+        done, failed = (
+            masks if masks is not None else (self._arrays["done"][...], self._arrays["failed"][...])
+        )
+        self.done = np.array(done, dtype=bool).reshape(space_shape)
+        self.failed = np.array(failed, dtype=bool).reshape(space_shape)
         self.n_done, self.n_failed = int(self.done.sum()), int(self.failed.sum())
         self._full = [v for v in schema.variables if v.space_dims == space_dims]
         subsets: dict[tuple[str, ...], list[VariableSpec]] = {}
@@ -127,13 +139,13 @@ class StoreWriter:
                 subsets.setdefault(v.space_dims, []).append(v)
         self._subsets = subsets
         self._axis = {d: i for i, d in enumerate(space_dims)}
-        self._main: dict[tuple[int, ...], _Buffer] = {}
-        self._sub: OrderedDict[tuple, _Buffer] = OrderedDict()
+        self._main: dict[tuple[int, ...], _MainBuffer] = {}
+        self._sub: OrderedDict[tuple, _SubsetBuffer] = OrderedDict()
         self.flush_seconds = 0.0
         self.n_flushes = 0
 
     # -- buffers ---------------------------------------------------------------------------
-    def _open_main(self, cid: tuple[int, ...]) -> _Buffer:
+    def _open_main(self, cid: tuple[int, ...]) -> _MainBuffer:
         region = _region(cid, self._chunks, self._shape)
         shape = tuple(s.stop - s.start for s in region)
         load = bool(self.done[region].any())
@@ -150,7 +162,7 @@ class StoreWriter:
             if self.failed[region].any()
             else np.full(shape, "", dtype=_STRING)
         )
-        buf = _Buffer(
+        buf = _MainBuffer(
             region=region, arrays=arrays, error=error, expected=int((~self.done[region]).sum())
         )
         self._main[cid] = buf
@@ -158,7 +170,7 @@ class StoreWriter:
 
     def _subset_buffer(
         self, dims: tuple[str, ...], index: tuple[int, ...]
-    ) -> tuple[_Buffer, tuple]:
+    ) -> tuple[_SubsetBuffer, tuple]:
         axes = [self._axis[d] for d in dims]
         chunks = tuple(self._chunks[a] for a in axes)
         shape = tuple(self._shape[a] for a in axes)
@@ -182,7 +194,7 @@ class StoreWriter:
                 )
                 for v in self._subsets[dims]
             }
-            buf = _Buffer(region=region, arrays=arrays, filled=filled)
+            buf = _SubsetBuffer(region=region, arrays=arrays, filled=filled)
             self._sub[key] = buf
         self._sub.move_to_end(key)
         local = tuple(i - r.start for i, r in zip(sub_index, buf.region, strict=True))
@@ -269,14 +281,14 @@ class StoreWriter:
             for name, values in buf.arrays.items():
                 self._arrays[name][buf.region] = values
             self._arrays["error"][buf.region] = buf.error
-        for buf in subs:
-            for name, values in buf.arrays.items():
-                self._arrays[name][buf.region] = values
+        for sub in subs:
+            for name, values in sub.arrays.items():
+                self._arrays[name][sub.region] = values
         for buf in main:
             self._arrays["failed"][buf.region] = self.failed[buf.region]
             self._arrays["done"][buf.region] = self.done[buf.region]
-        for buf in main + subs:
-            buf.dirty = False
+        for written in (*main, *subs):
+            written.dirty = False
         for cid in [c for c, b in self._main.items() if b.complete]:
             del self._main[cid]
         while len(self._sub) > _MAX_CLEAN_SUBSET_BUFFERS:

@@ -88,16 +88,17 @@ def assert_stores_equal(
     """
     ds_a = a if isinstance(a, xr.Dataset) else open_store(a)
     ds_b = b if isinstance(b, xr.Dataset) else open_store(b)
-    names_a, names_b = set(ds_a.variables), set(ds_b.variables)
+    names_a, names_b = set(map(str, ds_a.variables)), set(map(str, ds_b.variables))
     if names_a != names_b:
         raise AssertionError(
             f"variables differ: only in a {sorted(names_a - names_b)}, "
             f"only in b {sorted(names_b - names_a)}"
         )
     if set(ds_a.coords) != set(ds_b.coords):
-        raise AssertionError(f"coordinates differ: {sorted(ds_a.coords)} != {sorted(ds_b.coords)}")
+        raise AssertionError(f"coordinates differ: {sorted(map(str, ds_a.coords))} != "
+                             f"{sorted(map(str, ds_b.coords))}")
     for name in sorted(names_a):
-        _assert_same_variable(str(name), ds_a.variables[name], ds_b.variables[name])
+        _assert_same_variable(name, ds_a.variables[name], ds_b.variables[name])
     if check_attrs:
         attrs_a = {k: v for k, v in ds_a.attrs.items() if k not in VOLATILE_ATTRS}
         attrs_b = {k: v for k, v in ds_b.attrs.items() if k not in VOLATILE_ATTRS}

@@ -23,7 +23,11 @@ file names and Markdown tables for the report's summary.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import xarray as xr
+from matplotlib.figure import Figure
 
 from ._agreement import theory_vs_simulation_figure
 from ._berry_esseen import berry_esseen_figure
@@ -65,21 +69,21 @@ def _wants_node_panels(ds: xr.Dataset) -> bool:
     return isinstance(report, dict) and bool(report.get("node_panels"))
 
 
-def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, object]]:
+def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, Callable[[], Figure]]]:
     """``(file name, description, thunk)`` of the paper figures a noise store supports."""
-    out = []
+    out: list[tuple[str, str, Callable[[], Figure]]] = []
     if _wants_node_panels(ds):
         for inertia in ds.inertia.values:
             out.append((f"node_panels_{slug(inertia)}.png", f"node panels ({inertia})",
-                        lambda i=inertia: node_panels(ds, i)))
+                        partial(node_panels, ds, inertia)))
     if "histogram" in ds and "observer" in ds.dims:
         for inertia in ds.inertia.values:
             for m in ds.n_sources.values:
                 out.append((f"angle_distributions_{slug(inertia)}_M{int(m)}.png",
                             f"angle distributions ({inertia}, M = {int(m)})",
-                            lambda i=inertia, mm=m: distribution_figure(ds, i, mm)))
+                            partial(distribution_figure, ds, inertia, m)))
     if "green_g2" in ds:
-        out.append(("green_ratios.png", "Green's function ratios", lambda: green_ratio_figure(ds)))
+        out.append(("green_ratios.png", "Green's function ratios", partial(green_ratio_figure, ds)))
     if "noise_series" in ds:
-        out.append(("noise_series.png", "noise series", lambda: noise_series_figure(ds)))
+        out.append(("noise_series.png", "noise series", partial(noise_series_figure, ds)))
     return out
