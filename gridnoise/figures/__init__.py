@@ -1,5 +1,11 @@
-"""The reference paper's figures, drawn from sweep stores by ``gridnoise report``.
+"""Every figure of ``gridnoise report``: the report's own and the reference paper's.
 
+- :func:`distance_decay_figure` — per-node |skewness|, |kurtosis| against hops, fitted
+  decays (``distance_decay_<inertia>.png``);
+- :func:`berry_esseen_figure` — log–log cumulants against M and against the
+  participation number (``berry_esseen_<inertia>.png``);
+- :func:`theory_vs_simulation_figure` — Fig. S1: simulation against theory per node
+  (``theory_vs_simulation.png``);
 - :func:`disturbance_figures` — Fig. 1: RoCoF maps per time window and arrival times of
   the wave after a step loss of power (stores of ``disturbance:`` configs);
 - :func:`node_panels` — Fig. 3: skewness and kurtosis per node for each M and τ0
@@ -11,15 +17,22 @@
 - :func:`noise_series_figure` — Fig. S2: sample noise sequences
   (``simulation: {record_noise: K}``).
 
-:func:`extra_figures` selects what a noise store holds. Fig. S1 is the report's
-``theory_vs_simulation.png``.
+:func:`extra_figures` selects the paper figures a noise store holds. :func:`fmt`, :func:`slug` and :func:`table` format numbers,
+file names and Markdown tables for the report's summary.
 """
 
 from __future__ import annotations
 
-import xarray as xr
+from collections.abc import Callable
+from functools import partial
 
-from ._common import draw_map, slug
+import xarray as xr
+from matplotlib.figure import Figure
+
+from ._agreement import theory_vs_simulation_figure
+from ._berry_esseen import berry_esseen_figure
+from ._common import draw_map, fmt, slug, table
+from ._decay import distance_decay_figure
 from ._distributions import distribution_figure, normalized_density, suggest_observers
 from ._green import green_ratio_figure, green_ratios, short_tau_prefactors
 from ._nodes import node_panels
@@ -28,10 +41,13 @@ from ._rocof import arrival_figure, disturbance_figures, rocof_maps
 
 __all__ = [
     "arrival_figure",
+    "berry_esseen_figure",
+    "distance_decay_figure",
     "disturbance_figures",
     "distribution_figure",
     "draw_map",
     "extra_figures",
+    "fmt",
     "green_ratio_figure",
     "green_ratios",
     "node_panels",
@@ -39,32 +55,35 @@ __all__ = [
     "normalized_density",
     "rocof_maps",
     "short_tau_prefactors",
+    "slug",
     "suggest_observers",
+    "table",
+    "theory_vs_simulation_figure",
 ]
 
 
 def _wants_node_panels(ds: xr.Dataset) -> bool:
-    from gridnoise.analysis._common import config_of
+    from gridnoise.analysis import config_of
 
     report = config_of(ds).get("report")
     return isinstance(report, dict) and bool(report.get("node_panels"))
 
 
-def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, object]]:
+def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, Callable[[], Figure]]]:
     """``(file name, description, thunk)`` of the paper figures a noise store supports."""
-    out = []
+    out: list[tuple[str, str, Callable[[], Figure]]] = []
     if _wants_node_panels(ds):
         for inertia in ds.inertia.values:
             out.append((f"node_panels_{slug(inertia)}.png", f"node panels ({inertia})",
-                        lambda i=inertia: node_panels(ds, i)))
+                        partial(node_panels, ds, inertia)))
     if "histogram" in ds and "observer" in ds.dims:
         for inertia in ds.inertia.values:
             for m in ds.n_sources.values:
                 out.append((f"angle_distributions_{slug(inertia)}_M{int(m)}.png",
                             f"angle distributions ({inertia}, M = {int(m)})",
-                            lambda i=inertia, mm=m: distribution_figure(ds, i, mm)))
+                            partial(distribution_figure, ds, inertia, m)))
     if "green_g2" in ds:
-        out.append(("green_ratios.png", "Green's function ratios", lambda: green_ratio_figure(ds)))
+        out.append(("green_ratios.png", "Green's function ratios", partial(green_ratio_figure, ds)))
     if "noise_series" in ds:
-        out.append(("noise_series.png", "noise series", lambda: noise_series_figure(ds)))
+        out.append(("noise_series.png", "noise series", partial(noise_series_figure, ds)))
     return out

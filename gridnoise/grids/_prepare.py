@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import enum
 import logging
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from gridnoise.options import KronMode
 
 from ._model import Grid, GridError
 from ._pandapower import aggregate_edges
@@ -19,15 +20,6 @@ __all__ = ["KronMode", "Preparation", "prepare", "check_islands", "check_definit
 log = logging.getLogger(__name__)
 
 _ZERO = 1e-12  # |P| below this (pu) counts as a zero-injection bus
-
-
-class KronMode(enum.Enum):
-    """Which buses a Kron reduction eliminates."""
-
-    NONE = "none"
-    NEGATIVE = "negative"  # zero-injection buses at the ends of negative-reactance branches
-    ZERO_INJECTION = "zero_injection"  # every zero-injection bus
-    GENERATORS = "generators"  # keep generator buses only (injections redistributed)
 
 
 @dataclass(frozen=True)
@@ -58,13 +50,6 @@ class Preparation:
             raise GridError(f"merge_below: must be a positive reactance (pu), got {self.merge_below}")
 
 
-def _components(n: int, edges: np.ndarray) -> np.ndarray:
-    from scipy.sparse.csgraph import connected_components
-
-    a = sp.coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
-    return connected_components(a, directed=False)[1]
-
-
 def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray, **meta) -> Grid:
     """Grid restricted to the buses ``keep`` (sorted indices) with new edges (old indices)."""
     new_index = np.full(grid.n_buses, -1, dtype=np.int64)
@@ -84,7 +69,9 @@ def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray, **me
 
 def check_islands(grid: Grid) -> Grid:
     """Keep the largest synchronous island; record the buses dropped (islands, isolated)."""
-    labels = _components(grid.n_buses, grid.edges)
+    from gridnoise.network import connected_components
+
+    _, labels = connected_components(grid.n_buses, grid.edges)
     sizes = np.bincount(labels)
     if len(sizes) == 1:
         return grid

@@ -183,7 +183,7 @@ def _check_simulation(cfg: SweepConfig, ctx: JobContext, by_label: dict) -> None
     coarse_for = []
     for entry in cfg.inertia:
         system = by_label[entry.name]
-        scheme, dt = choose_scheme(system, sim.dt, sim.scheme.kernel)
+        scheme, dt = choose_scheme(system, sim.dt, sim.scheme)
         check_stable_step("simulation.dt", system, scheme, dt, entry.name, grid.name)
         coarse = MAX_COARSENING * accuracy_timestep(system)  # the grid's, not tau0's
         if dt > coarse:  # stable (stiff) but resolving nothing
@@ -212,11 +212,10 @@ def _check_theory_cost(cfg: SweepConfig, ctx: JobContext) -> None:
 
     The theory's quadrature needs panels in proportion to the quality factor of the
     slowest-decaying oscillation (:func:`gridnoise.theory.quadrature_panels_bound`) and
-    stops past :data:`~gridnoise.theory._quadrature.MAX_PANELS`; other profiles meet that
+    stops past :data:`~gridnoise.theory.MAX_PANELS`; other profiles meet that
     limit in the job (recorded failed with the reason).
     """
-    from gridnoise.theory import quadrature_panels_bound
-    from gridnoise.theory._quadrature import MAX_PANELS
+    from gridnoise.theory import MAX_PANELS, quadrature_panels_bound
 
     for k, entry in enumerate(cfg.inertia):
         m, d = ctx.profile(entry.name)
@@ -457,8 +456,9 @@ def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.
     A sample of the same process the job integrates (stationary start), drawn from a seed
     derived from the job's seed and a fixed word, so the simulation's stream is untouched.
     """
-    entropy = [int(x) for x in seed.generate_state(4)] + [_NOISE_RECORD_KEY]
-    rng = np.random.default_rng(np.random.SeedSequence(entropy))
+    from gridnoise.noise import noise_seed
+
+    rng = np.random.default_rng(noise_seed(seed, key=_NOISE_RECORD_KEY))
     state = noise.initial_state(1, rng)
     avg, _end, _state = noise.sample_block(state, k, dt, rng)
     return avg[:, 0]
@@ -466,13 +466,13 @@ def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.
 
 def _simulate(ctx, cfg, label, noise, sources, seed):
     from gridnoise.dynamics import simulate
+    from gridnoise.noise import noise_seed
 
     sim = cfg.simulation
     observe = ctx.grid.index_of(sim.observe) if sim.observe else None
     return simulate(
         ctx.system(label), noise, sources, dt=sim.dt, duration=sim.duration,
         burn_in=sim.burn_in, realisations=sim.realisations,
-        seed=[int(x) for x in seed.generate_state(4)], dynamics=sim.dynamics.value,
-        scheme=sim.scheme.kernel, observe=observe,
+        seed=noise_seed(seed), dynamics=sim.dynamics, scheme=sim.scheme, observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
     )
