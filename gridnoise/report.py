@@ -31,6 +31,7 @@ from gridnoise.analysis import (
     distance_decay,
     injected_cumulants,
 )
+from gridnoise.contract import JOB_DIMS, NODE
 from gridnoise.figures import (
     berry_esseen_figure,
     distance_decay_figure,
@@ -41,7 +42,6 @@ from gridnoise.figures import (
     table,
     theory_vs_simulation_figure,
 )
-from gridnoise.contract import JOB_DIMS, NODE
 
 __all__ = ["build_report", "write_report"]
 
