@@ -49,4 +49,4 @@ def kind_for(cfg: SweepConfig) -> JobKind:
     """
     from gridnoise.jobs import disturbance, noise
 
-    return disturbance if cfg.disturbance is not None else noise  # type: ignore[return-value]
+    return disturbance if cfg.disturbance is not None else noise
