@@ -15,180 +15,30 @@ which |RoCoF| reaches ``arrival_fraction`` of the node's own largest value over 
 RoCoF just after the step (t = at⁺), which Newton's law fixes at the disturbed bus:
 m θ̈ = −ΔP (the bus is still at θ⁰ with θ̇ = 0).
 
-How the RoCoF is evaluated: at inertial nodes (m > 0) from the state, θ̈ = (P + δP −
-Σ_j B_ij sin(θ_i − θ_j) − d θ̇)/m, exact at every step (including t = at⁺); at
-first-order nodes (m = 0) by the central second difference of θ over the step, which
-stays accurate where d is tiny (evaluating d/dt[(P − F)/d] from the state would amplify
-the integrator's error by L_ii/d ~ 10⁸). First-order nodes get no sample at the step
-itself (their θ̇ jumps there: a first-order disturbed bus has an impulse in θ̈); their
-first sample is at ``at + dt``.
+The physics (:func:`~gridnoise.dynamics.step_response`, how the RoCoF is evaluated) lives
+in :mod:`gridnoise.dynamics`; it is re-exported here.
 """
 
 from __future__ import annotations
 
 import logging
-import math
-from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 
 from gridnoise.config import ConfigError, SweepConfig
+from gridnoise.dynamics import ARRIVAL_FLOOR, StepResponse, step_response
+from gridnoise.dynamics import step_count as _steps
 from gridnoise.layout import MAP_VARIABLES
 
-__all__ = ["StepResponse", "step_response", "build_space", "job_template", "run_job",
+__all__ = ["ARRIVAL_FLOOR", "StepResponse", "step_response", "build_space", "job_template", "run_job",
            "validate_for_grid", "store_attrs", "depends_on", "LAYOUT_VARIABLES"]
 
 log = logging.getLogger(__name__)
 
-#: A node whose largest |RoCoF| stays below this fraction of the largest over all nodes
-#: has not been reached by the wave within the run (its arrival time is NaN): what is left
-#: there is the operating point's residual mismatch (~1e-12 pu) and the wave's precursor.
-ARRIVAL_FLOOR = 1e-6
 #: Variables that depend on no physics axis (the map and the distances): stored once, over
 #: ``node`` or ``branch`` only.
 LAYOUT_VARIABLES = (*MAP_VARIABLES, "distance")
-
-
-@dataclass(frozen=True, eq=False)
-class StepResponse:
-    """What one step disturbance does to every node.
-
-    Attributes
-    ----------
-    window_start : ndarray (W,)
-        Start of each window after the step (s).
-    max_rocof : ndarray (W, N)
-        Largest |∂²θ_i/∂t²| in each window (rad/s²).
-    arrival_time : ndarray (N,)
-        First time after the step with |RoCoF| ≥ ``arrival_fraction`` × the node's own
-        largest |RoCoF| (s); NaN for a node the wave has not reached within the run (its
-        largest |RoCoF| below ``ARRIVAL_FLOOR`` × the largest over all nodes). A node the
-        front is still reaching at the end of the run gets a time close to the end.
-    max_frequency_deviation : ndarray (N,)
-        Largest |θ̇_i|/2π after the step (Hz).
-    rocof_at_step : ndarray (N,)
-        Signed RoCoF at t = at⁺ (rad/s²); NaN at first-order nodes.
-    dt : float
-        Step (s).
-    scheme : str
-        ``rk4`` or ``ros34pw2``.
-    """
-
-    window_start: np.ndarray
-    max_rocof: np.ndarray
-    arrival_time: np.ndarray
-    max_frequency_deviation: np.ndarray
-    rocof_at_step: np.ndarray
-    dt: float
-    scheme: str
-
-
-def _steps(value: float, dt: float, name: str) -> int:
-    k = int(round(value / dt))
-    if abs(value / dt - k) > 1e-6 * max(1.0, value / dt):
-        raise ValueError(f"{name} = {value:g} s is not a whole number of steps of dt = {dt:g} s")
-    return k
-
-
-def step_response(system, bus: int, delta_p: float, *, at: float, duration: float,
-                  window: float, dt: float, scheme: str = "rk4",
-                  arrival_fraction: float = 0.1) -> StepResponse:
-    """Integrate the nonlinear swing equations through a step loss of power at one bus.
-
-    Parameters
-    ----------
-    system : gridnoise.dynamics.SwingSystem
-        Grid, operating point θ⁰ (the initial state, θ̇ = 0), m and d.
-    bus : int
-        Node index of the disturbed bus.
-    delta_p : float
-        Power lost at ``bus`` from ``at`` on (pu; negative: power gained).
-    at, duration, window : float
-        Time of the step, total simulated time from t = 0, and window length (s); whole
-        numbers of steps.
-    dt : float
-        Step (s).
-    scheme : {"rk4", "ros34pw2"}
-        Integration scheme of :func:`gridnoise.dynamics.propagate`.
-    arrival_fraction : float
-        Threshold of the arrival time, relative to each node's own largest |RoCoF|.
-
-    Returns
-    -------
-    StepResponse
-
-    Raises
-    ------
-    ValueError
-        If a time is not a whole number of steps.
-    gridnoise.dynamics.SimulationError
-        If the grid loses synchrony.
-    """
-    n_at, n_end = _steps(at, dt, "at"), _steps(duration, dt, "duration")
-    per_window = _steps(window, dt, "window")
-    n_windows = (n_end - n_at) // per_window
-    rocof, speed, initial = _integrate(system, bus, delta_p, n_at, n_end, dt, scheme)
-    windows = rocof[: n_windows * per_window].reshape(n_windows, per_window, -1).max(axis=1)
-    return StepResponse(
-        window_start=np.arange(n_windows) * window,
-        max_rocof=windows.astype(float),
-        arrival_time=_arrival(rocof, arrival_fraction, dt),
-        max_frequency_deviation=speed / (2.0 * math.pi),
-        rocof_at_step=initial,
-        dt=float(dt),
-        scheme=str(scheme),
-    )
-
-
-def _integrate(system, bus: int, delta_p: float, n_at: int, n_end: int, dt: float, scheme: str):
-    """|RoCoF| (steps n_at..n_end-1, N) as float32, max |θ̇| (N,), RoCoF at t = at⁺ (N,)."""
-    from gridnoise.dynamics import propagate
-
-    n = system.n_nodes
-    inertial = system.second_order
-    minv = np.where(inertial, 1.0 / np.where(inertial, system.inertia, 1.0), 0.0)
-    i, j = system.edges.T
-
-    def rocof_inertial(delta, omega, lost):  # eq:generators solved for the acceleration
-        th = system.theta0 + delta
-        flow = system.susceptance * np.sin(th[i] - th[j])
-        net = system.power - np.bincount(i, flow, n) + np.bincount(j, flow, n)
-        net[bus] -= lost
-        return (net - system.damping * omega) * minv
-
-    rocof = np.zeros((n_end - n_at, n), dtype=np.float32)
-    speed = np.zeros(n)
-    initial = np.full(n, np.nan)
-    delta, omega, prev = np.zeros(n), np.zeros(n), np.zeros(n)
-    forcing = np.zeros((1, 1, 1))
-    fo = ~inertial
-    for k in range(n_end):
-        lost = delta_p if k >= n_at else 0.0
-        if k >= n_at:
-            a = rocof_inertial(delta, omega, lost)
-            if k == n_at:
-                initial[inertial] = a[inertial]
-            rocof[k - n_at, inertial] = np.abs(a[inertial])
-            speed[inertial] = np.maximum(speed[inertial], np.abs(omega[inertial]))
-        forcing[0, 0, 0] = -lost
-        d1, w1 = propagate(system, delta[:, None], omega[:, None], dt=dt, n_steps=1,
-                           sources=[bus], forcing=forcing, dynamics="nonlinear", scheme=scheme)
-        nxt, omega = d1[:, 0].copy(), w1[:, 0].copy()
-        if k > n_at:  # central differences at first-order nodes, both sides after the step
-            rocof[k - n_at, fo] = np.abs(nxt[fo] - 2.0 * delta[fo] + prev[fo]) / dt**2
-            speed[fo] = np.maximum(speed[fo], np.abs(nxt[fo] - prev[fo]) / (2.0 * dt))
-        prev, delta = delta, nxt
-    if len(rocof) > 1:
-        rocof[0, fo] = rocof[1, fo]
-    return rocof, speed, initial
-
-
-def _arrival(rocof: np.ndarray, fraction: float, dt: float) -> np.ndarray:
-    peak = rocof.max(axis=0)
-    reached = rocof >= fraction * peak[None, :]
-    first = np.argmax(reached, axis=0).astype(float) * dt
-    return np.where(peak > ARRIVAL_FLOOR * peak.max(), first, np.nan)
 
 
 # --- the sweep job -------------------------------------------------------------------

@@ -3,6 +3,9 @@
 - :class:`SwingSystem` — grid, operating point, inertia m and damping d as arrays;
 - :func:`simulate` — R realisations, streaming statistics, histograms, series;
 - :func:`propagate` — deterministic integration of given states (tests, transients);
+- :func:`integrate`, :class:`SaveAt`, :class:`PiecewiseForcing` — a deterministic run
+  observed at chosen steps by functions of the state, one kernel per run;
+- :func:`step_response` — the wave after a step loss of power (paper Fig. 1);
 - :func:`rk4_stability_limit`, :func:`max_stable_dt`, :func:`default_timestep`,
   :func:`choose_scheme` — time scales, stability and the per-job scheme rule;
 - :class:`SimulationError` — a run lost synchrony (or blew up).
@@ -12,7 +15,9 @@ Rosenbrock-W, L-stable, for stiff grids); both hold the step average of the nois
 over each step.
 """
 
+from ._disturbance import ARRIVAL_FLOOR, StepResponse, step_count, step_response
 from ._errors import SimulationError
+from ._observe import ObservedState, PiecewiseForcing, SaveAt, Solution, integrate
 from ._result import SimulationResult
 from ._simulate import propagate, simulate
 from ._system import SwingSystem
@@ -29,18 +34,27 @@ from ._timestep import (
 )
 
 __all__ = [
+    "ARRIVAL_FLOOR",
     "Dynamics",
+    "ObservedState",
+    "PiecewiseForcing",
+    "SaveAt",
+    "Solution",
     "Scheme",
     "SimulationError",
     "SimulationResult",
+    "StepResponse",
     "SwingSystem",
     "accuracy_timestep",
     "choose_scheme",
     "default_timestep",
+    "integrate",
     "max_stable_dt",
     "propagate",
     "rk4_stability_limit",
     "simulate",
     "slowest_relaxation",
+    "step_count",
+    "step_response",
     "whole_step",
 ]

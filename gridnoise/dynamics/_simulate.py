@@ -588,22 +588,7 @@ def propagate(
     sch = Scheme.parse(scheme)
     if sch is Scheme.AUTO:
         raise ValueError("propagate needs scheme='rk4' or 'ros34pw2'")
-    job = _Job(
-        system=system,
-        processes=[],
-        sources=src,
-        observe=src,
-        dt=float(dt),
-        scheme=sch,
-        dynamics=Dynamics.parse(dynamics),
-        n_steps=int(n_steps),
-        burn_steps=int(n_steps),
-        sample_every=1,
-        n_real=r,
-        seed=0,
-        chunk=DEFAULT_CHUNK,
-        parameters={"scheme": sch.value, "dt": dt},
-    )
+    job = deterministic_job(system, src, dt, n_steps, sch, dynamics, r)
     kernel = _Kernel(job, 1)
     kernel.d[...] = d0[kernel.order]
     if omega is not None:
@@ -613,3 +598,23 @@ def propagate(
     if failed >= 0:
         raise _failure(job, failed)
     return kernel.d[kernel.inv], kernel.w[kernel.inv]
+
+
+def deterministic_job(system, src, dt, n_steps, scheme: Scheme, dynamics, n_real: int) -> _Job:
+    """The job of a deterministic run of ``n_real`` given states (no noise, no samples)."""
+    return _Job(
+        system=system,
+        processes=[],
+        sources=src,
+        observe=src,
+        dt=float(dt),
+        scheme=scheme,
+        dynamics=Dynamics.parse(dynamics),
+        n_steps=int(n_steps),
+        burn_steps=int(n_steps),
+        sample_every=1,
+        n_real=n_real,
+        seed=0,
+        chunk=DEFAULT_CHUNK,
+        parameters={"scheme": scheme.value, "dt": dt},
+    )
