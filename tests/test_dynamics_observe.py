@@ -4,6 +4,9 @@ response unchanged from its per-step loop."""
 
 from __future__ import annotations
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -116,41 +119,13 @@ def test_observed_values_are_the_function_of_the_step_by_step_trajectory(
     assert np.array_equal(delta, ref_d[20:]) and np.array_equal(omega, ref_w[20:])
 
 
-def _old_integrate(system, bus, delta_p, n_at, n_end, dt, scheme):
-    """gridnoise 0.x's per-step loop of the step response (one propagate call per step)."""
-    n = system.n_nodes
-    inertial = system.second_order
-    minv = np.where(inertial, 1.0 / np.where(inertial, system.inertia, 1.0), 0.0)
-    i, j = system.edges.T
-    rocof = np.zeros((n_end - n_at, n), dtype=np.float32)
-    speed = np.zeros(n)
-    initial = np.full(n, np.nan)
-    delta, omega, prev = np.zeros(n), np.zeros(n), np.zeros(n)
-    forcing = np.zeros((1, 1, 1))
-    fo = ~inertial
-    for k in range(n_end):
-        lost = delta_p if k >= n_at else 0.0
-        if k >= n_at:
-            th = system.theta0 + delta
-            flow = system.susceptance * np.sin(th[i] - th[j])
-            net = system.power - np.bincount(i, flow, n) + np.bincount(j, flow, n)
-            net[bus] -= lost
-            a = (net - system.damping * omega) * minv
-            if k == n_at:
-                initial[inertial] = a[inertial]
-            rocof[k - n_at, inertial] = np.abs(a[inertial])
-            speed[inertial] = np.maximum(speed[inertial], np.abs(omega[inertial]))
-        forcing[0, 0, 0] = -lost
-        d1, w1 = propagate(system, delta[:, None], omega[:, None], dt=dt, n_steps=1,
-                           sources=[bus], forcing=forcing, dynamics="nonlinear", scheme=scheme)
-        nxt, omega = d1[:, 0].copy(), w1[:, 0].copy()
-        if k > n_at:
-            rocof[k - n_at, fo] = np.abs(nxt[fo] - 2.0 * delta[fo] + prev[fo]) / dt**2
-            speed[fo] = np.maximum(speed[fo], np.abs(nxt[fo] - prev[fo]) / (2.0 * dt))
-        prev, delta = delta, nxt
-    if len(rocof) > 1:
-        rocof[0, fo] = rocof[1, fo]
-    return rocof, speed, initial
+def _per_step_reference():
+    """The step response's old per-step loop, kept in benchmarks/disturbance.py."""
+    path = Path(__file__).parents[1] / "benchmarks" / "disturbance.py"
+    spec = importlib.util.spec_from_file_location("benchmark_disturbance", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.per_step_loop
 
 
 @pytest.mark.parametrize("profile, kw, scheme", SCHEMES)
@@ -163,7 +138,7 @@ def test_step_response_equals_its_per_step_loop(case118, profile, kw, scheme):
 
     make, bus = case118
     system = make(profile, **kw)
-    old = _old_integrate(system, bus, 2.0, 10, 60, 0.005, scheme)
+    old = _per_step_reference()(system, bus, 2.0, 10, 60, 0.005, scheme)
     new = _integrate(system, bus, 2.0, 10, 60, 0.005, scheme)
     fo, top = ~system.second_order, np.abs(old[0]).max()
     assert np.array_equal(new[0][:, fo], old[0][:, fo]) and np.array_equal(new[1][fo], old[1][fo])
