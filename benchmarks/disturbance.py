@@ -12,8 +12,12 @@ t = 0, dt = 0.002 s, the profiles ``homogeneous`` (m = 1, d = 0.5: RK4) and ``re
   one compiled run through all steps (:func:`gridnoise.dynamics.integrate`);
 
 as the median wall-clock seconds of ``--repeats`` calls (after one call that compiles),
-BLAS pinned to one thread, and the largest difference of the |RoCoF| (relative to the
-largest |RoCoF|). The machine may be shared: the load average is printed beside.
+BLAS pinned to one thread, the largest difference of the |RoCoF| (relative to the largest
+|RoCoF|) and the fraction of |RoCoF| values that are bitwise equal. The states are bitwise
+equal; the inertial nodes' θ̈ comes from the kernel's own force evaluation instead of
+numpy's (another sine, another summation order), and the float32 |RoCoF| then differs by
+one float32 rounding (6e-8 of the value) where the two float64 values straddle it. The
+machine may be shared: the load average is printed beside.
 """
 
 from __future__ import annotations
@@ -117,7 +121,7 @@ def main() -> None:
     print(f"{CASE} (N = {grid.n_buses}), {DELTA_P_MW:g} MW lost at bus {BUS}, dt = {DT} s, "
           f"{n_end} steps, median of {args.repeats}")
     print(f"{'profile':<12} {'scheme':<9} {'per-step loop':>14} {'observed':>9} {'speedup':>8} "
-          f"{'max |Δ RoCoF|/max':>18}")
+          f"{'max |Δ RoCoF|/max':>18} {'bitwise equal':>13}")
     with threadpool_limits(limits=1):
         for profile, kw in PROFILES:
             m, d = inertia_profile(grid, profile, **kw)
@@ -130,8 +134,9 @@ def main() -> None:
             new_s, new = median_wall(lambda s=system, k=scheme: _integrate(
                 s, bus, dp, 0, n_end, DT, k), args.repeats)
             diff = np.abs(new[0] - old[0]).max() / np.abs(old[0]).max()
+            same = np.mean(new[0] == old[0])
             print(f"{profile:<12} {scheme:<9} {old_s:>12.2f} s {new_s:>7.2f} s "
-                  f"{old_s / new_s:>7.1f}x {diff:>18.1e}")
+                  f"{old_s / new_s:>7.1f}x {diff:>18.1e} {same:>13.1%}")
 
 
 if __name__ == "__main__":

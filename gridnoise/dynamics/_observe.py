@@ -19,6 +19,7 @@ states are bitwise those of a per-step loop.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -260,18 +261,23 @@ def integrate(
     Raises
     ------
     ValueError
-        On inconsistent shapes or steps.
+        On inconsistent shapes or steps, or a dt that is not finite and positive (the
+        step is not checked against the scheme's stability limit:
+        :func:`~gridnoise.dynamics.max_stable_dt`).
     SimulationError
         On loss of synchrony (a line's |θ_i − θ_j| past π/2, or NaN).
     """
     subs = (saveat,) if isinstance(saveat, SaveAt) else tuple(saveat)
-    n, n_steps = system.n_nodes, int(n_steps)
-    d0 = np.array(delta, dtype=np.float64, ndmin=2, order="C", copy=True)
-    if d0.shape[0] != n:
-        d0 = d0.T if d0.shape == (1, n) else d0
-    if d0.shape[0] != n:
-        raise ValueError(f"delta must have shape (N={n}, R), got {np.shape(delta)}")
-    r = d0.shape[1]
+    n = system.n_nodes
+    d0 = np.asarray(delta, dtype=np.float64)
+    d0 = d0[:, None] if d0.ndim == 1 else d0
+    if d0.ndim != 2 or d0.shape[0] != n:
+        raise ValueError(f"delta must have shape (N={n},) or (N={n}, R), got {np.shape(delta)}")
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+    if int(n_steps) != n_steps or n_steps < 0:
+        raise ValueError(f"n_steps must be an integer >= 0, got {n_steps!r}")
+    n_steps, r = int(n_steps), d0.shape[1]
     src = np.zeros(0, dtype=np.int64) if sources is None else _node_indices(sources, n, "sources")
     force = _forcing(forcing, n_steps, len(src), r)
     sch = Scheme.parse(scheme)
