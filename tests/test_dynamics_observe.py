@@ -172,6 +172,10 @@ def test_steps_past_the_end_and_wrong_forcing_shapes_are_refused(case118):
         integrate(system, np.zeros(n), dt=0.01, n_steps=10, sources=[bus], forcing=np.zeros(10))
     with pytest.raises(ValueError, match="starts must begin at 0"):
         PiecewiseForcing([1, 5], np.zeros((2, 1, 1)))
+    with pytest.raises(ValueError, match="dt must be finite and > 0"):
+        integrate(system, np.zeros(n), dt=0.0, n_steps=10)
+    with pytest.raises(ValueError, match=r"delta must have shape \(N=118,\)"):
+        integrate(system, np.zeros(n + 1), dt=0.01, n_steps=10)
 
 
 def test_a_loss_of_synchrony_is_reported_with_its_step(case118):
