@@ -1,4 +1,4 @@
-# Paper Fig. 1, reduced (about 30 s, measured on 2 cores): configs/fig1.yaml on pegase2869
+# Paper Fig. 1, reduced (30-33 s measured on 2 cores with a load average of 7 from other work): configs/fig1.yaml on pegase2869
 # (bus 1889, a 1524 MW plant at the southern edge of its map, loses 900 MW). Same figures.
 #
 #   gridnoise run configs/fig1-small.yaml
