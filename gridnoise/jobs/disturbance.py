@@ -1,7 +1,7 @@
 """The disturbance job kind: one inertia profile's wave after a step loss of power.
 
 Parameter space: the axis ``inertia`` only. A job integrates the nonlinear swing
-equations through the step (:func:`gridnoise.disturbance.step_response`, the physics)
+equations through the step (:func:`gridnoise.dynamics.step_response`, the physics)
 and stores the RoCoF variables of :mod:`gridnoise.contract` per node and window; the
 map and the distances to the disturbed bus are the same for every job (stored once).
 """
@@ -57,7 +57,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     ConfigError
         Naming ``inertia.k``, ``disturbance.bus``, ``disturbance.dt`` or the time key.
     """
-    from gridnoise.disturbance import _steps  # the physics' own rule (step_response)
+    from gridnoise.dynamics import step_count as _steps  # the physics' own rule (step_response)
 
     by_label = systems(cfg, ctx)
     dist, grid = cfg.disturbance, ctx.grid
@@ -121,7 +121,7 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
 
 def run_job(params: dict, seed, *, config_text: str) -> xr.Dataset:
     """One inertia profile's step response (deterministic: ``seed`` is unused)."""
-    from gridnoise.disturbance import step_response
+    from gridnoise.dynamics import step_response
 
     ctx = context(config_text)
     cfg, grid = ctx.cfg, ctx.grid
