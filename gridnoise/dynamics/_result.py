@@ -44,6 +44,14 @@ class SimulationResult:
     series : ndarray or None
         (S, K, R) subsampled x at the observation nodes (rad), every
         ``series_every``-th sample.
+    observables : dict of str to ndarray
+        With ``simulate(observables=...)``: per node (N,) ``frequency_mean`` (Hz),
+        ``frequency_variance`` (Hz²), ``frequency_skewness``, ``frequency_kurtosis``,
+        ``frequency_exceedance`` (fraction of samples with |δf| > the threshold),
+        ``frequency_upcrossings`` (upcrossings of +threshold per hour); per line (E,)
+        ``flow_mean`` (pu), ``flow_variance`` (pu²), ``flow_skewness``,
+        ``flow_kurtosis``, ``loading_exceedance`` (NaN without a loading limit); each
+        with its ``*_stderr`` (batch means). Empty otherwise.
     status : str
         ``"ok"`` (failed jobs raise :class:`SimulationError`).
     wall_time : float
@@ -74,5 +82,6 @@ class SimulationResult:
     histogram_edges: np.ndarray | None = None
     histogram_counts: np.ndarray | None = None
     series: np.ndarray | None = None
+    observables: dict[str, np.ndarray] = field(default_factory=dict)
     status: str = "ok"
     wall_time: float = field(default=0.0, compare=False)

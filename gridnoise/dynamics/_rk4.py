@@ -19,6 +19,7 @@ from ._kernels import (
     sample_slot,
     subtract_noise,
 )
+from ._observables import sample_observables
 
 __all__: list[str] = []
 
@@ -153,7 +154,7 @@ def _stage_last(
 
 @nb.njit(cache=True)
 def rk4_block(
-    d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, moments, chunk, work
+    d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, moments, chunk, work, obs
 ):
     """Advance ``n_steps`` RK4 steps of ``h`` (s) in place; sample after each step.
 
@@ -183,6 +184,10 @@ def rk4_block(
         Realisations advanced together through the whole block.
     work : tuple
         Buffers ``(ds, ws, acc_d, acc_w, force, mbar)``.
+    obs : tuple
+        Frequency and flow statistics of every sample
+        (:func:`~gridnoise.dynamics._observables.sample_observables`), skipped when
+        both of its flags are off.
 
     Returns
     -------
@@ -194,6 +199,7 @@ def rk4_block(
     burn_steps, sample_every, slot0, store = sampling
     ds, ws, acc_d, acc_w, force, mbar = work
     n_real = d.shape[1]
+    observing = obs[0][0] != 0 or obs[0][1] != 0
     h2 = 0.5 * h
     h6 = h / 6.0
     for r0 in range(0, n_real, chunk):
@@ -262,6 +268,8 @@ def rk4_block(
                 pending_first = slot == 0
                 if store:
                     record_sample(d, u0, u1, mbar, buf, slot - slot0)
+                if observing:
+                    sample_observables(d, w, noise[k], src, u0, u1, graph, obs, slot == 0)
         if pending:
             accumulate_sample(d, u0, u1, mbar, moments, pending_first)
         if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):

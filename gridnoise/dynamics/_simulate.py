@@ -39,6 +39,7 @@ from threadpoolctl import threadpool_limits
 
 from gridnoise.statistics import BatchStatistics, MomentAccumulator
 
+from . import _observables
 from ._errors import SimulationError
 from ._result import SimulationResult
 from ._rk4 import rk4_block
@@ -91,6 +92,9 @@ class _Job:
     chunk: int
     parameters: dict
     noise_substeps: int = 1
+    observables: tuple = ()
+    frequency_threshold: float = 0.2
+    loading_limit: np.ndarray | None = None
 
 
 def simulate(
@@ -113,6 +117,9 @@ def simulate(
     series_every: int | None = None,
     chunk: int = DEFAULT_CHUNK,
     noise_substeps: int = 1,
+    observables: Sequence[str] = (),
+    frequency_threshold: float = 0.2,
+    loading_limit=None,
 ) -> SimulationResult:
     """Simulate R realisations and return per-node stationary statistics.
 
@@ -163,6 +170,18 @@ def simulate(
         The noise path depends only on (seed, dt/noise_substeps, sources, R), so runs
         at dt and dt/k with ``noise_substeps`` k and 1 share it (common random
         numbers, for step-size studies).
+    observables : sequence of {"frequency", "flow"}
+        Also stream these (``SimulationResult.observables``): the frequency deviation
+        δf_i = θ̇_i/2π (Hz) at every node and the flow deviation δF (pu) on every line
+        of ``system``, oriented as its ``edges`` (:mod:`gridnoise.dynamics._observables`
+        has the definitions), with moments, exceedance fractions and upcrossing rates.
+        Empty (default): angles only, at no extra cost.
+    frequency_threshold : float
+        |δf| threshold (Hz) of ``frequency_exceedance`` and the level of
+        ``frequency_upcrossings`` (> 0).
+    loading_limit : array_like (E,), optional
+        Per line, the flow (pu) above which |F⁰ + δF| counts for ``loading_exceedance``
+        (loading threshold × rating); NaN where the line has no rating.
 
     Returns
     -------
@@ -188,6 +207,9 @@ def simulate(
         observe=observe,
         chunk=chunk,
         noise_substeps=noise_substeps,
+        observables=observables,
+        frequency_threshold=frequency_threshold,
+        loading_limit=loading_limit,
     )
     # one BLAS thread for everything (eigsh in the step rule included): same bits
     # whatever the machine's thread count
@@ -200,7 +222,7 @@ def simulate(
                 f"duration or reduce burn_in / sample_every"
             )
         batch = _batch_length(job, batch_length, n_per_real)
-        stats, inv, noise_acc, hist, series = _run(
+        stats, inv, noise_acc, hist, series, extra = _run(
             job, batch, histogram_bins, histogram_range, series_every
         )
         # back from the kernel's locality order to the system's node order
@@ -244,6 +266,7 @@ def simulate(
         histogram_edges=None if hist is None else hist[0],
         histogram_counts=None if hist is None else hist[1],
         series=series,
+        observables=extra,
         wall_time=time.perf_counter() - start,
     )
 
@@ -284,6 +307,9 @@ def _resolve(
     observe,
     chunk,
     noise_substeps,
+    observables=(),
+    frequency_threshold=0.2,
+    loading_limit=None,
 ) -> _Job:
     if not isinstance(system, SwingSystem):
         raise TypeError("system must be a SwingSystem")
@@ -321,6 +347,18 @@ def _resolve(
             f"need duration > burn_in >= 0, got duration={duration!r}, burn_in={burn_in!r}"
         )
     observe = sources if observe is None else _node_indices(observe, n, "observe")
+    observables = tuple(dict.fromkeys(observables))
+    unknown = sorted(set(observables) - set(_observables.NAMES))
+    if unknown:
+        raise ValueError(f"observables must be among {list(_observables.NAMES)}, got {unknown}")
+    if not (math.isfinite(frequency_threshold) and frequency_threshold > 0.0):
+        raise ValueError(f"frequency_threshold must be finite and > 0, got {frequency_threshold!r}")
+    if loading_limit is not None:
+        loading_limit = np.asarray(loading_limit, dtype=np.float64)
+        if loading_limit.shape != (system.n_edges,):
+            raise ValueError(
+                f"loading_limit must have shape ({system.n_edges},), got {loading_limit.shape}"
+            )
     params = {
         "scheme": scheme.value,
         "dynamics": dynamics.value,
@@ -348,6 +386,9 @@ def _resolve(
         chunk=int(chunk),
         parameters=params,
         noise_substeps=int(noise_substeps),
+        observables=observables,
+        frequency_threshold=float(frequency_threshold),
+        loading_limit=loading_limit,
     )
 
 
@@ -371,7 +412,7 @@ class _Kernel:
     system's node ``order[k]``; ``inv`` maps a node to its row.
     """
 
-    def __init__(self, job: _Job, n_slots: int) -> None:
+    def __init__(self, job: _Job, n_slots: int, batch: int = 1) -> None:
         self.order = locality_order(job.system)
         self.inv = np.empty_like(self.order)
         self.inv[self.order] = np.arange(len(self.order))
@@ -381,6 +422,21 @@ class _Kernel:
         self.d = np.zeros((n, r))
         self.w = np.zeros((n, r))
         linear = job.dynamics is Dynamics.LINEAR
+        self.observed = None
+        self.obs = _observables.disabled(n, r)
+        if job.observables:
+            self.observed = _observables.ObservableStats(
+                job.system,
+                sysm,
+                self.order,
+                job.observables,
+                linear=linear,
+                n_real=r,
+                batch=batch,
+                frequency_threshold=job.frequency_threshold,
+                loading_limit=job.loading_limit,
+            )
+            self.obs = self.observed.obs
         weight = sysm.edge_weight if linear else sysm.susceptance
         self.graph = (
             np.ascontiguousarray(sysm.edges[:, 0]),
@@ -441,6 +497,7 @@ class _Kernel:
             np.int64(job.chunk),
             self.work,
             *self.extra,
+            self.obs,
         )
 
 
@@ -448,7 +505,7 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
     n, r, m = job.system.n_nodes, job.n_real, len(job.sources)
     store = bool(histogram_bins or series_every)
     n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n * r), 4, 256)) if store else 0
-    kernel = _Kernel(job, n_slots)
+    kernel = _Kernel(job, n_slots, batch)
     noise_stream = NoiseStream(job.processes, job.seed, r, job.dt, job.noise_substeps)
     stats = BatchStatistics((n, r), batch, realisation_axis=1)
     noise_acc = MomentAccumulator.empty((m, r))
@@ -478,6 +535,8 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
             pending = done - flushed
             if pending == batch or (step + size >= job.n_steps and pending > 0):
                 _flush_batch(kernel.moments, pending, stats)
+                if kernel.observed is not None:
+                    kernel.observed.flush(pending)
                 flushed = done
             if store:
                 block = kernel.buf[: done - slot0]
@@ -489,7 +548,12 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
         step += size
     out_hist = None if hist is None else hist.result()
     out_series = None if series is None else np.concatenate(series, axis=0)
-    return stats, kernel.inv, noise_acc, out_hist, out_series
+    extra = (
+        {}
+        if kernel.observed is None
+        else kernel.observed.result(job.dt * job.sample_every)
+    )
+    return stats, kernel.inv, noise_acc, out_hist, out_series, extra
 
 
 def _flush_batch(moments: np.ndarray, count: int, stats: BatchStatistics) -> None:

@@ -44,6 +44,7 @@ from ._kernels import (
     sample_slot,
     subtract_noise,
 )
+from ._observables import sample_observables
 from ._system import SwingSystem
 
 logger = logging.getLogger(__name__)
@@ -254,13 +255,15 @@ def ros_block(
     work,
     tableau,
     factor,
+    obs,
 ):
     """Advance ``n_steps`` ROS34PW2 steps of ``h`` (s) in place; sample after each step.
 
     Same arguments as :func:`gridnoise.dynamics._rk4.rk4_block`, with
     ``nodes = (p_base, damp, inertia, order2)``, ``work = (zd, zw, ud, uw, rhs, tmp,
     force, mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
-    :func:`ros34pw2_transformed` and ``factor`` from :meth:`ReducedFactor.as_tuple`.
+    :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.as_tuple` and
+    ``obs`` as there.
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, inertia, order2 = nodes
@@ -270,6 +273,7 @@ def ros_block(
     perm_r, perm_c, lp, li, lx, up, ui, ux, uinv = factor
     hg = h * gamma
     n_real = d.shape[1]
+    observing = obs[0][0] != 0 or obs[0][1] != 0
     for r0 in range(0, n_real, chunk):
         u0 = np.uint64(r0)
         u1 = np.uint64(min(r0 + chunk, n_real))
@@ -299,6 +303,8 @@ def ros_block(
                 accumulate_sample(d, u0, u1, mbar, moments, slot == 0)
                 if store:
                     record_sample(d, u0, u1, mbar, buf, slot - slot0)
+                if observing:
+                    sample_observables(d, w, noise[k], src, u0, u1, graph, obs, slot == 0)
         if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):
             return step0 + n_steps
     return -1

@@ -8,10 +8,12 @@ power sums nor a large common offset (angles θ⁰ ~ 1 rad, spreads ~ 1e-4) cost
 precision. Accumulators of different realisations, chunks or jobs merge exactly.
 
 :class:`BatchStatistics` adds standard errors from batch means, for samples that are
-correlated in time over ~τ0.
+correlated in time over ~τ0; :class:`BatchFractions` the same for event fractions
+and rates (exceedances, level crossings).
 """
 
 from ._batch import BatchStatistics
+from ._fractions import BatchFractions
 from ._moments import MomentAccumulator
 
-__all__ = ["BatchStatistics", "MomentAccumulator"]
+__all__ = ["BatchFractions", "BatchStatistics", "MomentAccumulator"]
