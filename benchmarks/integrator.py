@@ -5,7 +5,8 @@ measured in this one run on this machine, single-threaded (BLAS pinned to 1 thre
 
 (a) non-stiff: case118 and pegase2869, ``homogeneous`` m = 1, d = 0.5, dt = 0.01 s,
     R = 64: node-steps per second (N × steps × R / time) of :func:`simulate` with its
-    streaming statistics, the statistics' overhead, and two baselines written here — a
+    streaming statistics, the statistics' overhead, the extra cost per step of the
+    frequency and line-flow statistics (``observables``), and two baselines written here — a
     per-realisation numpy + scipy.sparse RK4 (with running sums of the deviations) and
     a per-realisation ``solve_ivp`` (RK45).
 (b) stiff: pegase2869 ``realistic``: simulated seconds × realisations per second
@@ -227,7 +228,7 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
     steps = int(np.clip(2e8 / (n * R), 100, 5000)) // (4 if quick else 1)
     duration = steps * DT
 
-    def ours(sampled: bool):
+    def ours(sampled: bool, observables=()):
         burn = 0.0 if sampled else duration - 2 * DT
         return simulate(
             system,
@@ -239,9 +240,10 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
             realisations=R,
             seed=1,
             scheme="rk4",
+            observables=observables,
         )
 
-    def ours_short(sampled: bool):
+    def ours_short(sampled: bool, observables=()):
         burn = 0.0 if sampled else 10 * DT - 2 * DT
         return simulate(
             system,
@@ -253,6 +255,7 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
             realisations=R,
             seed=1,
             scheme="rk4",
+            observables=observables,
         )
 
     ours(True)  # compile / warm caches
@@ -263,6 +266,12 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
         rate[sampled] = n * R * (steps - 10) / (cpu - setup_cpu)
         rate[(sampled, "wall")] = n * R * (steps - 10) / (wall - setup)
     overhead = rate[False] / rate[True] - 1.0
+    both = ("frequency", "flow")
+    ours(True, both)
+    wall, cpu = median_time(lambda: ours(True, both), repeats)
+    setup, setup_cpu = median_time(lambda: ours_short(True, both), repeats)
+    rate["observables"] = n * R * (steps - 10) / (cpu - setup_cpu)
+    extra = rate[True] / rate["observables"] - 1.0
     # numpy baseline: one realisation, extrapolated (it is a loop over realisations)
     base_steps = max(250, steps // 4)  # long enough (>= ~0.1 s) for a stable timing
     dp = 0.01 * np.random.default_rng(0).standard_normal(base_steps)
@@ -291,6 +300,11 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
     print(
         f"  gridnoise RK4 without statistics     : {rate[False] / 1e6:7.1f} M node-steps/s"
         f"  -> statistics overhead {100 * overhead:.1f}%"
+    )
+    print(
+        f"  + frequency and flow statistics      : {rate['observables'] / 1e6:7.1f} M node-steps/s"
+        f"  -> extra cost per step {100 * extra:.1f}% over angles alone (target <= 40%;"
+        f" observables: [angle] runs no observable code)"
     )
     print(
         f"  numpy + scipy.sparse RK4, per real.  : {numpy_rate / 1e6:7.2f} M node-steps/s"

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._kernels import fast_sin
+from ._kernels import HALF_PI, fast_sin
 
 __all__: list[str] = []
 
@@ -33,49 +33,100 @@ TWO_PI_INV = 0.15915494309189535  # 1 / 2π
 
 
 @nb.njit(cache=True, inline="always")
-def _add_sample(mom, i, r, x, first):
-    """Add x to the centre/sums ``mom`` (5, K, R) of element i, realisation r."""
-    if first:
-        mom[0, i, r] = x
-    dd = x - mom[0, i, r]
+def _add(c, s1, s2, s3, s4, r, x):
+    """Add the sample x to the sums about the centre c of column r."""
+    dd = x - c[r]
     d2 = dd * dd
-    mom[1, i, r] += dd
-    mom[2, i, r] += d2
-    mom[3, i, r] += d2 * dd
-    mom[4, i, r] += d2 * d2
+    s1[r] += dd
+    s2[r] += d2
+    s3[r] += d2 * dd
+    s4[r] += d2 * d2
 
 
 @nb.njit(cache=True)
-def _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, scatter, first):
-    """Flows of state d: line sums into ``force`` (if ``scatter``), flow statistics."""
+def _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, row, first):
+    """Scatter the flows of state d into ``force``, add their samples; count bad lines.
+
+    The scatter is :func:`~gridnoise.dynamics._kernels.line_forces` (check, no zeroing):
+    the same operations, so a kernel can reuse ``force`` for its next step.
+    """
     heads, tails, weight, delta0, linear = graph
     orient, flow0, offset, limit = lines
     moments = flow_mom.shape[1] > 0
+    bad = 0
     for e in range(heads.shape[0]):
         i = heads[e]
         j = tails[e]
         b = weight[e]
         d0 = delta0[e]
+        di = d[i]
+        dj = d[j]
+        fi = force[i]
+        fj = force[j]
+        if linear:
+            for r in range(r0, r1):
+                x = d0 + (di[r] - dj[r])
+                bad += 0 if abs(x) <= HALF_PI else 1
+                v = b * (di[r] - dj[r])
+                fi[r] += v
+                fj[r] -= v
+                row[r] = v
+        else:
+            for r in range(r0, r1):
+                x = d0 + (di[r] - dj[r])
+                bad += 0 if abs(x) <= HALF_PI else 1
+                v = b * fast_sin(x)
+                fi[r] += v
+                fj[r] -= v
+                row[r] = v
+        if not moments:
+            continue
         sg = orient[e]
         f0 = flow0[e]
         off = offset[e]
         lim = limit[e]
+        lo = loading[e]
+        c = flow_mom[0, e]
+        s1 = flow_mom[1, e]
+        s2 = flow_mom[2, e]
+        s3 = flow_mom[3, e]
+        s4 = flow_mom[4, e]
+        if first:
+            for r in range(r0, r1):
+                c[r] = sg * (row[r] - off)
         for r in range(r0, r1):
-            if linear:
-                s = b * (d[i, r] - d[j, r])
-            else:
-                s = b * fast_sin(d0 + (d[i, r] - d[j, r]))
-            if scatter:
-                force[i, r] += s
-                force[j, r] -= s
-            if moments:
-                _add_sample(flow_mom, e, r, sg * (s - off), first)
-                if abs(f0 + (s - off)) > lim:
-                    loading[e, r] += 1.0
+            dev = row[r] - off
+            lo[r] += np.float32(1.0) if abs(f0 + dev) > lim else np.float32(0.0)
+            _add(c, s1, s2, s3, s4, r, sg * dev)
+    return bad
 
 
 @nb.njit(cache=True)
-def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, first):
+def _frequency_row(mom, counts, i, row, thr, r0, r1, first):
+    """Add the frequencies row[r0:r1] (Hz) of node i: moments, exceedances, upcrossings."""
+    exceed, upcross, previous, _loading = counts
+    c = mom[0, i]
+    s1 = mom[1, i]
+    s2 = mom[2, i]
+    s3 = mom[3, i]
+    s4 = mom[4, i]
+    ex = exceed[i]
+    up = upcross[i]
+    prev = previous[i]
+    if first:
+        for r in range(r0, r1):
+            c[r] = row[r]
+            prev[r] = row[r]
+    for r in range(r0, r1):
+        f = row[r]
+        _add(c, s1, s2, s3, s4, r, f)
+        ex[r] += np.float32(1.0) if abs(f) > thr else np.float32(0.0)
+        up[r] += np.float32(1.0) if prev[r] <= thr < f else np.float32(0.0)
+        prev[r] = f
+
+
+@nb.njit(cache=True)
+def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, force, first):
     """Add the sample of the state (d, w) to the observables' batch sums.
 
     Parameters
@@ -89,47 +140,53 @@ def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, first):
     graph : tuple
         ``(heads, tails, weight, delta0, linear)`` of the kernel.
     obs : tuple
-        ``(flags, nodes, lines, freq_mom, flow_mom, counts, force)``:
-        flags (2,) int64 (frequency, flow); nodes ``(p_base, dinv, order2,
-        threshold)``; lines ``(orient, flow0, offset, limit)`` (E,) each;
-        freq_mom (5, N, R) / flow_mom (5, E, R) (empty when off); counts
-        ``(exceed (N, R), upcross (N, R), previous (N, R), loading (E, R))``;
-        force (N, R) scratch.
+        ``(flags, nodes, lines, freq_mom, flow_mom, counts, row)``:
+        flags (2,) int64 (frequency, flow); nodes ``(p_base, dinv, order2, forced,
+        threshold)`` (``forced``: first-order source rows); lines ``(orient, flow0,
+        offset, limit)`` (E,) each; freq_mom (5, N, R) / flow_mom (5, E, R) (empty when
+        off); counts ``(exceed (N, R), upcross (N, R), previous (N, R), loading (E, R))``;
+        row (R,) scratch.
+    force : ndarray (N, R)
+        Zero on entry; receives the line sums Σ_e ±flow_e of d (pu), no noise.
     first : bool
         The run's first sample: set the centres, count no upcrossing.
+
+    Returns
+    -------
+    int
+        The number of (line, realisation) pairs with |Δ⁰ + δ_i − δ_j| > π/2 or NaN.
     """
-    flags, nodes, lines, freq_mom, flow_mom, counts, force = obs
-    p_base, dinv, order2, threshold = nodes
-    exceed, upcross, previous, loading = counts
-    freq = flags[0] != 0
-    if flags[1] != 0 or freq:
-        if freq:
-            for i in range(d.shape[0]):
-                for r in range(r0, r1):
-                    force[i, r] = 0.0
-        _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, freq, first)
-    if not freq:
-        return
-    for q in range(src.shape[0]):
-        i = src[q]
-        for r in range(r0, r1):
-            force[i, r] -= noise_k[q, r]
+    flags, nodes, lines, freq_mom, flow_mom, counts, row = obs
+    p_base, dinv, order2, forced, threshold = nodes
+    bad = _sample_flows(d, r0, r1, graph, lines, flow_mom, counts[3], force, row, first)
+    if flags[0] == 0:
+        return bad
     thr = threshold[0]
     for i in range(d.shape[0]):
-        two_order = order2[i]
-        pb = p_base[i]
-        di = dinv[i]
-        for r in range(r0, r1):
-            if two_order:
-                f = w[i, r] * TWO_PI_INV
-            else:
-                f = (pb - force[i, r]) * di * TWO_PI_INV
-            _add_sample(freq_mom, i, r, f, first)
-            if abs(f) > thr:
-                exceed[i, r] += 1.0
-            if not first and previous[i, r] <= thr < f:
-                upcross[i, r] += 1.0
-            previous[i, r] = f
+        if order2[i]:
+            wi = w[i]
+            for r in range(r0, r1):
+                row[r] = wi[r] * TWO_PI_INV
+        elif not forced[i]:
+            pb = p_base[i]
+            di = dinv[i]
+            fi = force[i]
+            for r in range(r0, r1):
+                row[r] = (pb - fi[r]) * di * TWO_PI_INV
+        else:
+            continue
+        _frequency_row(freq_mom, counts, i, row, thr, r0, r1, first)
+    for q in range(src.shape[0]):
+        i = src[q]
+        if forced[i]:
+            pb = p_base[i]
+            di = dinv[i]
+            nq = noise_k[q]
+            fi = force[i]
+            for r in range(r0, r1):
+                row[r] = (pb - (fi[r] - nq[r])) * di * TWO_PI_INV
+            _frequency_row(freq_mom, counts, i, row, thr, r0, r1, first)
+    return bad
 
 
 def disabled(n: int, r: int) -> tuple:
@@ -137,14 +194,15 @@ def disabled(n: int, r: int) -> tuple:
     e1 = np.zeros(0)
     e3 = np.zeros((5, 0, 0))
     e2 = np.zeros((0, 0))
+    f2 = np.zeros((0, 0), np.float32)
     return (
         np.zeros(2, np.int64),
-        (e1, e1, np.zeros(0, np.bool_), np.zeros(1)),
+        (e1, e1, np.zeros(0, np.bool_), np.zeros(0, np.bool_), np.zeros(1)),
         (e1, e1, e1, e1),
         e3,
         e3,
-        (e2, e2, e2, e2),
-        e2,
+        (f2, f2, e2, f2),
+        e1,
     )
 
 
@@ -165,6 +223,8 @@ class ObservableStats:
         Kernel row k is system node ``order[k]``.
     observables : collection of str
         Subset of :data:`NAMES`.
+    sources : ndarray of int
+        Source nodes (system order).
     linear : bool
         Linear dynamics (flows b cos Δ⁰ (δ_i − δ_j)).
     n_real, batch : int
@@ -181,6 +241,7 @@ class ObservableStats:
         kernel_system,
         order: np.ndarray,
         observables,
+        sources: np.ndarray,
         *,
         linear: bool,
         n_real: int,
@@ -210,16 +271,24 @@ class ObservableStats:
         self.has_limit = np.isfinite(limit)[np.argsort(rank)]
         order2 = np.ascontiguousarray(ks.second_order, dtype=np.bool_)
         p_base = np.zeros(n) if linear else np.array(ks.power, dtype=np.float64)
-        nodes = (p_base, 1.0 / np.array(ks.damping), order2, np.array([frequency_threshold]))
+        forced = np.zeros(n, dtype=np.bool_)
+        forced[inv[np.asarray(sources)]] = True
+        forced &= ~order2
+        nodes = (p_base, 1.0 / np.array(ks.damping), order2, forced, np.array([frequency_threshold]))
         lines = (orient, f0, np.zeros(e) if linear else f0.copy(), limit)
         self.freq_mom = np.zeros((5, n, r) if self.frequency else (5, 0, 0))
         self.flow_mom = np.zeros((5, e, r) if self.flow else (5, 0, 0))
         zn = (n, r) if self.frequency else (0, 0)
         ze = (e, r) if self.flow else (0, 0)
-        self.counts = (np.zeros(zn), np.zeros(zn), np.zeros(zn), np.zeros(ze))
+        # event counts in float32 (exact to 2**24 per batch): less memory traffic
+        self.counts = (
+            np.zeros(zn, np.float32),
+            np.zeros(zn, np.float32),
+            np.zeros(zn),
+            np.zeros(ze, np.float32),
+        )
         flags = np.array([self.frequency, self.flow], dtype=np.int64)
-        force = np.zeros(zn)
-        self.obs = (flags, nodes, lines, self.freq_mom, self.flow_mom, self.counts, force)
+        self.obs = (flags, nodes, lines, self.freq_mom, self.flow_mom, self.counts, np.zeros(r))
         self.batch = batch
         self._first = True
         self.stats = {}

@@ -209,9 +209,14 @@ def rk4_block(
         u1 = np.uint64(min(r0 + chunk, n_real))
         pending = False
         pending_first = False
+        bad = 0  # lines out of synchrony at the state, found by sample_observables
+        reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):
-            if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, k == 0):
+            if not reuse:
+                bad = line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, k == 0)
+            if bad:
                 return step0 + k
+            reuse = False
             subtract_noise(force, src, noise[k], u0, u1)
             _stage_first(
                 h2,
@@ -268,8 +273,11 @@ def rk4_block(
                 pending_first = slot == 0
                 if store:
                     record_sample(d, u0, u1, mbar, buf, slot - slot0)
-                if observing:
-                    sample_observables(d, w, noise[k], src, u0, u1, graph, obs, slot == 0)
+                if observing:  # force is zero here; the next step reuses its line sums
+                    bad = sample_observables(
+                        d, w, noise[k], src, u0, u1, graph, obs, force, slot == 0
+                    )
+                    reuse = True
         if pending:
             accumulate_sample(d, u0, u1, mbar, moments, pending_first)
         if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):

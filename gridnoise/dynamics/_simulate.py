@@ -430,6 +430,7 @@ class _Kernel:
                 sysm,
                 self.order,
                 job.observables,
+                job.sources,
                 linear=linear,
                 n_real=r,
                 batch=batch,

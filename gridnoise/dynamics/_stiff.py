@@ -277,12 +277,17 @@ def ros_block(
     for r0 in range(0, n_real, chunk):
         u0 = np.uint64(r0)
         u1 = np.uint64(min(r0 + chunk, n_real))
+        bad = 0  # lines out of synchrony at the state, found by sample_observables
+        reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):
             for s in range(4):
                 if s == 0:
-                    if line_forces(
-                        d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
-                    ):
+                    if not reuse:
+                        bad = line_forces(
+                            d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
+                        )
+                    reuse = False
+                    if bad:
                         return step0 + k
                     _stage_state(0, d, w, zd, zw, ud, uw, a, order2, u0, u1)
                 else:
@@ -303,8 +308,14 @@ def ros_block(
                 accumulate_sample(d, u0, u1, mbar, moments, slot == 0)
                 if store:
                     record_sample(d, u0, u1, mbar, buf, slot - slot0)
-                if observing:
-                    sample_observables(d, w, noise[k], src, u0, u1, graph, obs, slot == 0)
+                if observing:  # the next step reuses the line sums in force
+                    for i in range(force.shape[0]):
+                        for r in range(u0, u1):
+                            force[i, r] = 0.0
+                    bad = sample_observables(
+                        d, w, noise[k], src, u0, u1, graph, obs, force, slot == 0
+                    )
+                    reuse = True
         if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):
             return step0 + n_steps
     return -1
