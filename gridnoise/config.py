@@ -22,13 +22,15 @@ from pydantic import (
     StrictInt,
     ValidationError,
     field_validator,
+    model_serializer,
     model_validator,
 )
 
 __all__ = [
     "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
     "LognormalNoiseConfig", "SourcesConfig", "SimulationConfig", "DisturbanceConfig",
-    "TheoryConfig", "ReportConfig", "LimitsConfig", "load_config", "parse_config", "read_mapping",
+    "TheoryConfig", "ReportConfig", "LimitsConfig", "ThresholdsConfig", "Observable",
+    "AngleReference", "load_config", "parse_config", "read_mapping",
     "parse_inertia_label", "TAU0_RANGE", "SIGMA_MAX", "MAX_JUMPS_PER_STEP",
 ]
 
@@ -324,6 +326,33 @@ class DisturbanceConfig(_Frozen):
         return int(np.floor((self.duration - self.at) / self.window + 1e-9))
 
 
+class Observable(enum.StrEnum):
+    """A stationary statistic stored per job (``observables:``)."""
+
+    angle = "angle"  # angle deviation relative to the angle reference (rad), over node
+    frequency = "frequency"  # frequency deviation θ̇/2π (Hz), over node
+    flow = "flow"  # line-flow deviation (pu), over line
+
+
+class AngleReference(enum.StrEnum):
+    """``angle_reference:`` — what the angle deviations are taken relative to."""
+
+    mean = "mean"  # the plain network mean
+    inertia = "inertia"  # the centre of inertia (weights m; d where Σm = 0)
+
+
+class ThresholdsConfig(_Frozen):
+    """``thresholds:`` — levels of the exceedance and level-crossing statistics."""
+
+    frequency: PositiveFloat = 0.2  # Hz: |δf| exceedance and +level upcrossings
+    loading: PositiveFloat = 1.0  # fraction of a line's rating
+
+
+#: The observable keys' defaults: a config at these has today's store (and fingerprint).
+OBSERVABLE_DEFAULTS = {"observables": ["angle"], "thresholds": {"frequency": 0.2, "loading": 1.0},
+                       "angle_reference": "mean"}
+
+
 class TheoryConfig(_Frozen):
     """``theory:`` — extra theory stored with every job."""
 
@@ -402,6 +431,34 @@ class SweepConfig(_Frozen):
     report: ReportConfig = ReportConfig()
     limits: LimitsConfig = LimitsConfig()
     cluster: dict[str, Any] | None = None
+    observables: list[Observable] = Field(default_factory=lambda: [Observable.angle])
+    thresholds: ThresholdsConfig = ThresholdsConfig()
+    angle_reference: AngleReference = AngleReference.mean
+
+    @field_validator("observables")
+    @classmethod
+    def _observables(cls, v):
+        if len(set(v)) != len(v):
+            raise ValueError("observables: a name is given twice")
+        if Observable.angle not in v:
+            raise ValueError("must include 'angle' (the angle statistics are "
+                             "always stored), e.g. [angle, frequency, flow]")
+        return v
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        """Leave the observable keys out at their defaults: a store without them is today's."""
+        out = handler(self)
+        for key, default in OBSERVABLE_DEFAULTS.items():
+            value = out.get(key)
+            plain = [str(x) for x in value] if key == "observables" else value
+            if key == "angle_reference" and value is not None:
+                plain = str(value)
+            if key == "thresholds" and value is not None and not isinstance(value, dict):
+                plain = dict(value)
+            if plain == default:
+                out.pop(key, None)
+        return out
 
     @field_validator("inertia", mode="before")
     @classmethod
@@ -430,7 +487,8 @@ class SweepConfig(_Frozen):
             except (ValueError, TypeError, ImportError) as exc:
                 raise ValueError(f"cluster: {exc}") from None
         if self.disturbance is not None:
-            noisy = [k for k in ("noise", "sources", "simulation", "theory") if k in self.model_fields_set]
+            noisy = [k for k in ("noise", "sources", "simulation", "theory", "observables",
+                                 "thresholds", "angle_reference") if k in self.model_fields_set]
             if noisy:
                 raise ValueError(f"{noisy[0]}: not used with 'disturbance' (a disturbance job has "
                                  "no noise; its time step and duration are disturbance keys)")
