@@ -6,6 +6,11 @@
 - :func:`stationary_cumulants` — exact cumulants of the linearised swing equations
   (paper ``eq:swinglin``) under Lévy-driven OU feed-in, any tau0, inertia, damping and
   number of sources; :func:`standardize` turns them into variance, skewness, kurtosis;
+- :func:`frequency_cumulants`, :func:`frequency_derivative_variance`,
+  :func:`flow_cumulants` — the same for frequencies (Hz, absolute) and line flows (pu);
+  :func:`gaussian_exceedance`, :func:`edgeworth_exceedance`, :func:`rice_upcrossings` —
+  tails and level crossings from them (issue #12); ``angle_reference`` /
+  :class:`AngleReference`, :func:`reference_weights` — mean or centre-of-inertia angles;
 - ``eq_*`` — the reference paper's closed forms as published (named by equation label);
   :func:`short_tau_cumulant`, :func:`multisource_moments` — correct forms where the
   printed ones differ (``docs/theory.md``).
@@ -16,6 +21,13 @@ from ._exact import (
     quadrature_panels_bound,
     standardize,
     stationary_cumulants,
+)
+from ._exceedance import edgeworth_exceedance, gaussian_exceedance, rice_upcrossings
+from ._functionals import (
+    flow_coefficients,
+    flow_cumulants,
+    frequency_cumulants,
+    frequency_derivative_variance,
 )
 from ._green import green_function, green_functions
 from ._limits import multisource_moments, paper_kernel_prefactor, short_tau_cumulant
@@ -33,12 +45,15 @@ from ._published import (
     eq_variance,
     eq_varshort,
 )
+from ._reference import AngleReference, reference_weights
 from ._response import StateSpaceSystem, state_space_modes
 
 __all__ = [
+    "AngleReference",
     "Modes",
     "StateSpaceSystem",
     "damped_green_function",
+    "edgeworth_exceedance",
     "eq_grth",
     "eq_kurtosis_coupled",
     "eq_kurts",
@@ -50,12 +65,19 @@ __all__ = [
     "eq_skewness",
     "eq_variance",
     "eq_varshort",
+    "flow_coefficients",
+    "flow_cumulants",
+    "frequency_cumulants",
+    "frequency_derivative_variance",
+    "gaussian_exceedance",
     "green_function",
     "green_functions",
     "laplacian_modes",
     "multisource_moments",
     "paper_kernel_prefactor",
     "quadrature_panels_bound",
+    "reference_weights",
+    "rice_upcrossings",
     "short_tau_cumulant",
     "standardize",
     "state_space_modes",

@@ -13,6 +13,7 @@ quadrature (a modal sum would be O(N^p)).
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Mapping
@@ -32,6 +33,7 @@ from ._quadrature import (
     oscillatory_breaks,
     trapezoid_step,
 )
+from ._reference import AngleReference, reference_weights
 from ._response import (
     StateSpaceSystem,
     first_order_modes,
@@ -76,6 +78,7 @@ def stationary_cumulants(
     modes: Modes | None = None,
     system: StateSpaceSystem | None = None,
     tol: float = DEFAULT_TOL,
+    angle_reference: AngleReference | str = AngleReference.MEAN,
 ) -> dict[int, np.ndarray]:
     """Exact stationary cumulants ``kappa_p(delta theta_i)`` of the linearised swing equations.
 
@@ -117,6 +120,10 @@ def stationary_cumulants(
         state-space route is used whatever m and d.
     tol : float
         Relative accuracy target of the time quadrature (see Notes).
+    angle_reference : AngleReference or {'mean', 'inertia'}
+        What the angles are relative to (:func:`reference_weights`): the plain network
+        mean (default; results bit-identical to before the option existed) or the centre
+        of inertia (weights ``m``, or ``d`` where ``sum m = 0``).
 
     Returns
     -------
@@ -152,6 +159,24 @@ def stationary_cumulants(
     >>> np.round(k[2], 6)  # (L^+_{0i})^2 = (1/4)^2
     array([0.0625, 0.0625])
     """
+    A, m_arr, d_arr, src, orders, tau0 = parse_problem(L, m, d, sources, tau0, orders)
+    weights = reference_weights(m_arr, d_arr, angle_reference)
+    if math.isinf(tau0):
+        kap = quasi_static_cumulants(source_cumulants, rates, orders, src.size)
+        g = damped_green_function(A, d_arr, src)
+        if weights is not None:
+            g = g - (g @ weights)[:, None]
+        return {p: np.einsum("s,si->i", kap[p], g**p) for p in orders}
+    c = _rates(rates, source_cumulants, orders, src.size, tau0)
+    family = _family(A, m_arr, d_arr, src, tau0, modes, system)
+    if weights is not None:
+        family = dataclasses.replace(family, Y=family.Y - weights @ family.Y)
+    acc = _integrate_powers(family, orders, tol)
+    return {p: np.einsum("s,si->i", c[p], acc[p]) for p in orders}
+
+
+def parse_problem(L, m, d, sources, tau0, orders):
+    """Validated ``(A, m, d, sources, orders, tau0)`` of a cumulant problem."""
     A = as_laplacian(L)
     n = A.shape[0]
     m_arr, d_arr = _node_parameters(m, d, n)
@@ -162,16 +187,15 @@ def stationary_cumulants(
     tau0 = float(tau0)
     if not tau0 > 0:
         raise ValueError(f"tau0 must be > 0 (np.inf allowed), got {tau0}")
-    if math.isinf(tau0):
-        kap = _per_source(source_cumulants, "source_cumulants", orders, src.size, required=True)
-        if rates is not None:
-            raise ValueError("tau0 = inf: pass source_cumulants, not rates (c_p -> 0)")
-        g = damped_green_function(A, d_arr, src)
-        return {p: np.einsum("s,si->i", kap[p], g**p) for p in orders}
-    c = _rates(rates, source_cumulants, orders, src.size, tau0)
-    family = _family(A, m_arr, d_arr, src, tau0, modes, system)
-    acc = _integrate_powers(family, orders, tol)
-    return {p: np.einsum("s,si->i", c[p], acc[p]) for p in orders}
+    return A, m_arr, d_arr, src, orders, tau0
+
+
+def quasi_static_cumulants(source_cumulants, rates, orders, n_src):
+    """Per-source ``kappa_p(delta P)`` for ``tau0 = inf`` (where ``c_p -> 0``)."""
+    kap = _per_source(source_cumulants, "source_cumulants", orders, n_src, required=True)
+    if rates is not None:
+        raise ValueError("tau0 = inf: pass source_cumulants, not rates (c_p -> 0)")
+    return kap
 
 
 def standardize(cumulants: Mapping[int, np.ndarray]):
@@ -347,12 +371,18 @@ def _weighted_modes(A, d, modes):
 # ------------------------------------------------------------------------------ quadrature
 
 
-def _amplitudes(family):
-    """Node-relative amplitude bound ``a_k`` of each mode's modal part, and ``g0``."""
+def _amplitudes(family, direct=None):
+    """Node-relative amplitude bound ``a_k`` of each mode's modal part, and ``g0``.
+
+    ``direct`` (N, S), optional: a further ``exp(-t/tau0)`` term of the response (the
+    instantaneous part of a frequency response, :mod:`._functionals`).
+    """
     Y, X = family.Y, family.X
     n, k = Y.shape
     weight = np.abs(X).max(axis=1) * family.bound  # (K,)
     g0 = (Y @ (family.r0_residue[:, None] * X)).real  # (N, S): OU part of h
+    if direct is not None:
+        g0 = g0 + direct
     rows = max(1, _BLOCK_ELEMENTS // max(k, 1))
     scale = np.abs(g0).max(axis=1)
     for i in range(0, n, rows):
@@ -366,8 +396,13 @@ def _amplitudes(family):
     return amp * weight, g0
 
 
-def _rule(family, amp, orders, tol):
-    """Quadrature nodes/weights in t and the death time of every (split) mode."""
+def _rule(family, amp, orders, tol, start=1.0 / 3.0):
+    """Quadrature nodes/weights in t and the death time of every (split) mode.
+
+    The log-trapezoid starts at ``tol**start / fastest``: ``start = 1/3`` for responses
+    vanishing at ``t = 0`` (angles: ``h^p ~ t^p``), ``1`` for responses that do not
+    (frequencies: the part below the first node is then ``<= tol`` relative).
+    """
     p_max = max(orders)
     live = amp >= tol
     death = np.where(live, np.log(np.maximum(amp, tol) / tol) / family.decay, 0.0)
@@ -382,7 +417,7 @@ def _rule(family, amp, orders, tol):
     osc = family.frequency[live] / family.decay[live]
     coarse = None
     if osc.size == 0 or osc.max() <= _MAX_OSCILLATION:
-        t_min = tol ** (1.0 / 3.0) / fastest
+        t_min = tol**start / fastest
         step = trapezoid_step(tol * _TRAPEZOID_SAFETY, _RESPONSE_STRIP)
         nodes, weights, coarse = log_trapezoid(t_min, t_end, step)
     else:
@@ -409,15 +444,16 @@ def _rule(family, amp, orders, tol):
     return nodes, weights, coarse, death
 
 
-def _integrate_powers(family, orders, tol):
-    """``{p: (S, N) int_0^inf h_{s,i}(t)^p dt}``.
+def _integrate_powers(family, orders, tol, *, direct=None, start=1.0 / 3.0):
+    """``{p: (S, N) int_0^inf h_{s,i}(t)^p dt}`` (``direct``, ``start``: :func:`_amplitudes`,
+    :func:`_rule`).
 
     ``h(t) = exp(-t/tau0) g0 + sum_{live k} Re[phi_k(t) X_ks] Y_ik + specials``: the split
     modes are sorted by death time, so the live ones at time t are a prefix and the
     product is one GEMM per block of nodes with all sources stacked.
     """
-    amp, g0 = _amplitudes(family)
-    nodes, weights, coarse, death = _rule(family, amp, orders, tol)
+    amp, g0 = _amplitudes(family, direct)
+    nodes, weights, coarse, death = _rule(family, amp, orders, tol, start)
     split = np.flatnonzero(~family.special)
     split = split[np.argsort(-death[split])]
     special = np.flatnonzero(family.special)

@@ -235,6 +235,9 @@ class StateSpaceSystem:
     Y: np.ndarray  # (N, K) output weights (pair weight 2 included), complex
     Vinv_input: np.ndarray  # (K, N) rows of V^{-1} on the input coordinates, / sqrt(s_i)
     condition: float
+    #: (K,) the network-mean row subtracted from ``Y``: ``Y + mean_row`` are the weights of
+    #: the absolute angles (frequencies are absolute, see :mod:`._functionals`).
+    mean_row: np.ndarray | None = None
 
 
 def state_space_modes(L, m: np.ndarray, d: np.ndarray) -> StateSpaceSystem:
@@ -289,12 +292,13 @@ def state_space_modes(L, m: np.ndarray, d: np.ndarray) -> StateSpaceSystem:
         )
     pair = np.where(rho[keep].imag > 0, 2.0, 1.0)
     Y = V[:n, keep] * inv_sq[:, None] * pair[None, :]
-    Y = Y - Y.mean(axis=0)  # angles relative to the network mean
+    mean_row = Y.mean(axis=0)
+    Y = Y - mean_row  # angles relative to the network mean
     # input coordinate of node j: theta-row for first order, omega-row for inertial
     row = np.arange(n).copy()
     row[inertial] = n + np.arange(n_i)
     Vin = Vinv[np.ix_(keep, row)] * inv_sq[None, :]
-    return StateSpaceSystem(rho=rho[keep], Y=Y, Vinv_input=Vin, condition=cond)
+    return StateSpaceSystem(rho=rho[keep], Y=Y, Vinv_input=Vin, condition=cond, mean_row=mean_row)
 
 
 def state_space_family(system: StateSpaceSystem, tau0: float, sources) -> StateSpaceModes:
