@@ -61,6 +61,15 @@ class Grid:
     metadata : dict
         Provenance, licence, citation, and every preparation step applied (balancing,
         Kron reductions, merges) with its numbers.
+    rating_mva : ndarray, shape (E,)
+        Branch rating, MVA: MATPOWER ``RATE_A`` (long-term), summed over merged parallel
+        branches; NaN where the case gives none (``RATE_A = 0``, MATPOWER's "unlimited"),
+        where one of the merged branches has none, and on branches a Kron reduction made or
+        changed (an equivalent, not a line). Default (synthetic grids): all NaN.
+    reversed_edges : ndarray of bool, shape (E,)
+        Whether the case orients branch ``e`` from ``edges[e, 1]`` to ``edges[e, 0]`` (the
+        first of merged parallel branches decides; Kron-made branches run ``i -> j``).
+        See :attr:`lines`, :attr:`from_bus`, :attr:`to_bus`.
     """
 
     name: str
@@ -76,6 +85,8 @@ class Grid:
     frequency_hz: float = 50.0
     coordinates: np.ndarray | None = None
     metadata: dict[str, Any] = field(default_factory=dict)
+    rating_mva: np.ndarray | None = None
+    reversed_edges: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.bus_numbers)
@@ -98,6 +109,14 @@ class Grid:
         if len(self.susceptance) != len(self.edges):
             raise GridError(f"grid {self.name!r}: {len(self.edges)} edges but "
                             f"{len(self.susceptance)} susceptances")
+        e = len(self.edges)
+        for name, dtype, default in [("rating_mva", float, np.nan),
+                                     ("reversed_edges", bool, False)]:
+            value = getattr(self, name)
+            arr = _frozen(np.full(e, default, dtype) if value is None else value, dtype)
+            if arr.shape != (e,):
+                raise GridError(f"grid {self.name!r}: {name} has shape {arr.shape}, expected ({e},)")
+            obj(self, name, arr)
         if len(self.edges) and (self.edges.min() < 0 or self.edges.max() >= n):
             raise GridError(f"grid {self.name!r}: an edge names a bus index outside 0..{n - 1}")
 
@@ -110,6 +129,27 @@ class Grid:
     def n_branches(self) -> int:
         """Number of (merged) branches E."""
         return len(self.edges)
+
+    @property
+    def lines(self) -> np.ndarray:
+        """Branch end points ``(from, to)`` as bus indices, oriented as in the case, (E, 2).
+
+        The rows of :attr:`edges` in the same order, with ``reversed_edges`` swapped: a
+        flow ``F_e > 0`` runs from ``lines[e, 0]`` to ``lines[e, 1]``.
+        """
+        out = self.edges.copy()
+        out[self.reversed_edges] = out[self.reversed_edges, ::-1]
+        return out
+
+    @property
+    def from_bus(self) -> np.ndarray:
+        """Case bus number of each branch's from end (:attr:`lines`), (E,)."""
+        return self.bus_numbers[self.lines[:, 0]]
+
+    @property
+    def to_bus(self) -> np.ndarray:
+        """Case bus number of each branch's to end (:attr:`lines`), (E,)."""
+        return self.bus_numbers[self.lines[:, 1]]
 
     @property
     def n_generators(self) -> int:

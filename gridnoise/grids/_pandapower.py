@@ -14,13 +14,18 @@ import numpy as np
 from ._model import Grid, GridError
 
 __all__ = ["net_from_case", "net_from_matpower_file", "grid_from_net", "aggregate_edges",
-           "FileDispatch"]
+           "aggregate_branches", "branch_ratings", "FileDispatch"]
 
 log = logging.getLogger(__name__)
 
 # MATPOWER column indices (0-based) of bus, branch and gen tables.
 _BUS_I, _PD, _GS = 0, 2, 4
-_F_BUS, _T_BUS, _BR_X, _TAP, _SHIFT, _BR_STATUS = 0, 1, 3, 8, 9, 10
+_F_BUS, _T_BUS, _BR_X, _RATE_A, _TAP, _SHIFT, _BR_STATUS = 0, 1, 3, 5, 8, 9, 10
+#: pandapower's stand-in for a MATPOWER ``RATE_A = 0`` (unlimited): ``max_i_ka`` (kA) of a
+#: line, ``sn_mva`` of a transformer (``pandapower.converter.pypower.from_ppc.MAX_VAL``).
+_PANDAPOWER_UNLIMITED = 99999.0
+#: Branch tables whose RATE_A pandapower writes as 100 MVA without ``max_loading_percent``.
+_PLACEHOLDER_TABLES = ("line", "trafo", "trafo3w")
 _GEN_BUS, _PG, _GEN_STATUS, _PMAX = 0, 1, 7, 8
 
 
@@ -57,11 +62,18 @@ class FileDispatch:
         ``PD + GS`` at each bus: load plus shunt conductance at 1 pu voltage (MW).
     n_generators : int
         In-service generators in the file.
+    branch_ends : ndarray of int, shape (B, 2), optional
+        ``(F_BUS, T_BUS)`` of the in-service branches as positions in the bus order, in the
+        file's order and orientation (pandapower turns transformers high -> low voltage).
+    branch_rate_a : ndarray, shape (B,), optional
+        Their ``RATE_A`` (MVA), NaN for ``RATE_A = 0`` (MATPOWER's "unlimited").
     """
 
     generation_mw: np.ndarray
     demand_mw: np.ndarray
     n_generators: int
+    branch_ends: np.ndarray | None = None
+    branch_rate_a: np.ndarray | None = None
 
 
 def _file_dispatch(frames, path: Path) -> FileDispatch:
@@ -77,7 +89,14 @@ def _file_dispatch(frames, path: Path) -> FileDispatch:
     pos = np.array([position[int(b)] for b in g_bus], dtype=np.int64)
     pg = np.bincount(pos, weights=np.asarray(gen["PG"], dtype=float)[on], minlength=len(bus_i))
     demand = np.asarray(frames.bus["PD"], dtype=float) + np.asarray(frames.bus["GS"], dtype=float)
-    return FileDispatch(generation_mw=pg, demand_mw=demand, n_generators=int(on.sum()))
+    br = frames.branch
+    live = np.asarray(br["BR_STATUS"], dtype=float) > 0
+    ends = np.array([[position.get(int(b), -1) for b in np.asarray(br[c])[live]]
+                     for c in ("F_BUS", "T_BUS")], dtype=np.int64).T.reshape(-1, 2)
+    rate = np.asarray(br["RATE_A"], dtype=float)[live] if "RATE_A" in br else np.zeros(len(ends))
+    rate = np.where(np.isfinite(rate) & (rate > 0), rate, np.nan)
+    return FileDispatch(generation_mw=pg, demand_mw=demand, n_generators=int(on.sum()),
+                        branch_ends=ends, branch_rate_a=rate)
 
 
 def net_from_matpower_file(path: Path):
@@ -183,14 +202,69 @@ def aggregate_edges(f: np.ndarray, t: np.ndarray, b: np.ndarray):
 
     Self-loops (``f == t``) are dropped.
     """
+    edges, summed, _, _ = aggregate_branches(f, t, b)
+    return edges, summed
+
+
+def aggregate_branches(f: np.ndarray, t: np.ndarray, b: np.ndarray, rating=None):
+    """:func:`aggregate_edges` with ratings and orientations carried along.
+
+    Parameters
+    ----------
+    f, t : ndarray of int
+        From and to bus indices of each branch, as the case orients them.
+    b : ndarray
+        Susceptances (pu).
+    rating : ndarray, optional
+        Ratings (MVA, NaN for none); default all NaN.
+
+    Returns
+    -------
+    edges : ndarray (E, 2)
+        ``i < j``.
+    b : ndarray (E,)
+        Summed susceptances (pu).
+    rating : ndarray (E,)
+        Summed ratings of the parallel branches (MVA); NaN if any of them has none.
+    reversed : ndarray of bool (E,)
+        Whether the first branch of the pair (in input order) runs from ``j`` to ``i``.
+    """
     f, t, b = np.asarray(f), np.asarray(t), np.asarray(b, dtype=float)
+    rating = np.full(len(b), np.nan) if rating is None else np.asarray(rating, dtype=float)
     keep = f != t
     lo, hi, b = np.minimum(f, t)[keep], np.maximum(f, t)[keep], b[keep]
+    flipped, rating = (f > t)[keep], rating[keep]
     if len(lo) == 0:
-        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
-    pairs, inverse = np.unique(np.stack([lo, hi], axis=1), axis=0, return_inverse=True)
-    summed = np.bincount(inverse.ravel(), weights=b, minlength=len(pairs))
-    return pairs.astype(np.int64), summed
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros(0, bool)
+    pairs, first, inverse = np.unique(np.stack([lo, hi], axis=1), axis=0, return_index=True,
+                                      return_inverse=True)
+    inverse = inverse.ravel()
+    summed = np.bincount(inverse, weights=b, minlength=len(pairs))
+    rated = np.bincount(inverse, weights=rating, minlength=len(pairs))  # NaN propagates
+    return pairs.astype(np.int64), summed, rated, flipped[first]
+
+
+def branch_ratings(net, branch: np.ndarray) -> np.ndarray:
+    """MATPOWER ``RATE_A`` (MVA) of every row of pandapower's ``ppc['branch']``; NaN for none.
+
+    pandapower writes ``RATE_A = max_loading_percent/100 * sqrt(3) vn_kv max_i_ka df
+    parallel`` for a line and ``max_loading_percent/100 * sn_mva`` for a transformer; its
+    MATPOWER reader stores a case's ``RATE_A`` as exactly that (``max_loading_percent =
+    100``, ``max_i_ka = RATE_A / (sqrt(3) vn_kv)``, transformer ``sn_mva = RATE_A``), so the
+    round trip returns the case's own ``RATE_A`` (rounded to 1e-6 MVA to drop the round
+    trip's float noise). NaN where the case has none: ``RATE_A = 0``
+    (MATPOWER's "unlimited", which pandapower stores as ``max_i_ka`` or ``sn_mva`` =
+    99999), a table without ``max_loading_percent`` (pandapower then writes a placeholder
+    100 MVA), a non-positive or non-finite value.
+    """
+    rate = np.asarray(branch[:, _RATE_A], dtype=float).copy()
+    # RATE_A = 0 comes back as sqrt(3) vn_kv * 99999 kA (a line) or 99999 MVA (a
+    # transformer): no real branch is rated 1e5 MVA
+    rate[rate >= _PANDAPOWER_UNLIMITED * (1.0 - 1e-9)] = np.nan
+    placeholder = _placeholder_rows(net, len(rate))
+    rate[placeholder] = np.nan
+    rate[~(np.isfinite(rate) & (rate > 0))] = np.nan
+    return np.round(rate, 6)  # the round trip through sqrt(3) vn_kv leaves ~1e-13 MVA
 
 
 def _bus_numbers(net) -> np.ndarray:
@@ -235,6 +309,52 @@ def _ratings(net, lookup, pos_of_ppc, n: int) -> np.ndarray:
     return out
 
 
+def _placeholder_rows(net, n_rows: int) -> np.ndarray:
+    """Rows of ``ppc['branch']`` whose ``RATE_A`` is pandapower's placeholder (100 MVA for a
+    line or transformer table without ``max_loading_percent``; an ``impedance`` writes its
+    ``sn_mva``).
+
+    ``ppc['branch']`` holds the in-service elements of the branch tables in the order of
+    ``net._pd2ppc_lookups['branch']``; if that cannot be matched, every row of a grid with
+    such a table counts as a placeholder.
+    """
+    tables = net._pd2ppc_lookups.get("branch", {})
+    flags = []
+    for table in sorted(tables, key=lambda k: tables[k][0]):
+        frame = net[table]
+        on = frame["in_service"].to_numpy(dtype=bool) if "in_service" in frame else np.ones(len(frame), bool)
+        placeholder = table in _PLACEHOLDER_TABLES and "max_loading_percent" not in frame
+        flags.append(np.full(int(on.sum()), placeholder))
+    flag = np.concatenate(flags) if flags else np.zeros(0, bool)
+    if len(flag) == n_rows:
+        return flag
+    return np.full(n_rows, bool(flag.any()))
+
+
+def _file_orientation(edges, rating, flipped, dispatch: FileDispatch, f, t, rate):
+    """Ratings and orientations from the file's own branch table where it matches ``edges``.
+
+    Returns the merged branches' ``rating``, ``flipped`` and, per (pandapower) branch,
+    ``f``, ``t`` turned to the file's orientation of their pair and ``rate`` with each
+    pair's summed rating split evenly over its branches (so that sums over branches that
+    a bus merge makes parallel stay exact; NaN stays NaN).
+    """
+    ends = dispatch.branch_ends
+    pairs, _, file_rating, turned = aggregate_branches(
+        ends[:, 0], ends[:, 1], np.ones(len(ends)), dispatch.branch_rate_a)
+    if not np.array_equal(pairs, edges):
+        log.warning("the file's branch table does not match pandapower's branches; ratings "
+                    "and orientations as pandapower converted them")
+        return rating, flipped, f, t, rate
+    if np.any(f == t):  # self-loops are not in ``pairs``: keep pandapower's per-branch data
+        return file_rating, turned, f, t, rate
+    lo, hi = np.minimum(f, t), np.maximum(f, t)
+    row = np.searchsorted(pairs[:, 0] * (hi.max() + 1) + pairs[:, 1], lo * (hi.max() + 1) + hi)
+    count = np.bincount(row, minlength=len(pairs))
+    f, t = np.where(turned[row], hi, lo), np.where(turned[row], lo, hi)
+    return file_rating, turned, f, t, file_rating[row] / count[row]
+
+
 def grid_from_net(net, name: str, metadata: dict,
                   dispatch: FileDispatch | None = None) -> tuple[Grid, dict]:
     """The raw grid of a pandapower net: MATPOWER's DC model (``makeBdc``) data.
@@ -254,8 +374,9 @@ def grid_from_net(net, name: str, metadata: dict,
     grid : Grid
         The raw grid (unbalanced, unreduced).
     branches : dict
-        Per-branch data before aggregation: ``f``, ``t`` (bus indices), ``x`` (pu), ``b``
-        (pu).
+        Per-branch data before aggregation: ``f``, ``t`` (bus indices, as the case orients
+        them), ``x`` (pu), ``b`` (pu), ``rate`` (``RATE_A``, MVA, NaN for none:
+        :func:`branch_ratings`).
     """
     from pandapower.converter.pypower.to_ppc import to_ppc
 
@@ -273,7 +394,9 @@ def grid_from_net(net, name: str, metadata: dict,
     pos_of_ppc[ppc_of_bus] = np.arange(len(ppc_of_bus))
     n = len(bus)
 
-    br = branch[branch[:, _BR_STATUS] > 0]
+    live = branch[:, _BR_STATUS] > 0
+    br = branch[live]
+    rate = branch_ratings(net, branch)[live]
     x = br[:, _BR_X]
     if not np.all(np.isfinite(x)):
         raise GridError(f"grid {name!r}: {(~np.isfinite(x)).sum()} in-service branches have a "
@@ -315,7 +438,9 @@ def grid_from_net(net, name: str, metadata: dict,
     slack_rows = np.flatnonzero(bus[:, 1] == 3)
     slack = int(pos_of_ppc[int(bus[slack_rows[0], _BUS_I])]) if len(slack_rows) else 0
     isolated = np.flatnonzero(bus[:, 1] == 4)
-    edges, bsum = aggregate_edges(f, t, b)
+    edges, bsum, rating, flipped = aggregate_branches(f, t, b, rate)
+    if dispatch is not None and dispatch.branch_ends is not None:
+        rating, flipped, f, t, rate = _file_orientation(edges, rating, flipped, dispatch, f, t, rate)
     meta = dict(metadata)
     meta.update(
         slack_index=slack,
@@ -330,6 +455,7 @@ def grid_from_net(net, name: str, metadata: dict,
         n_phase_shifters=int((shift != 0).sum()),
         isolated_buses=[int(i) for i in pos_of_ppc[isolated.astype(np.int64)]],
         raw_reactance_min_abs=float(np.abs(x).min()) if len(x) else float("nan"),
+        n_rated_branches=int(np.isfinite(rate).sum()),
     )
     numbers = _bus_numbers(net)
     coords = _coordinates(net)
@@ -337,4 +463,5 @@ def grid_from_net(net, name: str, metadata: dict,
         name=name, bus_numbers=numbers, edges=edges, susceptance=bsum, power=power,
         is_generator=is_gen, gen_rating_mva=gen_rating, is_inverter=is_inv, load_mw=load,
         base_mva=base, frequency_hz=float(net.f_hz), coordinates=coords, metadata=meta,
-    ), dict(f=f, t=t, x=x, b=b)
+        rating_mva=rating, reversed_edges=flipped,
+    ), dict(f=f, t=t, x=x, b=b, rate=rate)

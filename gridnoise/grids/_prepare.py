@@ -11,7 +11,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ._model import Grid, GridError
-from ._pandapower import aggregate_edges
+from ._pandapower import aggregate_branches
 
 __all__ = ["KronMode", "Preparation", "prepare", "check_islands", "check_definite",
            "merge_buses", "kron_reduce_grid", "balance"]
@@ -65,15 +65,20 @@ def _components(n: int, edges: np.ndarray) -> np.ndarray:
     return connected_components(a, directed=False)[1]
 
 
-def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray, **meta) -> Grid:
-    """Grid restricted to the buses ``keep`` (sorted indices) with new edges (old indices)."""
+def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray,
+            rating: np.ndarray, flipped: np.ndarray, **meta) -> Grid:
+    """Grid restricted to the buses ``keep`` (sorted indices) with new edges (old indices).
+
+    ``edges`` run ``i -> j`` unless ``flipped``; ``rating`` in MVA (NaN for none).
+    """
     new_index = np.full(grid.n_buses, -1, dtype=np.int64)
     new_index[keep] = np.arange(len(keep))
-    e = new_index[edges]
+    e = new_index[np.where(flipped[:, None], edges[:, ::-1], edges)]
     ok = (e >= 0).all(axis=1)
-    e, b = aggregate_edges(e[ok, 0], e[ok, 1], b[ok])
+    e, b, rating, flipped = aggregate_branches(e[ok, 0], e[ok, 1], b[ok], rating[ok])
     return grid.replace(
         bus_numbers=grid.bus_numbers[keep], edges=e, susceptance=b,
+        rating_mva=rating, reversed_edges=flipped,
         power=meta.pop("power", grid.power[keep]), is_generator=grid.is_generator[keep],
         gen_rating_mva=grid.gen_rating_mva[keep], is_inverter=grid.is_inverter[keep],
         load_mw=grid.load_mw[keep],
@@ -92,8 +97,8 @@ def check_islands(grid: Grid) -> Grid:
     keep = np.flatnonzero(labels == main)
     dropped = grid.bus_numbers[labels != main]
     log.info("%s: dropping %d buses outside the main island", grid.name, len(dropped))
-    return _subset(grid, keep, grid.edges, grid.susceptance,
-                   dropped_island_buses=[int(x) for x in dropped])
+    return _subset(grid, keep, grid.edges, grid.susceptance, grid.rating_mva,
+                   grid.reversed_edges, dropped_island_buses=[int(x) for x in dropped])
 
 
 def balance(grid: Grid) -> Grid:
@@ -121,7 +126,8 @@ def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dic
     """Merge buses joined by branches with ``|x| < threshold`` (pu) into one bus.
 
     The merged bus keeps the bus number and coordinates of its first bus (case order);
-    injections, ratings and loads add up; flags combine by OR.
+    injections, ratings and loads add up; flags combine by OR. Branch ratings are summed
+    over the branches that become parallel (:func:`aggregate_branches`).
     """
     f, t, x = branches["f"], branches["t"], branches["x"]
     small = np.abs(x) < threshold
@@ -146,11 +152,13 @@ def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dic
 
     nf, nt, nx = g[f[~small]], g[t[~small]], x[~small]
     nb = branches["b"][~small]
-    edges, b = aggregate_edges(nf, nt, nb)
+    rate = branches.get("rate", np.full(len(x), np.nan))[~small]
+    edges, b, rating, flipped = aggregate_branches(nf, nt, nb, rate)
     merged = {int(grid.bus_numbers[r]): [int(v) for v in grid.bus_numbers[labels == labels[r]]]
               for r in reps if (labels == labels[r]).sum() > 1}
     out = grid.replace(
         bus_numbers=grid.bus_numbers[reps], edges=edges, susceptance=b, power=add(grid.power),
+        rating_mva=rating, reversed_edges=flipped,
         is_generator=add(grid.is_generator.astype(float)) > 0, gen_rating_mva=add(grid.gen_rating_mva),
         is_inverter=(add(grid.is_inverter.astype(float)) > 0) & ~(add(grid.is_generator.astype(float)) > 0),
         load_mw=add(grid.load_mw),
@@ -158,7 +166,7 @@ def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dic
         metadata=dict(merge_below=threshold, merged_branches=int(small.sum()),
                       merged_buses=merged, slack_index=int(group_of[labels[grid.metadata.get("slack_index", 0)]])),
     )
-    nbr = dict(branches, f=nf, t=nt, x=nx, b=nb)
+    nbr = dict(branches, f=nf, t=nt, x=nx, b=nb, rate=rate)
     return out, nbr
 
 
@@ -167,6 +175,9 @@ def kron_reduce_grid(grid: Grid, eliminate: np.ndarray, reason: str) -> Grid:
 
     Injections at eliminated buses are redistributed exactly as in the DC model,
     ``P_k ← P_k − L_ke L_ee⁻¹ P_e`` (zero where the eliminated buses carry no injection).
+    A branch the reduction creates, or whose susceptance it changes, is an equivalent of
+    several paths, not a line: its rating is NaN (``metadata['kron_unrated_branches']``
+    counts the rated branches so lost); the others keep rating and orientation.
     """
     from gridnoise.network import edge_list, kron_reduce
 
@@ -185,10 +196,30 @@ def kron_reduce_grid(grid: Grid, eliminate: np.ndarray, reason: str) -> Grid:
         power -= l_ke @ spla.spsolve(l_ee, p_e)
     edges, b = edge_list(reduced)
     back = keep[edges]
+    rating, flipped = _surviving_branches(grid, back, b)
     meta = dict(grid.metadata)
     steps = list(meta.get("kron_reductions", []))
     steps.append(dict(reason=reason, eliminated_buses=[int(v) for v in grid.bus_numbers[eliminate]]))
-    return _subset(grid, keep, back, b, power=power, kron_reductions=steps)
+    lost = int(np.isfinite(grid.rating_mva).sum() - np.isfinite(rating).sum())
+    return _subset(grid, keep, back, b, rating, flipped, power=power, kron_reductions=steps,
+                   kron_unrated_branches=int(meta.get("kron_unrated_branches", 0)) + lost)
+
+
+def _surviving_branches(grid: Grid, edges: np.ndarray, b: np.ndarray):
+    """Rating and orientation of reduced branches (old indices, ``i < j``) that are the
+    grid's own, unchanged (susceptance within 1e-9); NaN rating and ``i -> j`` elsewhere."""
+    n = grid.n_buses
+    old = {int(k): e for e, k in enumerate(grid.edges[:, 0] * n + grid.edges[:, 1])}
+    rating = np.full(len(edges), np.nan)
+    flipped = np.zeros(len(edges), dtype=bool)
+    for e, key in enumerate(edges[:, 0] * n + edges[:, 1]):
+        k = old.get(int(key))
+        if k is None:
+            continue
+        flipped[e] = grid.reversed_edges[k]
+        if abs(b[e] - grid.susceptance[k]) <= 1e-9 * abs(grid.susceptance[k]):
+            rating[e] = grid.rating_mva[k]
+    return rating, flipped
 
 
 def _negative_end_buses(grid: Grid, branches: dict) -> np.ndarray:
