@@ -59,6 +59,14 @@ simulation:               # `simulation: false` maps the space with the theory a
   # histogram_bins: 60    #   histogram_edges; paper Figs. 4-6)
   # record_noise: 2000    # store this many held steps of dP per job (noise_series; Fig. S2)
 
+# observables: [angle]     # the default; add `frequency` (frequency deviation theta'/2pi
+#   # in Hz at every bus, absolute) and/or `flow` (line-flow deviation in pu, over the new
+#   # dimension `line` with coordinates from_bus, to_bus, rating): their moments,
+#   # theory, exceedances and upcrossings (README, "Dataset contract"). `angle` is always in.
+# thresholds: {frequency: 0.2, loading: 1.0}   # |df| > 0.2 Hz (exceedance; upcrossings of
+#   # +0.2 Hz) and |F0 + dF| > 1.0 x the line's rating (loading_exceedance)
+# angle_reference: mean     # mean (default, the plain network mean) | inertia (the centre
+#   # of inertia, weights m; d where sum m = 0): the angles' reference in simulation and theory
 # limits: {job_seconds: 172800, job_memory: 80%}   # the defaults: wall time (s) and
 #   # resident memory of ONE job, enforced on the workers (each job runs in a child process
 #   # of its worker); a job past either is killed, recorded failed (`error` names the limit)

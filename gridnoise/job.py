@@ -16,6 +16,7 @@ import numpy as np
 import xarray as xr
 import yaml
 
+from gridnoise import observables
 from gridnoise.config import ConfigError, SweepConfig, parse_config
 from gridnoise.grids import Grid, load_grid
 from gridnoise.operating_point import OperatingPoint, solve_operating_point
@@ -381,6 +382,7 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         from gridnoise.layout import map_variables
 
         data.update(map_variables(ctx.grid))
+    data.update(observables.template_variables(cfg, ctx))  # issue 12: frequency, flow
     coords = {"node": node}
     if "histogram" in data:
         coords["observer"] = ("observer", np.asarray(cfg.simulation.observe, np.int64),
@@ -403,6 +405,7 @@ def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]
     from gridnoise.layout import MAP_VARIABLES
 
     out.update({v: () for v in MAP_VARIABLES if v in template})  # the map: on no axis
+    out.update({v: () for v in observables.LINE_COORDS if v in template})  # issue 12
     return out
 
 
@@ -420,6 +423,7 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
             and not isinstance(cfg.noise.kurtosis, list):
         attrs.update(noise_skewness_target=cfg.noise.skewness,
                      noise_kurtosis_target=cfg.noise.kurtosis)
+    attrs.update(observables.store_attrs(cfg, attrs))  # issue 12: line coordinates, thresholds
     return attrs
 
 
@@ -446,7 +450,7 @@ def _theory(ctx: JobContext, label: str, sources: np.ndarray, noise, dt) -> dict
 
     m, d = ctx.profile(label)
     mm, dd = (m[0], d[0]) if _uniform(m, d) else (m, d)
-    kw = dict(ctx.theory_cache(label), tol=THEORY_TOL)
+    kw = dict(ctx.theory_cache(label), tol=THEORY_TOL, **observables.angle_theory(ctx.cfg))  # #12
     if hasattr(noise, "rates"):
         return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0, noise.rates, **kw)
     return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0,
@@ -506,6 +510,8 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     kappa = _theory(ctx, label, sources, noise, dt if dt is not None else 1e-3)
     var, skew, kurt = standardize(kappa)
     out["theory_variance"][:], out["theory_skewness"][:], out["theory_kurtosis"][:] = var, skew, kurt
+    observables.fill(out, cfg, ctx, label=label, sources=sources, noise=noise,  # issue 12
+                     dt=dt if dt is not None else 1e-3, res=res)
     if "noise_series" in out and res is not None:
         out["noise_series"][:] = _noise_sample(noise, cfg.simulation.record_noise, dt, seed)
         out["noise_dt"][()] = dt
@@ -558,4 +564,5 @@ def _simulate(ctx, cfg, label, noise, sources, seed):
         seed=[int(x) for x in seed.generate_state(4)], dynamics=sim.dynamics.value,
         scheme=sim.scheme.kernel, observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
+        **observables.simulate_arguments(cfg, ctx, label),  # issue 12
     )

@@ -140,12 +140,12 @@ def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, force, first):
     graph : tuple
         ``(heads, tails, weight, delta0, linear)`` of the kernel.
     obs : tuple
-        ``(flags, nodes, lines, freq_mom, flow_mom, counts, row)``:
+        ``(flags, nodes, lines, freq_mom, flow_mom, counts, row, weights)``:
         flags (2,) int64 (frequency, flow); nodes ``(p_base, dinv, order2, forced,
         threshold)`` (``forced``: first-order source rows); lines ``(orient, flow0,
         offset, limit)`` (E,) each; freq_mom (5, N, R) / flow_mom (5, E, R) (empty when
         off); counts ``(exceed (N, R), upcross (N, R), previous (N, R), loading (E, R))``;
-        row (R,) scratch.
+        row (R,) scratch; weights: the angle reference (unused here).
     force : ndarray (N, R)
         Zero on entry; receives the line sums Σ_e ±flow_e of d (pu), no noise.
     first : bool
@@ -156,7 +156,7 @@ def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, force, first):
     int
         The number of (line, realisation) pairs with |Δ⁰ + δ_i − δ_j| > π/2 or NaN.
     """
-    flags, nodes, lines, freq_mom, flow_mom, counts, row = obs
+    flags, nodes, lines, freq_mom, flow_mom, counts, row, _weights = obs
     p_base, dinv, order2, forced, threshold = nodes
     bad = _sample_flows(d, r0, r1, graph, lines, flow_mom, counts[3], force, row, first)
     if flags[0] == 0:
@@ -189,8 +189,11 @@ def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, force, first):
     return bad
 
 
-def disabled(n: int, r: int) -> tuple:
-    """An ``obs`` tuple with every observable off (the types of an enabled one)."""
+def disabled(n: int, r: int, weights=None) -> tuple:
+    """An ``obs`` tuple with every observable off (the types of an enabled one).
+
+    ``weights`` (N,) in kernel order: the angle reference (None: the plain mean).
+    """
     e1 = np.zeros(0)
     e3 = np.zeros((5, 0, 0))
     e2 = np.zeros((0, 0))
@@ -203,6 +206,7 @@ def disabled(n: int, r: int) -> tuple:
         e3,
         (f2, f2, e2, f2),
         e1,
+        e1 if weights is None else np.ascontiguousarray(weights, dtype=np.float64),
     )
 
 
@@ -288,7 +292,8 @@ class ObservableStats:
             np.zeros(ze, np.float32),
         )
         flags = np.array([self.frequency, self.flow], dtype=np.int64)
-        self.obs = (flags, nodes, lines, self.freq_mom, self.flow_mom, self.counts, np.zeros(r))
+        self.obs = (flags, nodes, lines, self.freq_mom, self.flow_mom, self.counts, np.zeros(r),
+                    np.zeros(0))
         self.batch = batch
         self._first = True
         self.stats = {}

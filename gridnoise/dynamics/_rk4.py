@@ -20,6 +20,7 @@ from ._kernels import (
     subtract_noise,
 )
 from ._observables import sample_observables
+from ._reference import record_relative
 
 __all__: list[str] = []
 
@@ -116,13 +117,17 @@ def _stage_middle(c, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv
 
 @nb.njit(cache=True)
 def _stage_last(
-    h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1, mbar, mean
+    h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1, mbar, mean,
+    weights,
 ):
     """Last stage: complete the step, optionally with the network mean of the new state.
 
     With ``mean``, mbar[r] = mean_i d[i, r], summed in the order of
-    :func:`~gridnoise.dynamics._kernels.network_mean` (the same bits, one pass less).
+    :func:`~gridnoise.dynamics._kernels.network_mean` (the same bits, one pass less), or
+    Σ_i w_i d[i, r] with non-empty ``weights`` (:func:`~gridnoise.dynamics._reference.
+    weighted_mean`).
     """
+    weighted = weights.shape[0] > 0
     if mean:
         for r in range(u0, u1):
             mbar[r] = 0.0
@@ -143,10 +148,14 @@ def _stage_last(
                 kd = (pb - force[i, r]) * di
                 force[i, r] = 0.0
                 d[i, r] += h6 * (acc_d[i, r] + kd)
-        if mean:
+        if mean and weighted:
+            wi = weights[i]
+            for r in range(u0, u1):
+                mbar[r] += wi * d[i, r]
+        elif mean:
             for r in range(u0, u1):
                 mbar[r] += d[i, r]
-    if mean:
+    if mean and not weighted:
         inv = 1.0 / d.shape[0]
         for r in range(u0, u1):
             mbar[r] *= inv
@@ -187,7 +196,8 @@ def rk4_block(
     obs : tuple
         Frequency and flow statistics of every sample
         (:func:`~gridnoise.dynamics._observables.sample_observables`), skipped when
-        both of its flags are off.
+        both of its flags are off; ``obs[7]``: angle reference weights (N,) or empty
+        for the plain network mean.
 
     Returns
     -------
@@ -200,6 +210,7 @@ def rk4_block(
     ds, ws, acc_d, acc_w, force, mbar = work
     n_real = d.shape[1]
     observing = obs[0][0] != 0 or obs[0][1] != 0
+    weights = obs[7]  # angle reference weights (empty: the plain network mean)
     h2 = 0.5 * h
     h6 = h / 6.0
     for r0 in range(0, n_real, chunk):
@@ -266,12 +277,15 @@ def rk4_block(
                 u1,
                 mbar,
                 slot >= 0,
+                weights,
             )
             if slot >= 0:
                 # added to the moments in the next step's first stage (or below)
                 pending = True
                 pending_first = slot == 0
-                if store:
+                if store and weights.shape[0] > 0:
+                    record_relative(d, u0, u1, mbar, buf, slot - slot0)
+                elif store:
                     record_sample(d, u0, u1, mbar, buf, slot - slot0)
                 if observing:  # force is zero here; the next step reuses its line sums
                     bad = sample_observables(

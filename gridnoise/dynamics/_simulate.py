@@ -95,6 +95,7 @@ class _Job:
     observables: tuple = ()
     frequency_threshold: float = 0.2
     loading_limit: np.ndarray | None = None
+    angle_weights: np.ndarray | None = None
 
 
 def simulate(
@@ -120,6 +121,7 @@ def simulate(
     observables: Sequence[str] = (),
     frequency_threshold: float = 0.2,
     loading_limit=None,
+    angle_weights=None,
 ) -> SimulationResult:
     """Simulate R realisations and return per-node stationary statistics.
 
@@ -182,6 +184,9 @@ def simulate(
     loading_limit : array_like (E,), optional
         Per line, the flow (pu) above which |F⁰ + δF| counts for ``loading_exceedance``
         (loading threshold × rating); NaN where the line has no rating.
+    angle_weights : array_like (N,), optional
+        The angle reference: sample x_i = δ_i − Σ_j w_j δ_j (e.g. the centre of inertia,
+        :func:`gridnoise.theory.reference_weights`); default the plain network mean.
 
     Returns
     -------
@@ -210,6 +215,7 @@ def simulate(
         observables=observables,
         frequency_threshold=frequency_threshold,
         loading_limit=loading_limit,
+        angle_weights=angle_weights,
     )
     # one BLAS thread for everything (eigsh in the step rule included): same bits
     # whatever the machine's thread count
@@ -310,6 +316,7 @@ def _resolve(
     observables=(),
     frequency_threshold=0.2,
     loading_limit=None,
+    angle_weights=None,
 ) -> _Job:
     if not isinstance(system, SwingSystem):
         raise TypeError("system must be a SwingSystem")
@@ -359,6 +366,12 @@ def _resolve(
             raise ValueError(
                 f"loading_limit must have shape ({system.n_edges},), got {loading_limit.shape}"
             )
+    if angle_weights is not None:
+        angle_weights = np.asarray(angle_weights, dtype=np.float64)
+        if angle_weights.shape != (n,) or not np.all(np.isfinite(angle_weights)):
+            raise ValueError(f"angle_weights must be {n} finite weights")
+        if abs(angle_weights.sum() - 1.0) > 1e-9:
+            raise ValueError(f"angle_weights must sum to 1, got {angle_weights.sum()!r}")
     params = {
         "scheme": scheme.value,
         "dynamics": dynamics.value,
@@ -389,6 +402,7 @@ def _resolve(
         observables=observables,
         frequency_threshold=float(frequency_threshold),
         loading_limit=loading_limit,
+        angle_weights=angle_weights,
     )
 
 
@@ -423,7 +437,8 @@ class _Kernel:
         self.w = np.zeros((n, r))
         linear = job.dynamics is Dynamics.LINEAR
         self.observed = None
-        self.obs = _observables.disabled(n, r)
+        weights = None if job.angle_weights is None else job.angle_weights[self.order]
+        self.obs = _observables.disabled(n, r, weights)
         if job.observables:
             self.observed = _observables.ObservableStats(
                 job.system,
@@ -437,7 +452,7 @@ class _Kernel:
                 frequency_threshold=job.frequency_threshold,
                 loading_limit=job.loading_limit,
             )
-            self.obs = self.observed.obs
+            self.obs = self.observed.obs[:7] + self.obs[7:]
         weight = sysm.edge_weight if linear else sysm.susceptance
         self.graph = (
             np.ascontiguousarray(sysm.edges[:, 0]),

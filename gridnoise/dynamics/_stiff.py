@@ -45,6 +45,7 @@ from ._kernels import (
     subtract_noise,
 )
 from ._observables import sample_observables
+from ._reference import record_relative, weighted_mean
 from ._system import SwingSystem
 
 logger = logging.getLogger(__name__)
@@ -274,6 +275,8 @@ def ros_block(
     hg = h * gamma
     n_real = d.shape[1]
     observing = obs[0][0] != 0 or obs[0][1] != 0
+    weights = obs[7]
+    weighted = weights.shape[0] > 0
     for r0 in range(0, n_real, chunk):
         u0 = np.uint64(r0)
         u1 = np.uint64(min(r0 + chunk, n_real))
@@ -304,9 +307,14 @@ def ros_block(
             _complete(d, w, ud, uw, m, order2, u0, u1)
             slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
             if slot >= 0:
-                network_mean(d, u0, u1, mbar)
+                if weighted:
+                    weighted_mean(d, u0, u1, weights, mbar)
+                else:
+                    network_mean(d, u0, u1, mbar)
                 accumulate_sample(d, u0, u1, mbar, moments, slot == 0)
-                if store:
+                if store and weighted:
+                    record_relative(d, u0, u1, mbar, buf, slot - slot0)
+                elif store:
                     record_sample(d, u0, u1, mbar, buf, slot - slot0)
                 if observing:  # the next step reuses the line sums in force
                     for i in range(force.shape[0]):
