@@ -35,4 +35,4 @@ simulation:
   realisations: 8
 
 observables: [angle, frequency, flow]
-thresholds: {frequency: 0.01, loading: 0.8}   # Hz; fraction of RATE_A
+thresholds: {frequency: 0.0005, loading: 0.8}   # Hz (about 2 standard deviations here); fraction of RATE_A
