@@ -139,3 +139,27 @@ def test_unknown_observable_is_refused():
     with pytest.raises(ValueError, match="observables must be among"):
         simulate(_system(), LevyNoise(sigma=0.05, skewness=0.0, kurtosis=0.0, tau0=0.2), [1],
                  dt=DT, duration=2.0, realisations=1, seed=[0], observables=["voltage"])
+
+
+@pytest.mark.parametrize("scheme", ["rk4", "ros34pw2"])
+def test_centre_of_inertia_reference_shifts_every_sample_by_the_weighted_mean(scheme):
+    system = _system()
+    noise = LevyNoise(sigma=0.05, skewness=1.0, kurtosis=3.0, tau0=0.2)
+    weights = system.inertia / system.inertia.sum()
+    everything = np.arange(system.n_nodes)
+    kw = dict(dt=DT, duration=DURATION, burn_in=BURN, realisations=R, seed=[3], scheme=scheme,
+              observe=everything, series_every=1)
+    plain = simulate(system, noise, [1, 3], **kw)
+    centred = simulate(system, noise, [1, 3], angle_weights=weights, **kw)
+    x = plain.series  # (S, N, R), relative to the plain mean
+    expected = x - np.einsum("i,sir->sr", weights, x)[:, None, :]
+    np.testing.assert_allclose(centred.series, expected, rtol=0, atol=1e-13)
+    acc = MomentAccumulator.from_block(expected, axis=0).reduce(1)
+    np.testing.assert_allclose(centred.variance, acc.cumulants()[2], rtol=1e-8)
+    assert not np.allclose(centred.variance, plain.variance, rtol=1e-3)
+
+
+def test_angle_weights_must_sum_to_one():
+    with pytest.raises(ValueError, match="angle_weights must sum to 1"):
+        simulate(_system(), LevyNoise(sigma=0.05, skewness=0.0, kurtosis=0.0, tau0=0.2), [1],
+                 dt=DT, duration=2.0, realisations=1, seed=[0], angle_weights=np.ones(6))
