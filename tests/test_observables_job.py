@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from gridnoise.analysis import flow_distance_decay, most_non_gaussian
 from gridnoise.cli import main
 from gridnoise.config import parse_config
 
@@ -24,7 +25,8 @@ BASE = textwrap.dedent(f"""\
     sources: {{n_sources: [1], placements: 1, candidates: generators}}
     simulation: {{dt: 0.01, duration: 20.0, burn_in: 5.0, realisations: 4}}
     """)
-OBSERVED = BASE + "observables: [angle, frequency, flow]\nthresholds: {frequency: 0.002, loading: 0.5}\n"
+OBSERVED = BASE + ("observables: [angle, frequency, flow]\nthresholds: {frequency: 0.002, "
+                   "loading: 0.5}\nreport: {map: true}\n")
 
 CONTRACT_NODE = [
     f"{p}frequency_{s}" for p in ("", "theory_") for s in ("variance", "skewness", "kurtosis")
@@ -83,6 +85,17 @@ def test_a_sweep_with_frequency_and_flow_writes_every_contract_variable(tmp_path
     # the simulated flow variance is that of the theory within a few standard errors
     z = (one.flow_variance - one.theory_flow_variance) / one.flow_variance_stderr
     assert abs(float(np.median(z))) < 4
+    # the analyses and the report read it
+    top = most_non_gaussian(ds, "flow", "skewness", top=3)
+    expected = np.sort(np.abs(one.flow_skewness.values))[::-1][:3]
+    np.testing.assert_allclose(top.score.values, expected)
+    assert set(zip(top.from_bus.values, top.to_bus.values, strict=True)) <= set(
+        zip(ds.from_bus.values, ds.to_bus.values, strict=True))
+    decay = flow_distance_decay(ds)
+    assert int(decay["count"].sum()) == ds.sizes["line"]
+    assert main(["report", str(tmp_path / "out.zarr"), "-o", str(tmp_path / "rep")]) == 0
+    names = {p.name for p in (tmp_path / "rep").iterdir()}
+    assert {"flow_map_realistic.png", "frequency_exceedance_realistic.png"} <= names, names
 
 
 @pytest.mark.parametrize(("extra", "message"), [

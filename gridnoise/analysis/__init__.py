@@ -1,4 +1,5 @@
-"""Analyses of a sweep store: distance decay, Berry–Esseen convergence, agreement, τ0.
+"""Analyses of a sweep store: distance decay, Berry–Esseen convergence, agreement, τ0,
+the most non-Gaussian lines and nodes.
 
 Every function takes a dataset of the sweep contract (``xarray.open_zarr(store)``, lazily
 dask-backed, or in memory) and returns an ``xarray.Dataset``.
@@ -10,6 +11,7 @@ from ._common import NodeClass, Source, injected_cumulants
 from ._correlation import CorrelationMethod, correlation_time, correlator
 from ._decay import Metric, distance_decay, fit_exponential_decay
 from ._feed_in import FEED_IN_EXAMPLES, feed_in_example, production_windows
+from ._observables import Ranking, flow_distance_decay, most_non_gaussian
 from ._synthetic import synthetic_dataset
 
 __all__ = [
@@ -17,6 +19,7 @@ __all__ = [
     "CorrelationMethod",
     "Metric",
     "NodeClass",
+    "Ranking",
     "Source",
     "agreement",
     "berry_esseen",
@@ -25,7 +28,9 @@ __all__ = [
     "distance_decay",
     "feed_in_example",
     "fit_exponential_decay",
+    "flow_distance_decay",
     "injected_cumulants",
+    "most_non_gaussian",
     "participation_number",
     "production_windows",
     "synthetic_dataset",

@@ -9,7 +9,9 @@
 - :func:`distribution_figure` — Figs. 4–6: normalized angle distributions at the
   ``simulation.observe`` buses; :func:`suggest_observers` picks such buses;
 - :func:`noise_series_figure` — Fig. S2: sample noise sequences
-  (``simulation: {record_noise: K}``).
+  (``simulation: {record_noise: K}``);
+- :func:`flow_map_figure`, :func:`frequency_exceedance_figure` — line flows' skewness and
+  kurtosis on the map, frequency exceedance against τ0 and M (``observables:``, issue 12).
 
 :func:`extra_figures` selects what a noise store holds. Fig. S1 is the report's
 ``theory_vs_simulation.png``.
@@ -19,11 +21,12 @@ from __future__ import annotations
 
 import xarray as xr
 
-from ._common import draw_map, slug
+from ._common import draw_map, has_map, slug
 from ._distributions import distribution_figure, normalized_density, suggest_observers
 from ._green import green_ratio_figure, green_ratios, short_tau_prefactors
 from ._nodes import node_panels
 from ._noise import noise_series_figure
+from ._observables import flow_map_figure, frequency_exceedance_figure
 from ._rocof import arrival_figure, disturbance_figures, rocof_maps
 
 __all__ = [
@@ -32,6 +35,8 @@ __all__ = [
     "distribution_figure",
     "draw_map",
     "extra_figures",
+    "flow_map_figure",
+    "frequency_exceedance_figure",
     "green_ratio_figure",
     "green_ratios",
     "node_panels",
@@ -67,4 +72,11 @@ def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, object]]:
         out.append(("green_ratios.png", "Green's function ratios", lambda: green_ratio_figure(ds)))
     if "noise_series" in ds:
         out.append(("noise_series.png", "noise series", lambda: noise_series_figure(ds)))
+    for inertia in ds.inertia.values:  # issue 12: frequency and flow observables
+        if "flow_skewness" in ds and has_map(ds):
+            out.append((f"flow_map_{slug(inertia)}.png", f"flow skewness and kurtosis map "
+                        f"({inertia})", lambda i=inertia: flow_map_figure(ds, i)))
+        if "frequency_exceedance" in ds or "theory_frequency_exceedance" in ds:
+            out.append((f"frequency_exceedance_{slug(inertia)}.png", f"frequency exceedance "
+                        f"({inertia})", lambda i=inertia: frequency_exceedance_figure(ds, i)))
     return out
