@@ -1,6 +1,8 @@
 # Frequency and line-flow statistics on pegase1354 (issue 12): a small sweep that writes
 # every observable variable (frequency_*, flow_*, exceedances, upcrossings, their theory).
-# Runtime: see the measured figure below (2 shared cores, warm numba cache).
+# Runtime: 1257 s wall (5.6 CPU minutes) on this project's 2 cores while other work kept the
+# load at ~12-14 (an earlier run: 704 s); most of it is the exact frequency theory's dense
+# state-space eigendecomposition (2708 states on pegase1354, once per worker process).
 #
 #   gridnoise run configs/observables-small.yaml    # writes observables-small.zarr
 #   gridnoise report observables-small.zarr -o observables-report
