@@ -80,6 +80,14 @@ def _z(res, name, theory, at):
     return out
 
 
+def _agree(case, profile, noise, **kw):
+    """Run, and check frequency (at the source) and flows (largest-variance line)."""
+    res, freq, flow, (_s, _l, _m, _d, source) = _run(case, profile, noise, **kw)
+    _check(_z(res, "frequency", freq, source), "frequency")
+    _check(_z(res, "flow", flow, int(np.argmax(flow[0]))), "flow")
+    return res
+
+
 def _check(zs, what):
     for stat, (z_at, z_med) in zs.items():
         assert abs(z_at) < 4, f"{what} {stat}: z = {z_at:.2f}"
@@ -88,12 +96,8 @@ def _check(zs, what):
 
 def test_simulated_frequency_and_flow_cumulants_agree_with_exact_theory(case118):
     noise = LevyNoise(sigma=0.01, skewness=-0.5, kurtosis=2.0, tau0=1.0)
-    res, freq, flow, (_s, _l, _m, _d, source) = _run(case118, "homogeneous", noise,
-                                                       realisations=64, duration=60.0,
-                                                       seed=[12, 1])
+    res = _agree(case118, "homogeneous", noise, realisations=64, duration=60.0, seed=[12, 1])
     assert res.n_batches >= 64
-    _check(_z(res, "frequency", freq, source), "frequency")
-    _check(_z(res, "flow", flow, int(np.argmax(flow[0]))), "flow")
 
 
 @pytest.mark.slow
@@ -105,20 +109,13 @@ def test_realistic_inertia_frequencies_need_a_step_that_resolves_the_fast_modes(
     low (measured: 4.6e-6 against 7.4e-6 Hz²); at dt = 1 ms it agrees with the theory.
     """
     noise = LevyNoise(sigma=0.01, skewness=-0.5, kurtosis=2.0, tau0=0.2)
-    res, freq, flow, (_s, _l, _m, _d, source) = _run(case118, "realistic", noise,
-                                                       realisations=32, duration=40.0,
-                                                       seed=[12, 1], dt=0.001)
-    _check(_z(res, "frequency", freq, source), "frequency")
-    _check(_z(res, "flow", flow, int(np.argmax(flow[0]))), "flow")
+    _agree(case118, "realistic", noise, realisations=32, duration=40.0, seed=[12, 1], dt=0.001)
 
 
 def test_user_matpower_file_frequency_and_flows_agree_with_theory(user_case):
     noise = LevyNoise(sigma=0.05, skewness=1.0, kurtosis=3.0, tau0=0.5)
-    res, freq, flow, (_s, _l, _m, _d, source) = _run(user_case, "realistic", noise,
-                                                       realisations=64, duration=60.0,
-                                                       seed=[12, 2], source_rank=0)
-    _check(_z(res, "frequency", freq, source), "frequency")
-    _check(_z(res, "flow", flow, int(np.argmax(flow[0]))), "flow")
+    _agree(user_case, "realistic", noise, realisations=64, duration=60.0, seed=[12, 2],
+           source_rank=0)
 
 
 def test_near_gaussian_exceedance_and_upcrossings_match_gaussian_tail_and_rice(case118):
