@@ -44,6 +44,8 @@ from ._kernels import (
     sample_slot,
     subtract_noise,
 )
+from ._observables import sample_observables
+from ._reference import record_relative, weighted_mean
 from ._system import SwingSystem
 
 logger = logging.getLogger(__name__)
@@ -254,13 +256,15 @@ def ros_block(
     work,
     tableau,
     factor,
+    obs,
 ):
     """Advance ``n_steps`` ROS34PW2 steps of ``h`` (s) in place; sample after each step.
 
     Same arguments as :func:`gridnoise.dynamics._rk4.rk4_block`, with
     ``nodes = (p_base, damp, inertia, order2)``, ``work = (zd, zw, ud, uw, rhs, tmp,
     force, mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
-    :func:`ros34pw2_transformed` and ``factor`` from :meth:`ReducedFactor.as_tuple`.
+    :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.as_tuple` and
+    ``obs`` as there.
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, inertia, order2 = nodes
@@ -270,15 +274,23 @@ def ros_block(
     perm_r, perm_c, lp, li, lx, up, ui, ux, uinv = factor
     hg = h * gamma
     n_real = d.shape[1]
+    observing = obs[0][0] != 0 or obs[0][1] != 0
+    weights = obs[7]
+    weighted = weights.shape[0] > 0
     for r0 in range(0, n_real, chunk):
         u0 = np.uint64(r0)
         u1 = np.uint64(min(r0 + chunk, n_real))
+        bad = 0  # lines out of synchrony at the state, found by sample_observables
+        reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):
             for s in range(4):
                 if s == 0:
-                    if line_forces(
-                        d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
-                    ):
+                    if not reuse:
+                        bad = line_forces(
+                            d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
+                        )
+                    reuse = False
+                    if bad:
                         return step0 + k
                     _stage_state(0, d, w, zd, zw, ud, uw, a, order2, u0, u1)
                 else:
@@ -295,10 +307,23 @@ def ros_block(
             _complete(d, w, ud, uw, m, order2, u0, u1)
             slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
             if slot >= 0:
-                network_mean(d, u0, u1, mbar)
+                if weighted:
+                    weighted_mean(d, u0, u1, weights, mbar)
+                else:
+                    network_mean(d, u0, u1, mbar)
                 accumulate_sample(d, u0, u1, mbar, moments, slot == 0)
-                if store:
+                if store and weighted:
+                    record_relative(d, u0, u1, mbar, buf, slot - slot0)
+                elif store:
                     record_sample(d, u0, u1, mbar, buf, slot - slot0)
+                if observing:  # the next step reuses the line sums in force
+                    for i in range(force.shape[0]):
+                        for r in range(u0, u1):
+                            force[i, r] = 0.0
+                    bad = sample_observables(
+                        d, w, noise[k], src, u0, u1, graph, obs, force, slot == 0
+                    )
+                    reuse = True
         if line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, True):
             return step0 + n_steps
     return -1

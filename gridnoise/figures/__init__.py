@@ -15,7 +15,9 @@
 - :func:`distribution_figure` — Figs. 4–6: normalized angle distributions at the
   ``simulation.observe`` buses; :func:`suggest_observers` picks such buses;
 - :func:`noise_series_figure` — Fig. S2: sample noise sequences
-  (``simulation: {record_noise: K}``).
+  (``simulation: {record_noise: K}``);
+- :func:`flow_map_figure`, :func:`frequency_exceedance_figure` — line flows' skewness and
+  kurtosis on the map, frequency exceedance against τ0 and M (``observables:``, issue 12).
 
 :func:`extra_figures` selects the paper figures a noise store holds. :func:`fmt`, :func:`slug` and :func:`table` format numbers,
 file names and Markdown tables for the report's summary.
@@ -31,12 +33,13 @@ from matplotlib.figure import Figure
 
 from ._agreement import theory_vs_simulation_figure
 from ._berry_esseen import berry_esseen_figure
-from ._common import draw_map, fmt, slug, table
+from ._common import draw_map, fmt, has_map, slug, table
 from ._decay import distance_decay_figure
 from ._distributions import distribution_figure, normalized_density, suggest_observers
 from ._green import green_ratio_figure, green_ratios, short_tau_prefactors
 from ._nodes import node_panels
 from ._noise import noise_series_figure
+from ._observables import flow_map_figure, frequency_exceedance_figure
 from ._rocof import arrival_figure, disturbance_figures, rocof_maps
 
 __all__ = [
@@ -48,6 +51,8 @@ __all__ = [
     "draw_map",
     "extra_figures",
     "fmt",
+    "flow_map_figure",
+    "frequency_exceedance_figure",
     "green_ratio_figure",
     "green_ratios",
     "node_panels",
@@ -86,4 +91,11 @@ def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, Callable[[], Figure]]]
         out.append(("green_ratios.png", "Green's function ratios", partial(green_ratio_figure, ds)))
     if "noise_series" in ds:
         out.append(("noise_series.png", "noise series", partial(noise_series_figure, ds)))
+    for inertia in ds.inertia.values:  # issue 12: frequency and flow observables
+        if "flow_skewness" in ds and has_map(ds):
+            out.append((f"flow_map_{slug(inertia)}.png", f"flow skewness and kurtosis map "
+                        f"({inertia})", partial(flow_map_figure, ds, inertia)))
+        if "frequency_exceedance" in ds or "theory_frequency_exceedance" in ds:
+            out.append((f"frequency_exceedance_{slug(inertia)}.png", f"frequency exceedance "
+                        f"({inertia})", partial(frequency_exceedance_figure, ds, inertia)))
     return out

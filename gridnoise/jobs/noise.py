@@ -16,6 +16,7 @@ import logging
 import numpy as np
 import xarray as xr
 
+from gridnoise import observables
 from gridnoise.config import ConfigError, SweepConfig
 from gridnoise.contract import (
     AXES,
@@ -266,6 +267,7 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         from gridnoise.layout import map_variables
 
         data.update(map_variables(ctx.grid))
+    data.update(observables.template_variables(cfg, ctx))  # frequency and flow (issue 12)
     out = xr.Dataset(data, coords=coords)
     for name in ("distance", "histogram"):  # integers: a real fill value for jobs not done
         if name in out:
@@ -293,6 +295,7 @@ def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]
     out = {v: (N_SOURCES, PLACEMENT) for v in PLACEMENT_VARIABLES if v in template}
     out.update({v: ("inertia", N_SOURCES, PLACEMENT) for v in PROFILE_VARIABLES if v in template})
     out.update({v: () for v in MAP_VARIABLES if v in template})  # the map: on no axis
+    out.update({v: () for v in observables.LINE_COORDS if v in template})  # the lines: likewise
     return out
 
 
@@ -306,6 +309,7 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
             and not isinstance(cfg.noise.kurtosis, list):
         attrs.update(noise_skewness_target=cfg.noise.skewness,
                      noise_kurtosis_target=cfg.noise.kurtosis)
+    attrs.update(observables.store_attrs(cfg, attrs))  # line coordinates, thresholds
     return attrs
 
 
@@ -362,6 +366,8 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
             dt = res.dt
             _store_simulation(out, res)
     _store_theory(out, ctx, label, sources, noise, dt if dt is not None else 1e-3)
+    observables.fill(out, cfg, ctx, label=label, sources=sources, noise=noise,
+                     dt=dt if dt is not None else 1e-3, res=res)
     if "noise_series" in out and res is not None:
         out["noise_series"][:] = _noise_sample(noise, cfg.simulation.record_noise, dt, seed)
         out["noise_dt"][()] = dt
@@ -443,7 +449,7 @@ def _theory(ctx: JobContext, label: str, sources: np.ndarray, noise, dt) -> dict
 
     m, d = ctx.profile(label)
     mm, dd = (m[0], d[0]) if _uniform(m, d) else (m, d)
-    kw = dict(ctx.theory_cache(label), tol=THEORY_TOL)
+    kw = dict(ctx.theory_cache(label), tol=THEORY_TOL, **observables.angle_theory(ctx.cfg))
     if hasattr(noise, "rates"):
         return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0, noise.rates, **kw)
     return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0,
@@ -475,4 +481,5 @@ def _simulate(ctx, cfg, label, noise, sources, seed):
         burn_in=sim.burn_in, realisations=sim.realisations,
         seed=noise_seed(seed), dynamics=sim.dynamics, scheme=sim.scheme, observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
+        **observables.simulate_arguments(cfg, ctx, label),
     )
