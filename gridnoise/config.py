@@ -196,15 +196,15 @@ class LevyNoiseConfig(_NoiseBase):
             if isinstance(v, list) and len(v) != len(self.tau0):
                 raise ValueError(f"give {key} as one value or one per tau0 ({len(self.tau0)} "
                                  f"values), got {len(v)}")
-        for tau0 in self.tau0:
+        for k, tau0 in enumerate(self.tau0):
             try:
-                noise = LevyNoise(tau0=tau0, **self.at(tau0))
+                noise = LevyNoise(tau0=tau0, **self.at_index(k))
             except ValueError as exc:
                 raise ValueError(str(exc)) from None
             if not all(np.isfinite(c) for c in noise.rates.values()):
                 raise ValueError(f"the cumulant rates c_p = p kappa_p/tau0 overflow at tau0 = "
                                  f"{tau0:g} s (sigma {self.sigma:g} pu, kurtosis "
-                                 f"{self.at(tau0)['kurtosis']:g})")
+                                 f"{self.at_index(k)['kurtosis']:g})")
         return self
 
     def at(self, tau0: float) -> dict[str, float]:
@@ -454,8 +454,8 @@ class SweepConfig(_Frozen):
 
     def _jumps_per_step(self, sim: SimulationConfig) -> None:
         """The Lévy sampler draws dt/(a4 τ0) jumps per step and source: bound them."""
-        for tau0 in self.noise.tau0:
-            a4 = self.noise.at(tau0)["kurtosis"]
+        for k, tau0 in enumerate(self.noise.tau0):
+            a4 = self.noise.at_index(k)["kurtosis"]
             dt = sim.dt if sim.dt is not None else min(0.01, tau0 / 20)  # the rule's largest
             if a4 > 0 and dt / (a4 * tau0) > MAX_JUMPS_PER_STEP:
                 raise ValueError(
