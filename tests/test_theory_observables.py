@@ -36,6 +36,7 @@ PROFILES = {
     "mixed m = 0 / m > 0, inhomogeneous d": mixed_profile,
     "m = 0, inhomogeneous d": lambda n=N: (np.zeros(n), np.random.default_rng(5).uniform(0.3, 2, n)),
     "uniform m/d": lambda n=N: (0.6 * (d := np.random.default_rng(6).uniform(0.3, 2, n)), d),
+    "homogeneous m, d": lambda n=N: (np.full(n, 0.5), np.full(n, 0.4)),
 }
 
 
@@ -140,10 +141,11 @@ def test_functional_cumulants_equal_state_space_impulse_responses(profile, tau0,
 
 
 @pytest.mark.parametrize("tau0", TAUS)
-def test_frequency_derivative_variance_is_finite_except_at_first_order_sources(tau0):
+@pytest.mark.parametrize("profile", list(PROFILES))
+def test_frequency_derivative_variance_is_finite_except_at_first_order_sources(profile, tau0):
     """Var(delta f') matches a Lyapunov solve where finite; inf at first-order sources."""
     L = random_laplacian(21, N)
-    m, d = mixed_profile()
+    m, d = PROFILES[profile]()
     got = th.frequency_derivative_variance(L, m, d, SOURCES, tau0, levy_rates(tau0), tol=1e-10)
     A, B = augmented(L, m, d, SOURCES, tau0)
     C_f = outputs(L, A, "frequency")
@@ -171,6 +173,28 @@ def test_centre_of_inertia_angles_equal_state_space(profile, reference):
     ref = expm_cumulants(A, B, C, {p: np.full(2, c) for p, c in levy_rates(tau0).items()})
     for p in (2, 3, 4):
         np.testing.assert_allclose(got[p], ref[p], rtol=1e-6, atol=1e-9 * np.abs(ref[p]).max())
+
+
+@pytest.mark.parametrize("case", ["resonance tau0 = m/d", "critical damping"])
+def test_second_order_frequency_modes_are_exact_at_coinciding_poles(case):
+    """Unsplit modes (tau0 = mu, or a critically damped mode) are exact (the state-space
+    eigenvectors are ill-conditioned there, so the reference is expm and Lyapunov)."""
+    L = random_laplacian(21, N)
+    lam = np.linalg.eigvalsh(L)[1:]
+    if case == "resonance tau0 = m/d":
+        m, d, tau0 = np.full(N, 0.5), np.full(N, 0.4), 0.5 / 0.4
+    else:  # d^2 = 4 m lambda_3 for one mode
+        m, d, tau0 = np.full(N, 0.5), np.full(N, np.sqrt(4 * 0.5 * lam[2])), 0.8
+    rates = levy_rates(tau0)
+    got = th.frequency_cumulants(L, m, d, SOURCES, tau0, rates, tol=1e-10)
+    A, B = augmented(L, m, d, SOURCES, tau0)
+    ref = expm_cumulants(A, B, outputs(L, A, "frequency"),
+                         {p: np.full(len(SOURCES), c) for p, c in rates.items()})
+    for p in (2, 3, 4):
+        np.testing.assert_allclose(got[p], ref[p], rtol=1e-6, atol=1e-9 * np.abs(ref[p]).max())
+    dv = th.frequency_derivative_variance(L, m, d, SOURCES, tau0, rates, tol=1e-10)
+    dv_ref = lyapunov_variance(A, B, outputs(L, A, "frequency_derivative"), rates[2])
+    np.testing.assert_allclose(dv, dv_ref, rtol=1e-6)
 
 
 def test_mean_reference_is_the_default_bit_for_bit():

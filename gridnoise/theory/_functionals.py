@@ -22,10 +22,13 @@ Both are linear functionals of the state of the linearised swing equations (pape
   first-order s) plus ``D1 delta(t)``: its variance is finite exactly where ``D1 = 0``,
   i.e. everywhere but at first-order nodes carrying a source.
 
-Routes: all ``m = 0``: the modes of ``D^{-1/2} L D^{-1/2}`` (``rho_k = -lambda~_k``);
-otherwise the state-space eigendecomposition (:func:`state_space_modes`), also for
-uniform ``m/d`` (whose second-order modal responses are not a multiple of their
-derivatives). Flows use the angle route of :func:`stationary_cumulants` unchanged.
+Routes, as for the angles: all ``m = 0``: the modes of ``D^{-1/2} L D^{-1/2}``
+(``rho_k = -lambda~_k``); uniform ``m_i/d_i = mu`` (homogeneous m, d included): the same
+modes, each a damped oscillator whose derivatives are taken pole by pole (``res_pm ->
+rho_pm^k res_pm``; unsplit modes by the Leibniz rule ``(z^k e^{zt})[a, b, c]``), the
+uniform rotation included as one more mode (it has ``rho+ = 0``, ``rho- = -1/mu``);
+otherwise the state-space eigendecomposition (:func:`state_space_modes`). Flows use the
+angle route of :func:`stationary_cumulants` unchanged.
 
 Public functions (stable signatures, mirroring :func:`stationary_cumulants`):
 
@@ -53,15 +56,19 @@ from ._exact import (
     _family,
     _integrate_powers,
     _rates,
+    _uniform,
     _weighted_modes,
     damped_green_function,
     parse_problem,
     quasi_static_cumulants,
 )
+from ._expdd import dd2, dd3
 from ._modes import Modes
 from ._response import (
+    SecondOrderModes,
     StateSpaceSystem,
     first_order_modes,
+    second_order_modes,
     state_space_family,
     state_space_modes,
 )
@@ -124,9 +131,7 @@ def frequency_cumulants(
         drift = 1.0 / (_TWO_PI * d_arr.sum())
         return {p: np.full(A.shape[0], float(np.sum(kap[p])) * drift**p) for p in orders}
     c = _rates(rates, source_cumulants, orders, src.size, tau0)
-    family, y_abs, rho = _absolute_family(A, m_arr, d_arr, src, tau0, modes, system)
-    direct = _instantaneous(m_arr, d_arr, src)
-    family = dataclasses.replace(family, Y=y_abs * rho[None, :])
+    family, direct = _derivative_family(A, m_arr, d_arr, src, tau0, modes, system, 1)
     acc = _integrate_powers(family, orders, tol, direct=direct, start=1.0)
     return {p: np.einsum("s,si->i", c[p], acc[p]) / _TWO_PI**p for p in orders}
 
@@ -168,9 +173,7 @@ def frequency_derivative_variance(
         quasi_static_cumulants(source_cumulants, rates, (2,), src.size)
         return np.where(np.any(direct1 != 0, axis=1), np.inf, 0.0)
     c = _rates(rates, source_cumulants, (2,), src.size, tau0)[2]
-    family, y_abs, rho = _absolute_family(A, m_arr, d_arr, src, tau0, modes, system)
-    direct2 = _instantaneous_derivative(A, m_arr, d_arr, src) - direct1 / tau0
-    family = dataclasses.replace(family, Y=y_abs * (rho**2)[None, :])
+    family, direct2 = _derivative_family(A, m_arr, d_arr, src, tau0, modes, system, 2)
     acc = _integrate_powers(family, (2,), tol, direct=direct2, start=1.0)
     var = np.einsum("s,si->i", c, acc[2]) / _TWO_PI**2
     infinite = np.any((direct1 != 0) & (c[None, :] != 0), axis=1)
@@ -268,19 +271,87 @@ def _as_lines(lines, n: int) -> np.ndarray:
     return ends.astype(np.intp)
 
 
-def _absolute_family(A, m, d, src, tau0, modes, system):
-    """Response family, weights ``Y`` of the absolute angles and poles ``rho`` (1/s)."""
+def _derivative_family(A, m, d, src, tau0, modes, system, k):
+    """Response family of the k-th time derivative of the absolute angles (k = 1, 2) and
+    its ``exp(-t/tau0)`` term ``direct`` (N, S) or None (1/s^k per unit feed-in)."""
+    if system is None and np.all(m > 0) and _uniform(m / d):
+        modes, scale = _weighted_modes(A, d, modes)
+        return _second_order_derivative(modes, scale, float(np.mean(m / d)), tau0, src, k), None
     if system is None and not np.any(m > 0):
         modes, scale = _weighted_modes(A, d, modes)
         family = first_order_modes(modes, scale, tau0, src)
         y_abs = modes.eigenvectors / np.sqrt(scale * modes.weights)[:, None]
-        return family, y_abs, -family.rate
-    if system is None:
-        system = cached("state_space", state_space_modes, A, m, d)
-    if system.mean_row is None:
-        raise ValueError("system: lacks mean_row; compute it with state_space_modes")
-    family = state_space_family(system, tau0, src)
-    return family, system.Y + system.mean_row[None, :], system.rho
+        rho = -family.rate
+    else:
+        if system is None:
+            system = cached("state_space", state_space_modes, A, m, d)
+        if system.mean_row is None:
+            raise ValueError("system: lacks mean_row; compute it with state_space_modes")
+        family = state_space_family(system, tau0, src)
+        y_abs, rho = system.Y + system.mean_row[None, :], system.rho
+    direct = _instantaneous(m, d, src)
+    if k == 2:
+        direct = _instantaneous_derivative(A, m, d, src) - direct / tau0
+    return dataclasses.replace(family, Y=y_abs * (rho**k)[None, :]), direct
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class _SecondOrderDerivative(SecondOrderModes):
+    """k-th derivative of :class:`SecondOrderModes` responses (residues already scaled)."""
+
+    order: int = 1
+
+    def full(self, t, idx):
+        a = -self.r0
+        b, c = self.rho_plus[idx][None, :], self.rho_minus[idx][None, :]
+        tt = t[:, None]
+        out = a**self.order * dd3(a, b, c, tt) + (a + b if self.order == 2 else 1.0) * dd2(b, c, tt)
+        if self.order == 2:
+            out = out + np.exp(c * tt)
+        return out.real / self.mu
+
+
+def _second_order_derivative(modes: Modes, scale, mu, tau0, src, k):
+    """:class:`SecondOrderModes` of ``d^k theta / dt^k`` (absolute), the rotation included."""
+    w = modes.weights
+    zero = np.sqrt(w) / np.linalg.norm(np.sqrt(w))
+    full = Modes(
+        eigenvalues=np.concatenate([[0.0], modes.eigenvalues]),
+        eigenvectors=np.column_stack([zero, modes.eigenvectors]),
+        weights=w,
+        laplacian_diagonal=modes.laplacian_diagonal,
+    )
+    with np.errstate(divide="ignore"):  # the rotation's unsplit bound (replaced below)
+        fam = second_order_modes(full, scale, mu, tau0, src)
+    rp, rm, r0 = fam.rho_plus, fam.rho_minus, fam.r0
+    res_p, res_m = fam.res_plus * rp**k, fam.res_minus * rm**k
+    osc = rp.imag > 0
+    rotation = rp == 0  # the pole the derivative removes
+    # unsplit: |d^k/dt^k| of the response <= the response's bound times the largest pole^k;
+    # the rotation's v = c' obeys mu v' + v = exp(-t/tau0): |v| <= 1, |v'| <= 1/mu
+    special_bound = np.where(
+        rotation,
+        mu ** (1.0 - k),
+        fam.bound * np.maximum(np.maximum(np.abs(rp), np.abs(rm)), r0) ** k,
+    )
+    bound = np.where(
+        fam.special,
+        special_bound,
+        np.where(osc, 2.0 * np.abs(res_p), np.abs(res_p) + np.abs(res_m)),
+    )
+    decay = np.where(rotation, np.where(fam.special, np.minimum(-rm.real, r0), -rm.real), fam.decay)
+    return _SecondOrderDerivative(
+        **{f.name: getattr(fam, f.name) for f in dataclasses.fields(fam)}
+        | dict(
+            Y=full.eigenvectors / np.sqrt(scale * w)[:, None],
+            res_plus=res_p,
+            res_minus=res_m,
+            r0_residue=fam.r0_residue * (-r0) ** k,
+            bound=bound,
+            decay=decay,
+            order=k,
+        )
+    )
 
 
 def _instantaneous(m, d, src) -> np.ndarray:
