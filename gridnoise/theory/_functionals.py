@@ -163,15 +163,15 @@ def frequency_derivative_variance(
     Returns
     -------
     ndarray, shape (N,)
-        ``Var(delta f_i')`` in Hz^2 / s^2; ``inf`` where infinite; 0 for ``tau0 = inf``
-        (a static feed-in).
+        ``Var(delta f_i')`` in Hz^2 / s^2; ``inf`` where infinite; 0 everywhere for
+        ``tau0 = inf`` (a static feed-in).
     """
     A, m_arr, d_arr, src, _, tau0 = parse_problem(L, m, d, sources, tau0, (2,))
     n = A.shape[0]
     direct1 = _instantaneous(m_arr, d_arr, src)
-    if math.isinf(tau0):
+    if math.isinf(tau0):  # a static feed-in: nothing moves
         quasi_static_cumulants(source_cumulants, rates, (2,), src.size)
-        return np.where(np.any(direct1 != 0, axis=1), np.inf, 0.0)
+        return np.zeros(n)
     c = _rates(rates, source_cumulants, (2,), src.size, tau0)[2]
     family, direct2 = _derivative_family(A, m_arr, d_arr, src, tau0, modes, system, 2)
     acc = _integrate_powers(family, (2,), tol, direct=direct2, start=1.0)
