@@ -8,7 +8,7 @@ from decimal import Decimal, getcontext
 import numpy as np
 import pytest
 import scipy.linalg
-from theory_helpers import A3, A4, SIGMA, levy_rates, random_laplacian
+from theory_helpers import A3, A4, SIGMA, augmented, levy_rates, random_laplacian
 
 import gridnoise.theory as th
 from gridnoise.theory import _exact, _expdd
@@ -16,22 +16,9 @@ from gridnoise.theory import _exact, _expdd
 
 def augmented_system(L, m, d, sources, tau0):
     """First-order system in (theta, omega of inertial nodes, delta P of each source)."""
+    A, _ = augmented(L, m, d, sources, tau0)
     n = L.shape[0]
-    inertial, first = np.flatnonzero(m > 0), np.flatnonzero(m == 0)
-    n_i, n_s = inertial.size, len(sources)
-    size = n + n_i + n_s
-    A = np.zeros((size, size))
-    E = np.zeros((n, n_s))
-    E[sources, np.arange(n_s)] = 1.0
-    om, dp = n + np.arange(n_i), n + n_i + np.arange(n_s)
-    A[np.ix_(first, range(n))] = -L[first] / d[first, None]
-    A[np.ix_(first, dp)] = E[first] / d[first, None]
-    A[inertial, om] = 1.0
-    A[np.ix_(om, range(n))] = -L[inertial] / m[inertial, None]
-    A[om, om] = -d[inertial] / m[inertial]
-    A[np.ix_(om, dp)] = E[inertial] / m[inertial, None]
-    A[dp, dp] = -1.0 / tau0
-    C = np.zeros((n, size))
+    C = np.zeros((n, A.shape[0]))
     C[:, :n] = np.eye(n) - 1.0 / n  # angles relative to the network mean
     return A, C
 

@@ -15,7 +15,7 @@ import doctest
 import numpy as np
 import pytest
 import scipy.linalg
-from theory_helpers import A3, A4, SIGMA, levy_rates, random_laplacian
+from theory_helpers import A3, A4, SIGMA, augmented, levy_rates, random_laplacian
 
 import gridnoise.theory as th
 from gridnoise.theory import _exceedance, _functionals
@@ -45,28 +45,6 @@ def lines_of(L):
     i, j = np.nonzero(np.triu(-L, 1))
     flip = np.random.default_rng(3).uniform(size=i.size) < 0.5
     return np.stack([np.where(flip, j, i), np.where(flip, i, j)], axis=1)
-
-
-def augmented(L, m, d, sources, tau0):
-    """``(A, B)``: states (theta, omega of inertial nodes, delta P of each source)."""
-    n = L.shape[0]
-    inertial, first = np.flatnonzero(m > 0), np.flatnonzero(m == 0)
-    n_i, n_s = inertial.size, len(sources)
-    size = n + n_i + n_s
-    A = np.zeros((size, size))
-    E = np.zeros((n, n_s))
-    E[sources, np.arange(n_s)] = 1.0
-    om, dp = n + np.arange(n_i), n + n_i + np.arange(n_s)
-    A[np.ix_(first, range(n))] = -L[first] / d[first, None]
-    A[np.ix_(first, dp)] = E[first] / d[first, None]
-    A[inertial, om] = 1.0
-    A[np.ix_(om, range(n))] = -L[inertial] / m[inertial, None]
-    A[om, om] = -d[inertial] / m[inertial]
-    A[np.ix_(om, dp)] = E[inertial] / m[inertial, None]
-    A[dp, dp] = -1.0 / tau0
-    B = np.zeros((size, n_s))
-    B[dp, np.arange(n_s)] = 1.0
-    return A, B
 
 
 def outputs(L, A, kind, lines=None):

@@ -27,3 +27,25 @@ def random_laplacian(seed: int, n: int, density: float = 0.6, spread: float = 0.
 def levy_rates(tau0: float) -> dict[int, float]:
     """c_p of a Lévy-driven OU with stationary sigma, a3, a4: c_p = p kappa_p / tau0."""
     return {2: 2 * SIGMA**2 / tau0, 3: 3 * A3 * SIGMA**3 / tau0, 4: 4 * A4 * SIGMA**4 / tau0}
+
+
+def augmented(L, m, d, sources, tau0):
+    """``(A, B)``: states (theta, omega of inertial nodes, delta P of each source)."""
+    n = L.shape[0]
+    inertial, first = np.flatnonzero(m > 0), np.flatnonzero(m == 0)
+    n_i, n_s = inertial.size, len(sources)
+    size = n + n_i + n_s
+    A = np.zeros((size, size))
+    E = np.zeros((n, n_s))
+    E[sources, np.arange(n_s)] = 1.0
+    om, dp = n + np.arange(n_i), n + n_i + np.arange(n_s)
+    A[np.ix_(first, range(n))] = -L[first] / d[first, None]
+    A[np.ix_(first, dp)] = E[first] / d[first, None]
+    A[inertial, om] = 1.0
+    A[np.ix_(om, range(n))] = -L[inertial] / m[inertial, None]
+    A[om, om] = -d[inertial] / m[inertial]
+    A[np.ix_(om, dp)] = E[inertial] / m[inertial, None]
+    A[dp, dp] = -1.0 / tau0
+    B = np.zeros((size, n_s))
+    B[dp, np.arange(n_s)] = 1.0
+    return A, B
