@@ -247,6 +247,19 @@ def test_exceedance_formulae():
     assert np.isnan(th.rice_upcrossings(1.0, np.inf, 0.5))
 
 
+@pytest.mark.parametrize("shape", [16, 64])
+def test_edgeworth_tail_beats_the_gaussian_one_for_a_skewed_distribution(shape):
+    """Gamma(k): skewness 2/sqrt(k), excess kurtosis 6/k, exact two-sided tails known."""
+    from scipy import stats
+
+    z = np.array([1.5, 2.0, 2.5, 3.0])
+    exact = stats.gamma.sf(shape + z * np.sqrt(shape), shape) + stats.gamma.cdf(
+        shape - z * np.sqrt(shape), shape)
+    gauss = th.gaussian_exceedance(1.0, z) / exact - 1.0
+    edge = th.edgeworth_exceedance(1.0, 2.0 / np.sqrt(shape), 6.0 / shape, z) / exact - 1.0
+    assert np.all(np.abs(edge) < 0.25 * np.abs(gauss)), (gauss, edge)
+
+
 def test_invalid_functional_arguments_are_refused():
     L = random_laplacian(21, N)
     m, d = mixed_profile()
