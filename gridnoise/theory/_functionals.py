@@ -102,8 +102,8 @@ def frequency_cumulants(
     Parameters
     ----------
     L, m, d, sources, tau0, rates, orders, source_cumulants, modes, system, tol
-        As for :func:`~gridnoise.theory.stationary_cumulants` (``modes`` is used only when
-        every ``m_i = 0``).
+        As for :func:`~gridnoise.theory.stationary_cumulants` (``modes`` is used when every
+        ``m_i = 0`` or ``m_i / d_i`` is uniform; ``system`` forces the state-space route).
 
     Returns
     -------
@@ -167,19 +167,16 @@ def frequency_derivative_variance(
         ``tau0 = inf`` (a static feed-in).
     """
     A, m_arr, d_arr, src, _, tau0 = parse_problem(L, m, d, sources, tau0, (2,))
-    n = A.shape[0]
     direct1 = _instantaneous(m_arr, d_arr, src)
     if math.isinf(tau0):  # a static feed-in: nothing moves
         quasi_static_cumulants(source_cumulants, rates, (2,), src.size)
-        return np.zeros(n)
+        return np.zeros(A.shape[0])
     c = _rates(rates, source_cumulants, (2,), src.size, tau0)[2]
     family, direct2 = _derivative_family(A, m_arr, d_arr, src, tau0, modes, system, 2)
     acc = _integrate_powers(family, (2,), tol, direct=direct2, start=1.0)
     var = np.einsum("s,si->i", c, acc[2]) / _TWO_PI**2
     infinite = np.any((direct1 != 0) & (c[None, :] != 0), axis=1)
-    out = np.where(infinite, np.inf, var)
-    assert out.shape == (n,)
-    return out
+    return np.where(infinite, np.inf, var)
 
 
 def flow_coefficients(L, lines) -> np.ndarray:
