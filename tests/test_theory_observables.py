@@ -4,8 +4,8 @@ The reference is built from scratch here: the linearised swing equations with th
 feed-in as extra states, ``x' = A x + B dZ/dt``; every observable is ``X = C x`` (the
 frequency row is the angle row of ``A`` itself, so first-order nodes get ``theta'`` from
 their equation of motion); the impulse response ``h(t) = C expm(A t) B`` is integrated
-to the power p by composite Gauss-Legendre on panels of width ``1/|A|`` and the variance
-is checked against a Lyapunov solve as well.
+to the power p by composite Gauss-Legendre on panels of width ``4/|rho|`` for the fastest
+live eigenvalue ``rho`` of A, and the variance is checked against a Lyapunov solve as well.
 """
 
 from __future__ import annotations
@@ -64,22 +64,35 @@ def outputs(L, A, kind, lines=None):
 
 
 def expm_cumulants(A, B, C, rates, orders=(2, 3, 4)):
-    """``sum_s c_p int_0^inf (C expm(A t) B_s)^p dt``, composite 20-point Gauss-Legendre."""
+    """``sum_s c_p int_0^inf (C expm(A t) B_s)^p dt``, composite 20-point Gauss-Legendre.
+
+    Panels of width ``<= 4 / |rho|`` of the fastest eigenvalue ``rho`` of A still alive
+    (``exp(Re(rho) t) > e^-40``), doubling as the fast ones die, up to ``45 / slowest``.
+    """
     eig = np.linalg.eigvals(A)
-    slow = np.min(-eig.real[np.abs(eig) > 1e-9])
-    width = 1.0 / np.max(np.abs(eig))
-    panels = int(np.ceil(45.0 / slow / width))
+    moving = np.abs(eig) > 1e-9
+    rate, size = -eig.real, np.abs(eig)
+    end = 45.0 / np.min(rate[moving])
+    base = 4.0 / np.max(size)
     x, w = np.polynomial.legendre.leggauss(20)
-    local = [scipy.linalg.expm(A * width * 0.5 * (1.0 + xk)) for xk in x]
-    step = scipy.linalg.expm(A * width)
+    cache = {}
+
+    def propagators(level):
+        if level not in cache:
+            width = base * 2.0**level
+            local = np.array([C @ scipy.linalg.expm(A * width * 0.5 * (1.0 + xk)) for xk in x])
+            cache[level] = width, local, scipy.linalg.expm(A * width)
+        return cache[level]
+
     out = {p: np.zeros(C.shape[0]) for p in orders}
-    state = B.copy()
-    for _ in range(panels):
-        for prop, wk in zip(local, w, strict=True):
-            h = C @ (prop @ state)  # (F, S)
-            for p in orders:
-                out[p] += 0.5 * width * wk * (h**p @ rates[p])
-        state = step @ state
+    state, t = B.copy(), 0.0
+    while t < end:
+        fastest = np.max(size[moving & (rate * t < 40.0)], initial=np.min(size[moving]))
+        width, local, step = propagators(max(0, int(np.floor(np.log2(4.0 / fastest / base)))))
+        h = local @ state  # (20 nodes, F, S)
+        for p in orders:
+            out[p] += 0.5 * width * np.einsum("k,kfs,s->f", w, h**p, rates[p])
+        state, t = step @ state, t + width
     return out
 
 
@@ -233,7 +246,7 @@ def test_exceedance_formulae():
     np.testing.assert_allclose(gauss, 2 * stats.norm.sf(z), rtol=1e-14)
     # Edgeworth: against numerical integration of the Edgeworth density's tails
     g1, g2 = 0.4, 0.8
-    x = np.linspace(-12, 12, 200_001)
+    x = np.linspace(-12, 12, 40_001)
     he = np.polynomial.hermite_e.hermeval
     dens = stats.norm.pdf(x) * (
         1 + g1 / 6 * he(x, [0, 0, 0, 1]) + g2 / 24 * he(x, [0, 0, 0, 0, 1])
