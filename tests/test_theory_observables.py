@@ -4,8 +4,8 @@ The reference is built from scratch here: the linearised swing equations with th
 feed-in as extra states, ``x' = A x + B dZ/dt``; every observable is ``X = C x`` (the
 frequency row is the angle row of ``A`` itself, so first-order nodes get ``theta'`` from
 their equation of motion); the impulse response ``h(t) = C expm(A t) B`` is integrated
-to the power p by composite Gauss-Legendre on panels of width ``1/|A|`` and the variance
-is checked against a Lyapunov solve as well.
+to the power p by composite Gauss-Legendre on panels of width ``4/|rho|`` for the fastest
+live eigenvalue ``rho`` of A, and the variance is checked against a Lyapunov solve as well.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import doctest
 import numpy as np
 import pytest
 import scipy.linalg
-from theory_helpers import A3, A4, SIGMA, levy_rates, random_laplacian
+from theory_helpers import A3, A4, SIGMA, augmented, levy_rates, random_laplacian
 
 import gridnoise.theory as th
 from gridnoise.theory import _exceedance, _functionals
@@ -36,6 +36,7 @@ PROFILES = {
     "mixed m = 0 / m > 0, inhomogeneous d": mixed_profile,
     "m = 0, inhomogeneous d": lambda n=N: (np.zeros(n), np.random.default_rng(5).uniform(0.3, 2, n)),
     "uniform m/d": lambda n=N: (0.6 * (d := np.random.default_rng(6).uniform(0.3, 2, n)), d),
+    "homogeneous m, d": lambda n=N: (np.full(n, 0.5), np.full(n, 0.4)),
 }
 
 
@@ -44,28 +45,6 @@ def lines_of(L):
     i, j = np.nonzero(np.triu(-L, 1))
     flip = np.random.default_rng(3).uniform(size=i.size) < 0.5
     return np.stack([np.where(flip, j, i), np.where(flip, i, j)], axis=1)
-
-
-def augmented(L, m, d, sources, tau0):
-    """``(A, B)``: states (theta, omega of inertial nodes, delta P of each source)."""
-    n = L.shape[0]
-    inertial, first = np.flatnonzero(m > 0), np.flatnonzero(m == 0)
-    n_i, n_s = inertial.size, len(sources)
-    size = n + n_i + n_s
-    A = np.zeros((size, size))
-    E = np.zeros((n, n_s))
-    E[sources, np.arange(n_s)] = 1.0
-    om, dp = n + np.arange(n_i), n + n_i + np.arange(n_s)
-    A[np.ix_(first, range(n))] = -L[first] / d[first, None]
-    A[np.ix_(first, dp)] = E[first] / d[first, None]
-    A[inertial, om] = 1.0
-    A[np.ix_(om, range(n))] = -L[inertial] / m[inertial, None]
-    A[om, om] = -d[inertial] / m[inertial]
-    A[np.ix_(om, dp)] = E[inertial] / m[inertial, None]
-    A[dp, dp] = -1.0 / tau0
-    B = np.zeros((size, n_s))
-    B[dp, np.arange(n_s)] = 1.0
-    return A, B
 
 
 def outputs(L, A, kind, lines=None):
@@ -85,22 +64,35 @@ def outputs(L, A, kind, lines=None):
 
 
 def expm_cumulants(A, B, C, rates, orders=(2, 3, 4)):
-    """``sum_s c_p int_0^inf (C expm(A t) B_s)^p dt``, composite 20-point Gauss-Legendre."""
+    """``sum_s c_p int_0^inf (C expm(A t) B_s)^p dt``, composite 20-point Gauss-Legendre.
+
+    Panels of width ``<= 4 / |rho|`` of the fastest eigenvalue ``rho`` of A still alive
+    (``exp(Re(rho) t) > e^-40``), doubling as the fast ones die, up to ``45 / slowest``.
+    """
     eig = np.linalg.eigvals(A)
-    slow = np.min(-eig.real[np.abs(eig) > 1e-9])
-    width = 1.0 / np.max(np.abs(eig))
-    panels = int(np.ceil(45.0 / slow / width))
+    moving = np.abs(eig) > 1e-9
+    rate, size = -eig.real, np.abs(eig)
+    end = 45.0 / np.min(rate[moving])
+    base = 4.0 / np.max(size)
     x, w = np.polynomial.legendre.leggauss(20)
-    local = [scipy.linalg.expm(A * width * 0.5 * (1.0 + xk)) for xk in x]
-    step = scipy.linalg.expm(A * width)
+    cache = {}
+
+    def propagators(level):
+        if level not in cache:
+            width = base * 2.0**level
+            local = np.array([C @ scipy.linalg.expm(A * width * 0.5 * (1.0 + xk)) for xk in x])
+            cache[level] = width, local, scipy.linalg.expm(A * width)
+        return cache[level]
+
     out = {p: np.zeros(C.shape[0]) for p in orders}
-    state = B.copy()
-    for _ in range(panels):
-        for prop, wk in zip(local, w, strict=True):
-            h = C @ (prop @ state)  # (F, S)
-            for p in orders:
-                out[p] += 0.5 * width * wk * (h**p @ rates[p])
-        state = step @ state
+    state, t = B.copy(), 0.0
+    while t < end:
+        fastest = np.max(size[moving & (rate * t < 40.0)], initial=np.min(size[moving]))
+        width, local, step = propagators(max(0, int(np.floor(np.log2(4.0 / fastest / base)))))
+        h = local @ state  # (20 nodes, F, S)
+        for p in orders:
+            out[p] += 0.5 * width * np.einsum("k,kfs,s->f", w, h**p, rates[p])
+        state, t = step @ state, t + width
     return out
 
 
@@ -140,10 +132,11 @@ def test_functional_cumulants_equal_state_space_impulse_responses(profile, tau0,
 
 
 @pytest.mark.parametrize("tau0", TAUS)
-def test_frequency_derivative_variance_is_finite_except_at_first_order_sources(tau0):
+@pytest.mark.parametrize("profile", list(PROFILES))
+def test_frequency_derivative_variance_is_finite_except_at_first_order_sources(profile, tau0):
     """Var(delta f') matches a Lyapunov solve where finite; inf at first-order sources."""
     L = random_laplacian(21, N)
-    m, d = mixed_profile()
+    m, d = PROFILES[profile]()
     got = th.frequency_derivative_variance(L, m, d, SOURCES, tau0, levy_rates(tau0), tol=1e-10)
     A, B = augmented(L, m, d, SOURCES, tau0)
     C_f = outputs(L, A, "frequency")
@@ -171,6 +164,28 @@ def test_centre_of_inertia_angles_equal_state_space(profile, reference):
     ref = expm_cumulants(A, B, C, {p: np.full(2, c) for p, c in levy_rates(tau0).items()})
     for p in (2, 3, 4):
         np.testing.assert_allclose(got[p], ref[p], rtol=1e-6, atol=1e-9 * np.abs(ref[p]).max())
+
+
+@pytest.mark.parametrize("case", ["resonance tau0 = m/d", "critical damping"])
+def test_second_order_frequency_modes_are_exact_at_coinciding_poles(case):
+    """Unsplit modes (tau0 = mu, or a critically damped mode) are exact (the state-space
+    eigenvectors are ill-conditioned there, so the reference is expm and Lyapunov)."""
+    L = random_laplacian(21, N)
+    lam = np.linalg.eigvalsh(L)[1:]
+    if case == "resonance tau0 = m/d":
+        m, d, tau0 = np.full(N, 0.5), np.full(N, 0.4), 0.5 / 0.4
+    else:  # d^2 = 4 m lambda_3 for one mode
+        m, d, tau0 = np.full(N, 0.5), np.full(N, np.sqrt(4 * 0.5 * lam[2])), 0.8
+    rates = levy_rates(tau0)
+    got = th.frequency_cumulants(L, m, d, SOURCES, tau0, rates, tol=1e-10)
+    A, B = augmented(L, m, d, SOURCES, tau0)
+    ref = expm_cumulants(A, B, outputs(L, A, "frequency"),
+                         {p: np.full(len(SOURCES), c) for p, c in rates.items()})
+    for p in (2, 3, 4):
+        np.testing.assert_allclose(got[p], ref[p], rtol=1e-6, atol=1e-9 * np.abs(ref[p]).max())
+    dv = th.frequency_derivative_variance(L, m, d, SOURCES, tau0, rates, tol=1e-10)
+    dv_ref = lyapunov_variance(A, B, outputs(L, A, "frequency_derivative"), rates[2])
+    np.testing.assert_allclose(dv, dv_ref, rtol=1e-6)
 
 
 def test_mean_reference_is_the_default_bit_for_bit():
@@ -231,7 +246,7 @@ def test_exceedance_formulae():
     np.testing.assert_allclose(gauss, 2 * stats.norm.sf(z), rtol=1e-14)
     # Edgeworth: against numerical integration of the Edgeworth density's tails
     g1, g2 = 0.4, 0.8
-    x = np.linspace(-12, 12, 200_001)
+    x = np.linspace(-12, 12, 40_001)
     he = np.polynomial.hermite_e.hermeval
     dens = stats.norm.pdf(x) * (
         1 + g1 / 6 * he(x, [0, 0, 0, 1]) + g2 / 24 * he(x, [0, 0, 0, 0, 1])
@@ -243,6 +258,19 @@ def test_exceedance_formulae():
     rate = th.rice_upcrossings(1.0, (2 * np.pi) ** 2, np.array([0.0, 1.0]))
     np.testing.assert_allclose(rate, 3600 * np.exp(-0.5 * np.array([0.0, 1.0])))
     assert np.isnan(th.rice_upcrossings(1.0, np.inf, 0.5))
+
+
+@pytest.mark.parametrize("shape", [16, 64])
+def test_edgeworth_tail_beats_the_gaussian_one_for_a_skewed_distribution(shape):
+    """Gamma(k): skewness 2/sqrt(k), excess kurtosis 6/k, exact two-sided tails known."""
+    from scipy import stats
+
+    z = np.array([1.5, 2.0, 2.5, 3.0])
+    exact = stats.gamma.sf(shape + z * np.sqrt(shape), shape) + stats.gamma.cdf(
+        shape - z * np.sqrt(shape), shape)
+    gauss = th.gaussian_exceedance(1.0, z) / exact - 1.0
+    edge = th.edgeworth_exceedance(1.0, 2.0 / np.sqrt(shape), 6.0 / shape, z) / exact - 1.0
+    assert np.all(np.abs(edge) < 0.25 * np.abs(gauss)), (gauss, edge)
 
 
 def test_invalid_functional_arguments_are_refused():
