@@ -23,15 +23,20 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
-    "AXES", "BRANCH", "COORDINATES", "DISTURBANCE_DIMS", "DISTURBANCE_DISTANCE", "DISTURBANCE_VARIABLES", "EXPLICIT_PLACEMENT", "GREEN", "INERTIA",
-    "INT_FILL", "JOB_DIMS", "LAYOUT_DIMS", "MAP_VARIABLES", "NODE", "NODE_ATTRS", "N_SOURCES",
-    "PLACEMENT", "PLACEMENT_COORDS", "PLACEMENT_VARIABLES", "PROFILE_VARIABLES", "SIMULATED",
-    "TAU0", "THEORY", "VARIABLES", "Variable",
+    "AXES", "BRANCH", "COORDINATES", "DISTURBANCE_DIMS", "DISTURBANCE_DISTANCE",
+    "DISTURBANCE_VARIABLES", "EXPLICIT_PLACEMENT", "GREEN", "INERTIA", "INT_FILL", "JOB_DIMS",
+    "LAYOUT_DIMS", "LINE", "LINE_COORDS", "MAP_VARIABLES", "NODE", "NODE_ATTRS", "N_SOURCES",
+    "OBSERVABLE_SIMULATED", "OBSERVABLE_THEORY", "PLACEMENT", "PLACEMENT_COORDS",
+    "PLACEMENT_VARIABLES", "PROFILE_VARIABLES", "SIMULATED", "TAU0", "THEORY", "VARIABLES",
+    "Variable",
 ]
 
 # --- dimensions ---------------------------------------------------------------------------
 INERTIA, TAU0, N_SOURCES, PLACEMENT = "inertia", "tau0", "n_sources", "placement"
 NODE, BRANCH = "node", "branch"
+#: The prepared branches of a store with line-flow statistics (``observables: [..., flow]``),
+#: in the grid's order, oriented from -> to as in the case.
+LINE = "line"
 #: Sweep dimensions of a noise job (the parameter space, in store order).
 JOB_DIMS = (INERTIA, TAU0, N_SOURCES, PLACEMENT)
 #: Sweep dimensions of a disturbance job.
@@ -68,6 +73,42 @@ class Variable:
 
 
 _N = (NODE,)
+_L = (LINE,)
+_STATISTICS = {  # statistic: (power of the observable's unit, None: dimensionless; long name)
+    "mean": ("", "mean {what}"),
+    "variance": ("2", "variance kappa2 of the {what}"),
+    "skewness": (None, "standardized skewness kappa3/kappa2^1.5 of the {what}"),
+    "kurtosis": (None, "standardized excess kurtosis kappa4/kappa2^2 of the {what}"),
+}
+_OBSERVABLES = {  # observable: (dims, unit, what it is)
+    "frequency": (_N, "Hz", "frequency deviation theta'/2pi (absolute)"),
+    "flow": (_L, "pu", "line-flow deviation (from -> to, pu on the case's base)"),
+}
+
+
+def _moments(name: str) -> dict[str, Variable]:
+    """Simulated moments, their standard errors and the exact ones of one observable."""
+    dims, unit, what = _OBSERVABLES[name]
+    out = {}
+    for stat, (power, text) in _STATISTICS.items():
+        units = "1" if power is None else unit + power
+        out[f"{name}_{stat}"] = Variable(dims, units, text.format(what=what))
+        out[f"{name}_{stat}_stderr"] = Variable(dims, units, f"standard error of {name}_{stat} "
+                                                "(batch means)")
+        if stat != "mean":
+            out[f"theory_{name}_{stat}"] = Variable(dims, units, "exact stationary "
+                                                    + text.format(what=what)
+                                                    + " (linearised dynamics)")
+    return out
+
+
+def _with_stderr(variables: dict[str, Variable]) -> dict[str, Variable]:
+    out = dict(variables)
+    for key, v in variables.items():
+        out[f"{key}_stderr"] = Variable(v.dims, v.units, f"standard error of {key} (batch means)")
+    return out
+
+
 #: Every variable a job kind writes, by name.
 VARIABLES: dict[str, Variable] = {
     # noise jobs: statistics of the simulated angle deviation (per node)
@@ -121,6 +162,30 @@ VARIABLES: dict[str, Variable] = {
                             "first end"),
     "branch_to": Variable((BRANCH,), None, "node index (position on node) of a branch's "
                           "second end"),
+    # noise jobs with ``observables: [..., frequency, flow]``: moments (issue 12) ...
+    **_moments("frequency"),
+    **_moments("flow"),
+    # ... and events: exceedances of ``thresholds`` and upcrossings
+    **_with_stderr({
+        "frequency_exceedance": Variable(_N, "1", "fraction of sampled time with |df| > "
+                                         "{frequency_threshold:g} Hz"),
+        "frequency_upcrossings": Variable(_N, "1/h", "upcrossings of +{frequency_threshold:g} "
+                                          "Hz per hour (sampled at every sample step)"),
+        "loading_exceedance": Variable(_L, "1", "fraction of sampled time with |F0 + dF| / "
+                                       "rating > {loading_threshold:g}; NaN without a rating"),
+    }),
+    "theory_frequency_exceedance": Variable(
+        _N, "1", "P(|df| > {frequency_threshold:g} Hz): Gaussian tail of the exact variance "
+        "with the Edgeworth correction from the exact skewness and kurtosis"),
+    "theory_frequency_upcrossings": Variable(
+        _N, "1/h", "Rice's formula for upcrossings of +{frequency_threshold:g} Hz per hour "
+        "from the exact variances of df and d(df)/dt (Gaussian); NaN where Var d(df)/dt is "
+        "infinite"),
+    # the lines' coordinates (with ``flow``)
+    "from_bus": Variable(_L, "1", "case bus number of the line's from end"),
+    "to_bus": Variable(_L, "1", "case bus number of the line's to end"),
+    "rating": Variable(_L, "MVA", "thermal rating RATE_A (summed over merged parallel "
+                       "branches; NaN where none or Kron-made)"),
 }
 
 #: Coordinates of a job's own dimensions (``node`` is :data:`NODE_ATTRS`).
@@ -142,6 +207,23 @@ PLACEMENT_COORDS = ("is_source", "distance", "resistance_distance")
 PLACEMENT_VARIABLES = PLACEMENT_COORDS + GREEN
 #: Variables that depend on the sources and the damping profile, not on tau0.
 PROFILE_VARIABLES = ("participation_number",)
+#: Simulated variables of each observable besides the angle (``observables:``), in store order.
+OBSERVABLE_SIMULATED = {
+    "frequency": tuple(f"frequency_{s}{e}" for s in _STATISTICS for e in ("", "_stderr"))
+    + ("frequency_exceedance", "frequency_upcrossings", "frequency_exceedance_stderr",
+       "frequency_upcrossings_stderr"),
+    "flow": tuple(f"flow_{s}{e}" for s in _STATISTICS for e in ("", "_stderr"))
+    + ("loading_exceedance", "loading_exceedance_stderr"),
+}
+#: Exact-theory variables of each observable besides the angle.
+OBSERVABLE_THEORY = {
+    "frequency": ("theory_frequency_variance", "theory_frequency_skewness",
+                  "theory_frequency_kurtosis", "theory_frequency_exceedance",
+                  "theory_frequency_upcrossings"),
+    "flow": ("theory_flow_variance", "theory_flow_skewness", "theory_flow_kurtosis"),
+}
+#: Variables over ``line`` that xarray reads as coordinates (store attribute ``coordinates``).
+LINE_COORDS = ("from_bus", "to_bus", "rating")
 #: Store variables that draw a grid: bus positions and branch ends.
 MAP_VARIABLES = ("bus_x", "bus_y", "branch_from", "branch_to")
 #: ``distance`` of a disturbance store: hops to the disturbed bus, not to a source.

@@ -16,7 +16,6 @@ import logging
 import numpy as np
 import xarray as xr
 
-from gridnoise import observables
 from gridnoise.config import ConfigError, SweepConfig
 from gridnoise.contract import (
     AXES,
@@ -24,6 +23,7 @@ from gridnoise.contract import (
     EXPLICIT_PLACEMENT,
     GREEN,
     INT_FILL,
+    LINE_COORDS,
     MAP_VARIABLES,
     N_SOURCES,
     NODE,
@@ -37,6 +37,7 @@ from gridnoise.contract import (
     THEORY,
     VARIABLES,
 )
+from gridnoise.jobs import _observables as observables
 from gridnoise.jobs._context import JobContext, check_stable_step, context, inertia_axis, systems
 
 __all__ = ["NoisePoint", "build_space", "validate_for_grid", "job_template", "store_depends_on",
@@ -295,7 +296,7 @@ def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]
     out = {v: (N_SOURCES, PLACEMENT) for v in PLACEMENT_VARIABLES if v in template}
     out.update({v: ("inertia", N_SOURCES, PLACEMENT) for v in PROFILE_VARIABLES if v in template})
     out.update({v: () for v in MAP_VARIABLES if v in template})  # the map: on no axis
-    out.update({v: () for v in observables.LINE_COORDS if v in template})  # the lines: likewise
+    out.update({v: () for v in LINE_COORDS if v in template})  # the lines: likewise
     return out
 
 

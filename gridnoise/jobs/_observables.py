@@ -9,7 +9,8 @@ in the case) over ``line``, simulated (:func:`gridnoise.dynamics.simulate` with
 :func:`~gridnoise.theory.rice_upcrossings`). The names are a contract (README, "Dataset
 contract"). This module holds the template (:func:`template_variables`), the simulation
 arguments (:func:`simulate_arguments`) and the filling of a job's result (:func:`fill`);
-``gridnoise.job`` calls each once.
+the noise kind (:mod:`gridnoise.jobs.noise`) calls each once. The variables' names, dims,
+units and long names are the contract's (:data:`gridnoise.contract.VARIABLES`).
 """
 
 from __future__ import annotations
@@ -18,10 +19,18 @@ import logging
 
 import numpy as np
 
+from gridnoise.contract import (
+    LINE,
+    LINE_COORDS,
+    NODE,
+    OBSERVABLE_SIMULATED,
+    OBSERVABLE_THEORY,
+    VARIABLES,
+)
+
 logger = logging.getLogger(__name__)
 
 __all__ = [
-    "LINE_COORDS",
     "angle_theory",
     "fill",
     "requested",
@@ -30,62 +39,14 @@ __all__ = [
     "template_variables",
 ]
 
-#: Variables over ``line`` that xarray reads as coordinates (store attribute ``coordinates``).
-LINE_COORDS = ("from_bus", "to_bus", "rating")
-
-_STATS = {
-    "mean": ("", "mean {what}"),
-    "variance": ("2", "variance kappa2 of the {what}"),
-    "skewness": (None, "standardized skewness kappa3/kappa2^1.5 of the {what}"),
-    "kurtosis": (None, "standardized excess kurtosis kappa4/kappa2^2 of the {what}"),
-}
-_WHAT = {"frequency": ("Hz", "frequency deviation theta'/2pi (absolute)"),
-         "flow": ("pu", "line-flow deviation (from -> to, pu on the case's base)")}
-
-
 def requested(cfg) -> tuple[str, ...]:
     """The observables besides ``angle`` that a config asks for (``frequency``, ``flow``)."""
     return tuple(str(o) for o in cfg.observables if str(o) != "angle")
 
 
-def _moment_spec(name: str, simulate: bool) -> dict:
-    unit, what = _WHAT[name]
-    out = {}
-    for stat, (power, text) in _STATS.items():
-        units = "1" if power is None else unit + power
-        if simulate:
-            out[f"{name}_{stat}"] = (units, text.format(what=what))
-            out[f"{name}_{stat}_stderr"] = (units, f"standard error of {name}_{stat} (batch means)")
-        if stat != "mean":
-            out[f"theory_{name}_{stat}"] = (units, "exact stationary " + text.format(what=what)
-                                            + " (linearised dynamics)")
-    return out
-
-
-def _event_spec(cfg, name: str, simulate: bool) -> dict:
-    thr = cfg.thresholds
-    out = {}
-    if name == "frequency":
-        if simulate:
-            out["frequency_exceedance"] = ("1", f"fraction of sampled time with |df| > "
-                                           f"{thr.frequency:g} Hz")
-            out["frequency_upcrossings"] = ("1/h", f"upcrossings of +{thr.frequency:g} Hz per "
-                                            "hour (sampled at every sample step)")
-        out["theory_frequency_exceedance"] = (
-            "1", f"P(|df| > {thr.frequency:g} Hz): Gaussian tail of the exact variance with the "
-            "Edgeworth correction from the exact skewness and kurtosis")
-        out["theory_frequency_upcrossings"] = (
-            "1/h", f"Rice's formula for upcrossings of +{thr.frequency:g} Hz per hour from the "
-            "exact variances of df and d(df)/dt (Gaussian); NaN where Var d(df)/dt is infinite")
-    elif simulate:
-        out["loading_exceedance"] = ("1", f"fraction of sampled time with |F0 + dF| / rating > "
-                                     f"{thr.loading:g}; NaN without a rating")
-    if simulate:
-        for key in list(out):
-            if not key.startswith("theory_"):
-                units = out[key][0]
-                out[f"{key}_stderr"] = (units, f"standard error of {key} (batch means)")
-    return out
+def _names(cfg, name: str) -> tuple[str, ...]:
+    """The store variables of one observable: the simulated ones if the config simulates."""
+    return (OBSERVABLE_SIMULATED[name] if cfg.simulate else ()) + OBSERVABLE_THEORY[name]
 
 
 def template_variables(cfg, ctx) -> dict:
@@ -100,22 +61,21 @@ def template_variables(cfg, ctx) -> dict:
     if not names:
         return {}
     grid = ctx.grid
-    sizes = {"frequency": ("node", grid.n_buses), "flow": ("line", grid.n_branches)}
+    sizes = {NODE: grid.n_buses, LINE: grid.n_branches}
+    fields = {"frequency_threshold": cfg.thresholds.frequency,
+              "loading_threshold": cfg.thresholds.loading}
     data = {}
     for name in names:
-        dim, size = sizes[name]
-        spec = _moment_spec(name, cfg.simulate) | _event_spec(cfg, name, cfg.simulate)
-        for key, (units, long_name) in spec.items():
-            data[key] = (dim, np.full(size, np.nan), {"units": units, "long_name": long_name})
+        for key in _names(cfg, name):
+            v = VARIABLES[key]
+            data[key] = (v.dims, np.full(sizes[v.dims[0]], np.nan), v.attrs(**fields))
     if "flow" in names:
         lines = grid.lines
-        data["from_bus"] = ("line", grid.bus_numbers[lines[:, 0]].astype(np.int64),
-                            {"units": "1", "long_name": "case bus number of the line's from end"})
-        data["to_bus"] = ("line", grid.bus_numbers[lines[:, 1]].astype(np.int64),
-                          {"units": "1", "long_name": "case bus number of the line's to end"})
-        data["rating"] = ("line", np.array(grid.rating_mva, dtype=np.float64),
-                          {"units": "MVA", "long_name": "thermal rating RATE_A (summed over "
-                           "merged parallel branches; NaN where none or Kron-made)"})
+        values = {"from_bus": grid.bus_numbers[lines[:, 0]].astype(np.int64),
+                  "to_bus": grid.bus_numbers[lines[:, 1]].astype(np.int64),
+                  "rating": np.array(grid.rating_mva, dtype=np.float64)}
+        for key in LINE_COORDS:
+            data[key] = (VARIABLES[key].dims, values[key], VARIABLES[key].attrs())
     return data
 
 
