@@ -355,11 +355,3 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("gridnoise: interrupted", file=sys.stderr)
         return 130
-
-
-if __name__ == "__main__":  # pragma: no cover
-    # `python -m gridnoise.cli`: run the imported module's main, whose UserError is the one
-    # its commands raise (this file's own copy, __main__.UserError, is another class)
-    from gridnoise.cli import main as _main
-
-    sys.exit(_main())

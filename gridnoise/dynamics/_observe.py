@@ -43,7 +43,7 @@ SAVE_BUFFER_BYTES = 32 * 2**20
 #: Most steps the block kernel advances between two events (size of the held forcing).
 HOLD_STEPS = 256
 #: Arguments of the RK4 block kernel after (d, w, h, n_steps, step0).
-_RK4_TAIL = 9
+_RK4_TAIL = 10  # ..., work, obs (ROS34PW2's: ..., work, tableau, factor, obs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -339,7 +339,7 @@ def _observe(kernel: _Kernel, src, forcing: PiecewiseForcing, saved: list, subs)
     held = np.zeros((HOLD_STEPS, forcing.levels.shape[1], r))
     sampling = tuple(np.array([np.iinfo(np.int64).max // 2, 1, 0, 0], dtype=np.int64))
     tail = (kernel.graph, kernel.nodes, kernel.inv[src], held, sampling, kernel.buf,
-            kernel.moments, np.int64(job.chunk), kernel.work, *kernel.extra)
+            kernel.moments, np.int64(job.chunk), kernel.work, *kernel.extra, kernel.obs)
     force = kernel.work[4] if job.scheme is Scheme.RK4 else kernel.work[6]
     # a chunk ends with the event of its last saved step (the last chunk at the end)
     last = np.searchsorted(stops, every[per_chunk - 1 :: per_chunk]) + 1
@@ -402,8 +402,8 @@ def _block(d, w, h, g, k, tail):
 
 @overload(_block)
 def _block_of(d, w, h, g, k, tail):
-    # chosen when numba compiles: RK4's tail ends with its work buffers, ROS34PW2's with
-    # the tableau and the factor (two more entries)
+    # chosen when numba compiles: RK4's tail ends with its work buffers and the (disabled)
+    # observables, ROS34PW2's has the tableau and the factor before them (two more entries)
     if len(tail) == _RK4_TAIL:
         return lambda d, w, h, g, k, tail: rk4_block(d, w, h, g, k, *tail)
     return lambda d, w, h, g, k, tail: ros_block(d, w, h, g, k, *tail)
