@@ -10,11 +10,21 @@ rad/s², absolute: the system-wide frequency decline included) is observed at ev
 The physics (:func:`~gridnoise.dynamics.step_response`, :class:`~gridnoise.dynamics.StepResponse`,
 how the RoCoF is evaluated) lives in :mod:`gridnoise.dynamics`; the sweep job (its space,
 template, attributes, run) in :mod:`gridnoise.jobs.disturbance`. This module re-exports
-the physics.
+both under their old names (``depends_on(template)`` is now
+``gridnoise.jobs.disturbance.store_depends_on(cfg, template)``).
 """
 
 from __future__ import annotations
 
 from gridnoise.dynamics import ARRIVAL_FLOOR, StepResponse, step_response
+from gridnoise.jobs.disturbance import (
+    LAYOUT_VARIABLES,
+    build_space,
+    job_template,
+    run_job,
+    store_attrs,
+    validate_for_grid,
+)
 
-__all__ = ["ARRIVAL_FLOOR", "StepResponse", "step_response"]
+__all__ = ["ARRIVAL_FLOOR", "StepResponse", "step_response", "build_space", "job_template",
+           "run_job", "validate_for_grid", "store_attrs", "LAYOUT_VARIABLES"]
