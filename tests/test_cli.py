@@ -111,7 +111,7 @@ def test_missing_config_file(tmp_path, capsys):
 
 
 def test_bad_grid_name_lists_grids_without_traceback():
-    p = subprocess.run([sys.executable, "-m", "gridnoise.cli", "grid", "nosuch"],
+    p = subprocess.run([sys.executable, "-m", "gridnoise", "grid", "nosuch"],
                        capture_output=True, text=True)
     assert p.returncode == 2
     assert "available: gb, pegase1354, pegase2869, pegase9241, case118, case300, iceland" in p.stderr

@@ -121,7 +121,7 @@ def test_version_and_verbosity_before_or_after_the_subcommand(capsys):
 
 
 def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "gridnoise.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "gridnoise", *args], capture_output=True,
                           text=True, cwd=cwd, timeout=300)
 
 

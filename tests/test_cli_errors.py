@@ -337,7 +337,7 @@ def test_the_console_script_gives_one_line_for_an_unreachable_scheduler(inputs):
         port = s.getsockname()[1]
     cfg = _good(tmp_path)
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
-    p = subprocess.run([sys.executable, "-m", "gridnoise.cli", "run", str(cfg), "-o",
+    p = subprocess.run([sys.executable, "-m", "gridnoise", "run", str(cfg), "-o",
                         str(tmp_path / "s.zarr"), "--scheduler", f"tcp://127.0.0.1:{port}"],
                        capture_output=True, text=True, timeout=120, env=env)
     assert p.returncode == 2, p.stderr

@@ -54,7 +54,7 @@ def _theta0(edges, b, power):
 
 def _replay(system, noise, sources, seed, dynamics, scheme):
     n_steps, burn = round(DURATION / DT), round(BURN / DT)
-    forcing = NoiseStream([noise] * len(sources), seed, R, DT, 1).take(n_steps)
+    forcing = NoiseStream([noise] * len(sources), np.random.SeedSequence(seed), R, DT, 1).take(n_steps)
     d = np.zeros((system.n_nodes, R))
     w = np.zeros((system.n_nodes, R))
     i, j = system.edges.T

@@ -336,7 +336,7 @@ def test_the_console_script_gives_the_same_three_outcomes(tmp_path, text, expect
     cfg, store = tmp_path / "c.yaml", tmp_path / "out.zarr"
     cfg.write_text(text)
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
-    p = subprocess.run([sys.executable, "-m", "gridnoise.cli", "run", str(cfg), "-o", str(store),
+    p = subprocess.run([sys.executable, "-m", "gridnoise", "run", str(cfg), "-o", str(store),
                         "--workers", "1", "--no-progress"],
                        capture_output=True, text=True, timeout=300, env=env)
     assert p.returncode == expected, p.stderr

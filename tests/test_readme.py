@@ -73,7 +73,7 @@ def quickstart_store(tmp_path_factory):
     """A short quickstart (same axes' labels, fewer and shorter jobs) as quickstart.zarr."""
     tmp = tmp_path_factory.mktemp("readme")
     p = subprocess.run(
-        [sys.executable, "-m", "gridnoise.cli", "run", str(REPO / "configs/quickstart.yaml"),
+        [sys.executable, "-m", "gridnoise", "run", str(REPO / "configs/quickstart.yaml"),
          "-o", "quickstart.zarr", "--workers", "1", "--no-progress", "-q",
          "sources.n_sources=[1]", "sources.placements=1", "simulation.duration=30",
          "simulation.burn_in=5", "simulation.realisations=4"],

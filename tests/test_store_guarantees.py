@@ -66,7 +66,7 @@ def _run(store, address, **kwargs):
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "gridnoise.cli", *args],
+        [sys.executable, "-m", "gridnoise", *args],
         capture_output=True, text=True, env=ENV, cwd=cwd, timeout=600,
     )
 

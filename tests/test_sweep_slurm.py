@@ -115,7 +115,7 @@ def _with_cluster(text: str, tmp_path: Path, **section) -> str:
 
 
 def _gridnoise(*args: str, cwd: Path, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "gridnoise.cli", *args], cwd=cwd,
+    return subprocess.Popen([sys.executable, "-m", "gridnoise", *args], cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 

@@ -78,7 +78,7 @@ def test_the_quickstart_with_tiny_damping_is_refused_before_anything_is_written(
     cfg = tmp_path / "q.yaml"
     cfg.write_text(text.replace("{profile: homogeneous, m: 1.0, d: 0.5}",
                                 "{profile: homogeneous, m: 1.0, d: 1.0e-12}"))
-    out = subprocess.run([sys.executable, "-m", "gridnoise.cli", "run", str(cfg), "-o",
+    out = subprocess.run([sys.executable, "-m", "gridnoise", "run", str(cfg), "-o",
                           str(tmp_path / "q.zarr"), "--no-progress"],
                          capture_output=True, text=True, timeout=300)
     assert out.returncode == 2
