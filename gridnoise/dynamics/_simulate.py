@@ -137,7 +137,9 @@ def simulate(
     dt : float, optional
         Step (s); default from :func:`~gridnoise.dynamics.choose_scheme`, shortened to the
         largest step that divides ``duration`` and ``burn_in``
-        (:func:`~gridnoise.dynamics.whole_step`). A given ``dt`` must divide both.
+        (:func:`~gridnoise.dynamics.whole_step`); with ``frequency`` or ``flow`` in
+        ``observables`` the rule also resolves the local oscillation periods
+        (:func:`~gridnoise.dynamics.oscillation_timestep`). A given ``dt`` must divide both.
     duration : float
         Simulated time (s), burn-in included.
     burn_in : float
@@ -331,7 +333,7 @@ def _resolve(
     seed = _seed_sequence(seed)
     tau0 = min(float(p.tau0) for p in processes)
     ruled = dt is None
-    scheme, dt = choose_scheme(system, dt, scheme, tau0=tau0)
+    scheme, dt = choose_scheme(system, dt, scheme, tau0=tau0, observables=observables)
     dt = float(dt)
     if ruled and math.isfinite(dt) and dt > 0.0:  # the rule's step: whole steps of both spans
         dt = whole_step(dt, duration, burn_in)

@@ -38,6 +38,8 @@ __all__ = [
     "Dynamics",
     "Scheme",
     "accuracy_timestep",
+    "oscillation_timestep",
+    "shortest_oscillation",
     "default_timestep",
     "max_stable_dt",
     "check_stable_dt",
@@ -54,6 +56,11 @@ T_INTEREST = 0.1
 STEPS_PER_SCALE = 10
 #: Steps per noise correlation time τ0 in the accuracy rule.
 STEPS_PER_TAU = 20
+#: Steps per shortest local oscillation period 2π √(m_i/κ_i) when frequency or flow
+#: statistics are requested (see :func:`oscillation_timestep`), per scheme.
+STEPS_PER_OSCILLATION = {Scheme.ROS34PW2: 32, Scheme.RK4: 4}
+#: Observables whose variance lives at the local oscillation periods.
+FAST_OBSERVABLES = frozenset({"frequency", "flow"})
 #: RK4 steps are chosen at most this fraction of the stability limit.
 RK4_SAFETY = 0.9
 #: Number of stiffness values k sampled in (0, κ_i] per node.
@@ -224,6 +231,49 @@ def slowest_relaxation(system: SwingSystem) -> float:
     return max(1.0 / rate, ring)
 
 
+def shortest_oscillation(system: SwingSystem) -> float:
+    """Shortest local oscillation period (s), min 2π √(m_i/κ_i) over second-order nodes.
+
+    κ_i is :func:`local_stiffness`; ``inf`` if no node has inertia.
+    """
+    so = system.second_order
+    if not np.any(so):
+        return math.inf
+    kappa = local_stiffness(system)[so]
+    return float(np.min(2.0 * math.pi * np.sqrt(system.inertia[so] / kappa)))
+
+
+def oscillation_timestep(system: SwingSystem, scheme: Scheme | str) -> float:
+    """Step (s) that resolves the local oscillations carrying frequency and flow variance.
+
+    ``T_min / STEPS_PER_OSCILLATION[scheme]``, T_min from :func:`shortest_oscillation`:
+    32 steps for ROS34PW2 (whose L-stable damping of an under-resolved oscillation
+    removes its variance), 4 for RK4 (whose damping at a stable step is far weaker).
+
+    Notes
+    -----
+    Calibration (common random numbers, τ0 = 0.2 s, Lévy-OU source at the fourth
+    generator, variance of frequency and flows against a step four times finer, largest
+    error over nodes and over lines with at least 10⁻³ of the largest flow variance):
+    case118 ``realistic`` (T_min = 0.046 s at bus 116: m = 0.027 pu s², κ = 494 pu,
+    Q = √(mκ)/d ≈ 240), ROS34PW2: frequency 33% / 8.5% / 1.3% / 0.18% / 0.027%
+    and flows 75% / 23% / 3.7% / 0.50% / 0.072% at dt = 10 / 5 / 2.5 / 1.25 / 0.625 ms,
+    order ≈ 2.9; 32 steps per T_min (1.44 ms) give < 1% on both. Only the few nodes and
+    lines at the lightly damped local oscillations err: the median error over nodes is
+    0.09% even at 10 ms. Homogeneous case118 (m = 1, d = 0.5: T_min = 0.26 s, RK4):
+    0.22% (frequency) and 0.21% (flows) at 10 ms (26 steps per T_min); at τ0 = 1 s,
+    0.50% / 0.67% at 20 ms (13 steps) and 2.1% / 3.2% at 40 ms (6.5 steps). Homogeneous
+    pegase1354 (T_min = 0.041 s, RK4, τ0 = 0.5 s): 0.27% / 0.64% at 10 ms (4.1 steps),
+    hence 4 steps for RK4: both homogeneous grids keep the angles' 10 ms.
+    """
+    scheme = Scheme.parse(scheme)
+    return shortest_oscillation(system) / STEPS_PER_OSCILLATION[scheme]
+
+
+def _fast(observables) -> bool:
+    return bool(FAST_OBSERVABLES.intersection(str(o) for o in observables))
+
+
 def accuracy_timestep(system: SwingSystem, tau0: float | None = None) -> float:
     """Step (s) that resolves the time scales of interest, whatever the stiffness.
 
@@ -322,24 +372,42 @@ def choose_scheme(
     scheme: Scheme | str = "auto",
     *,
     tau0: float | None = None,
+    observables=(),
 ) -> tuple[Scheme, float]:
     """Resolve ``scheme`` and ``dt``: the documented per-job rule.
 
     ``auto``: the step is ``dt`` if given, else :func:`accuracy_timestep`; RK4 is used
     if that step is within ``RK4_SAFETY`` × the RK4 stability limit, else ROS34PW2 at
     that step. An explicit scheme with ``dt=None`` gets :func:`default_timestep`.
+    With ``frequency`` or ``flow`` among ``observables`` and ``dt=None`` the rule's step
+    is also at most :func:`oscillation_timestep` of the scheme; a given ``dt`` stays.
     """
     scheme = Scheme.parse(scheme)
     if scheme is not Scheme.AUTO:
-        return scheme, (default_timestep(system, scheme, tau0=tau0) if dt is None else dt)
-    step = accuracy_timestep(system, tau0) if dt is None else float(dt)
+        if dt is not None:
+            return scheme, dt
+        return scheme, default_timestep(system, scheme, tau0=tau0, observables=observables)
+    if dt is not None:
+        step = float(dt)
+        rk4 = step <= RK4_SAFETY * rk4_stability_limit(system)
+        return (Scheme.RK4 if rk4 else Scheme.ROS34PW2), step
+    step = accuracy_timestep(system, tau0)
+    if _fast(observables):
+        rk4_step = min(step, oscillation_timestep(system, Scheme.RK4))
+        if rk4_step <= RK4_SAFETY * rk4_stability_limit(system):
+            return Scheme.RK4, rk4_step
+        return Scheme.ROS34PW2, min(step, oscillation_timestep(system, Scheme.ROS34PW2))
     if step <= RK4_SAFETY * rk4_stability_limit(system):
         return Scheme.RK4, step
     return Scheme.ROS34PW2, step
 
 
 def default_timestep(
-    system: SwingSystem, scheme: Scheme | str = "auto", *, tau0: float | None = None
+    system: SwingSystem,
+    scheme: Scheme | str = "auto",
+    *,
+    tau0: float | None = None,
+    observables=(),
 ) -> float:
     """Default step (s): the accuracy step, capped at RK4_SAFETY × limit for RK4.
 
@@ -351,11 +419,16 @@ def default_timestep(
         ``auto`` applies :func:`choose_scheme`.
     tau0 : float, optional
         Noise correlation time (s), resolved with 20 steps if given.
+    observables : sequence of str
+        The requested observables; ``frequency`` or ``flow`` also caps the step at
+        :func:`oscillation_timestep` of the scheme.
     """
     scheme = Scheme.parse(scheme)
     if scheme is Scheme.AUTO:
-        return choose_scheme(system, None, scheme, tau0=tau0)[1]
+        return choose_scheme(system, None, scheme, tau0=tau0, observables=observables)[1]
     dt = accuracy_timestep(system, tau0)
+    if _fast(observables):
+        dt = min(dt, oscillation_timestep(system, scheme))
     if scheme is Scheme.RK4:
         dt = min(dt, RK4_SAFETY * rk4_stability_limit(system))
     return dt

@@ -202,6 +202,29 @@ def _check_simulation(cfg: SweepConfig, ctx: JobContext, by_label: dict) -> None
                     "inertia %r at tau0 = %g s: expect percent-level errors in the "
                     "variance (omit dt to use the accuracy rule per job)",
                     dt, fine, name, min(cfg.noise.tau0))
+    _warn_unresolved_oscillations(cfg, by_label)
+
+
+def _warn_unresolved_oscillations(cfg: SweepConfig, by_label: dict) -> None:
+    """One warning if a given ``simulation.dt`` under-resolves the local oscillations that
+    carry frequency and flow variance (:func:`gridnoise.dynamics.oscillation_timestep`)."""
+    from gridnoise.dynamics import choose_scheme, oscillation_timestep, shortest_oscillation
+
+    if not observables.requested(cfg):
+        return
+    sim, worst = cfg.simulation, None
+    for entry in cfg.inertia:
+        system = by_label[entry.name]
+        scheme, dt = choose_scheme(system, sim.dt, sim.scheme)
+        step = oscillation_timestep(system, scheme)
+        if dt > step * (1.0 + 1e-9) and (worst is None or step < worst[0]):
+            worst = (step, shortest_oscillation(system), entry.name, scheme)
+    if worst is not None:
+        step, period, name, scheme = worst
+        log.warning("simulation.dt = %g s under-resolves the local oscillation period %.3g s "
+                    "(inertia %r, %s) that carries the frequency and flow variance: use "
+                    "simulation.dt <= %.3g s, or omit it for the rule per job",
+                    sim.dt, period, name, scheme.value, step)
 
 
 def _uniform(m: np.ndarray, d: np.ndarray) -> bool:
