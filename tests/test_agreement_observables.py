@@ -112,6 +112,15 @@ def test_realistic_inertia_frequencies_need_a_step_that_resolves_the_fast_modes(
     _agree(case118, "realistic", noise, realisations=32, duration=40.0, seed=[12, 1], dt=0.001)
 
 
+def test_realistic_inertia_frequency_and_flow_agree_with_theory_at_the_default_step(case118):
+    """``realistic`` case118 with ``dt`` omitted: the step rule for frequency and flows
+    resolves the shortest local oscillation (0.046 s, 32 ROS34PW2 steps: ~1.4 ms) where the
+    angles' rule alone (0.01 s) left the source's frequency variance 37% low."""
+    noise = LevyNoise(sigma=0.01, skewness=-0.5, kurtosis=2.0, tau0=0.2)
+    res = _agree(case118, "realistic", noise, realisations=16, duration=30.0, seed=[12, 5])
+    assert res.scheme == "ros34pw2" and 1e-3 < res.dt < 1.5e-3
+
+
 def test_user_matpower_file_frequency_and_flows_agree_with_theory(user_case):
     noise = LevyNoise(sigma=0.05, skewness=1.0, kurtosis=3.0, tau0=0.5)
     _agree(user_case, "realistic", noise, realisations=64, duration=60.0, seed=[12, 2],
