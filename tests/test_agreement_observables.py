@@ -104,7 +104,7 @@ def test_simulated_frequency_and_flow_cumulants_agree_with_exact_theory(case118)
 def test_realistic_inertia_frequencies_need_a_step_that_resolves_the_fast_modes(case118):
     """``realistic`` case118 (small m at some generators: local oscillations of ~0.1 s).
 
-    At the accuracy rule's dt = 0.01 s, which holds the angles' κ2 to < 1%, the L-stable
+    At the angles' step rule's dt = 0.01 s, which holds their κ2 to < 1%, the L-stable
     ROS34PW2 damps those oscillations and the source's frequency variance comes out ~40%
     low (measured: 4.6e-6 against 7.4e-6 Hz²); at dt = 1 ms it agrees with the theory.
     """

@@ -265,6 +265,11 @@ def oscillation_timestep(system: SwingSystem, scheme: Scheme | str) -> float:
     0.50% / 0.67% at 20 ms (13 steps) and 2.1% / 3.2% at 40 ms (6.5 steps). Homogeneous
     pegase1354 (T_min = 0.041 s, RK4, τ0 = 0.5 s): 0.27% / 0.64% at 10 ms (4.1 steps),
     hence 4 steps for RK4: both homogeneous grids keep the angles' 10 ms.
+    pegase1354 ``realistic`` (T_min = 5.6 ms, ROS34PW2, τ0 = 0.5 s): frequency 5.6% /
+    1.6% / 0.26% / 0.039% and flows 33% / 10% / 1.7% / 0.25% at 5 / 2.5 / 1.25 /
+    0.625 ms: 1% needs ~0.9 ms ≈ T_min/6, so the rule's T_min/32 = 0.18 ms is about five
+    times finer than needed there (the shortest period sits at a node carrying little
+    variance); conservative, not tight, across grids.
     """
     scheme = Scheme.parse(scheme)
     return shortest_oscillation(system) / STEPS_PER_OSCILLATION[scheme]
@@ -282,8 +287,12 @@ def accuracy_timestep(system: SwingSystem, tau0: float | None = None) -> float:
     2.5 s, T_α < 1 s), τ0 the noise correlation time if given and t_slow the slowest
     relaxation time (:func:`slowest_relaxation`), so that a system whose dynamics is
     all fast still gets a fine step. Faster scales (stiff loads' d/λ, the top mode
-    periods) carry little of the variance and are left to the scheme: the L-stable
-    ROS34PW2 slaves them quasi-statically; RK4 must resolve them for stability anyway.
+    periods) carry little of the angles' variance and are left to the scheme: the
+    L-stable ROS34PW2 slaves them quasi-statically; RK4 must resolve them for stability
+    anyway. Frequencies and line flows do carry variance at the local oscillation
+    periods: :func:`choose_scheme` with ``observables`` adds :func:`oscillation_timestep`
+    (on case118 ``realistic`` this step's 0.01 s left the frequency variance 33% and
+    the flow variance 75% off at the worst node and line).
 
     Notes
     -----
