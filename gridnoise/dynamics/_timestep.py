@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Iterable
 from functools import lru_cache
 
 import numpy as np
@@ -275,7 +276,7 @@ def oscillation_timestep(system: SwingSystem, scheme: Scheme | str) -> float:
     return shortest_oscillation(system) / STEPS_PER_OSCILLATION[scheme]
 
 
-def _fast(observables) -> bool:
+def _fast(observables: Iterable[str]) -> bool:
     return bool(FAST_OBSERVABLES.intersection(str(o) for o in observables))
 
 
@@ -381,7 +382,7 @@ def choose_scheme(
     scheme: Scheme | str = "auto",
     *,
     tau0: float | None = None,
-    observables=(),
+    observables: Iterable[str] = (),
 ) -> tuple[Scheme, float]:
     """Resolve ``scheme`` and ``dt``: the documented per-job rule.
 
@@ -416,7 +417,7 @@ def default_timestep(
     scheme: Scheme | str = "auto",
     *,
     tau0: float | None = None,
-    observables=(),
+    observables: Iterable[str] = (),
 ) -> float:
     """Default step (s): the accuracy step, capped at RK4_SAFETY × limit for RK4.
 
