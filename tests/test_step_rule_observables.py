@@ -116,3 +116,20 @@ def test_the_frequency_step_is_finite_without_second_order_nodes():
     assert shortest_oscillation(system) == np.inf
     assert choose_scheme(system, None, tau0=1.0, observables=["frequency"]) == \
         choose_scheme(system, None, tau0=1.0)
+
+
+def test_gridnoise_run_warns_once_about_a_given_dt_that_under_resolves_the_oscillations(
+        tmp_path, caplog, capsys):
+    # case5_rated realistic: T_min = 0.206 s, 32 ROS34PW2 steps = 6.4 ms < the given 10 ms
+    from test_observables_job import OBSERVED
+
+    path = tmp_path / "c.yaml"
+    path.write_text(OBSERVED)
+    with caplog.at_level(logging.WARNING):
+        rc = main(["run", str(path), "-o", str(tmp_path / "out.zarr"), "--workers", "1",
+                   "--no-progress"])
+    capsys.readouterr()
+    assert rc == 0
+    (line,) = _warnings(caplog)
+    assert "simulation.dt = 0.01 s" in line and "period 0.206 s" in line
+    assert "simulation.dt <= 0.00643 s" in line
