@@ -104,12 +104,21 @@ def test_simulated_frequency_and_flow_cumulants_agree_with_exact_theory(case118)
 def test_realistic_inertia_frequencies_need_a_step_that_resolves_the_fast_modes(case118):
     """``realistic`` case118 (small m at some generators: local oscillations of ~0.1 s).
 
-    At the accuracy rule's dt = 0.01 s, which holds the angles' κ2 to < 1%, the L-stable
+    At the angles' step rule's dt = 0.01 s, which holds their κ2 to < 1%, the L-stable
     ROS34PW2 damps those oscillations and the source's frequency variance comes out ~40%
     low (measured: 4.6e-6 against 7.4e-6 Hz²); at dt = 1 ms it agrees with the theory.
     """
     noise = LevyNoise(sigma=0.01, skewness=-0.5, kurtosis=2.0, tau0=0.2)
     _agree(case118, "realistic", noise, realisations=32, duration=40.0, seed=[12, 1], dt=0.001)
+
+
+def test_realistic_inertia_frequency_and_flow_agree_with_theory_at_the_default_step(case118):
+    """``realistic`` case118 with ``dt`` omitted: the step rule for frequency and flows
+    resolves the shortest local oscillation (0.046 s, 32 ROS34PW2 steps: ~1.4 ms) where the
+    angles' rule alone (0.01 s) left the source's frequency variance 37% low."""
+    noise = LevyNoise(sigma=0.01, skewness=-0.5, kurtosis=2.0, tau0=0.2)
+    res = _agree(case118, "realistic", noise, realisations=16, duration=30.0, seed=[12, 5])
+    assert res.scheme == "ros34pw2" and 1e-3 < res.dt < 1.5e-3
 
 
 def test_user_matpower_file_frequency_and_flows_agree_with_theory(user_case):
