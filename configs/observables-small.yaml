@@ -38,3 +38,6 @@ simulation:
 
 observables: [angle, frequency, flow]
 thresholds: {frequency: 0.0005, loading: 0.8}   # Hz (about 2 standard deviations here); fraction of RATE_A
+
+report:
+  map: true     # stores the bus positions, so `gridnoise report` draws the line map
