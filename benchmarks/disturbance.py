@@ -71,8 +71,17 @@ def per_step_loop(system, bus, delta_p, n_at, n_end, dt, scheme):
             rocof[k - n_at, inertial] = np.abs(a[inertial])
             speed[inertial] = np.maximum(speed[inertial], np.abs(omega[inertial]))
         forcing[0, 0, 0] = -lost
-        d1, w1 = propagate(system, delta[:, None], omega[:, None], dt=dt, n_steps=1,
-                           sources=[bus], forcing=forcing, dynamics="nonlinear", scheme=scheme)
+        d1, w1 = propagate(
+            system,
+            delta[:, None],
+            omega[:, None],
+            dt=dt,
+            n_steps=1,
+            sources=[bus],
+            forcing=forcing,
+            dynamics="nonlinear",
+            scheme=scheme,
+        )
         nxt, omega = d1[:, 0].copy(), w1[:, 0].copy()
         if k > n_at:  # central differences at first-order nodes, both sides after the step
             rocof[k - n_at, fo] = np.abs(nxt[fo] - 2.0 * delta[fo] + prev[fo]) / dt**2
@@ -118,10 +127,14 @@ def main() -> None:
     dp = DELTA_P_MW / grid.base_mva
     n_end = step_count(duration, DT, "duration")
     print(f"CPU: {cpu()}; load average {os.getloadavg()[0]:.1f}")
-    print(f"{CASE} (N = {grid.n_buses}), {DELTA_P_MW:g} MW lost at bus {BUS}, dt = {DT} s, "
-          f"{n_end} steps, median of {args.repeats}")
-    print(f"{'profile':<12} {'scheme':<9} {'per-step loop':>14} {'observed':>9} {'speedup':>8} "
-          f"{'max |Δ RoCoF|/max':>18} {'bitwise equal':>13}")
+    print(
+        f"{CASE} (N = {grid.n_buses}), {DELTA_P_MW:g} MW lost at bus {BUS}, dt = {DT} s, "
+        f"{n_end} steps, median of {args.repeats}"
+    )
+    print(
+        f"{'profile':<12} {'scheme':<9} {'per-step loop':>14} {'observed':>9} {'speedup':>8} "
+        f"{'max |Δ RoCoF|/max':>18} {'bitwise equal':>13}"
+    )
     with threadpool_limits(limits=1):
         for profile, kw in PROFILES:
             m, d = inertia_profile(grid, profile, **kw)
@@ -129,14 +142,18 @@ def main() -> None:
             scheme = choose_scheme(system, DT, "auto")[0].value
             _integrate(system, bus, dp, 0, 2, DT, scheme)  # compile (or load) the kernels
             per_step_loop(system, bus, dp, 0, 2, DT, scheme)
-            old_s, old = median_wall(lambda s=system, k=scheme: per_step_loop(
-                s, bus, dp, 0, n_end, DT, k), args.repeats)
-            new_s, new = median_wall(lambda s=system, k=scheme: _integrate(
-                s, bus, dp, 0, n_end, DT, k), args.repeats)
+            old_s, old = median_wall(
+                lambda s=system, k=scheme: per_step_loop(s, bus, dp, 0, n_end, DT, k), args.repeats
+            )
+            new_s, new = median_wall(
+                lambda s=system, k=scheme: _integrate(s, bus, dp, 0, n_end, DT, k), args.repeats
+            )
             diff = np.abs(new[0] - old[0]).max() / np.abs(old[0]).max()
             same = np.mean(new[0] == old[0])
-            print(f"{profile:<12} {scheme:<9} {old_s:>12.2f} s {new_s:>7.2f} s "
-                  f"{old_s / new_s:>7.1f}x {diff:>18.1e} {same:>13.1%}")
+            print(
+                f"{profile:<12} {scheme:<9} {old_s:>12.2f} s {new_s:>7.2f} s "
+                f"{old_s / new_s:>7.1f}x {diff:>18.1e} {same:>13.1%}"
+            )
 
 
 if __name__ == "__main__":

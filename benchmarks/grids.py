@@ -47,11 +47,17 @@ def main() -> None:
     print(f"gridnoise grids: median {t_cli:.2f} s wall (target < 3 s)")
     for name in a.grids:
         walls = [_time([sys.executable, "-c", _LOAD.format(name=name)]) for _ in range(a.repeats)]
-        out = subprocess.run([sys.executable, "-c", _LOAD.format(name=name)], check=True,
-                             capture_output=True, text=True).stdout.split()
-        print(f"{name:11s} load+prepare+operating point: median {statistics.median(walls):.2f} s "
-              f"wall per process (in-process {float(out[0]):.2f} s; {out[1]} buses, "
-              f"Newton {out[2]} iterations)" + ("  target < 10 s" if name == "pegase9241" else ""))
+        out = subprocess.run(
+            [sys.executable, "-c", _LOAD.format(name=name)],
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout.split()
+        print(
+            f"{name:11s} load+prepare+operating point: median {statistics.median(walls):.2f} s "
+            f"wall per process (in-process {float(out[0]):.2f} s; {out[1]} buses, "
+            f"Newton {out[2]} iterations)" + ("  target < 10 s" if name == "pegase9241" else "")
+        )
     _placement(a.placement_grid, a.sources, a.repeats)
 
 
@@ -88,9 +94,11 @@ def _placement(name: str, n_sources: int, repeats: int) -> None:
         return statistics.median(walls)
 
     t_fresh, t_cached = median_time(fresh), median_time(cached)
-    print(f"{name} placement variables, {n_sources} sources: {t_fresh:.3f} s per job with a "
-          f"fresh factorisation, {t_cached:.4f} s with the cached solver "
-          f"({t_fresh / t_cached:.0f}x; solver set-up {setup:.2f} s once per worker)")
+    print(
+        f"{name} placement variables, {n_sources} sources: {t_fresh:.3f} s per job with a "
+        f"fresh factorisation, {t_cached:.4f} s with the cached solver "
+        f"({t_fresh / t_cached:.0f}x; solver set-up {setup:.2f} s once per worker)"
+    )
 
 
 if __name__ == "__main__":

@@ -115,20 +115,28 @@ def main() -> None:
     run = read_runs(store)[-1]
     compute = run["job_seconds_total"]
     print(f"wall: {wall:.1f} s, jobs' own compute: {compute:.1f} s")
-    print(f"per-job overhead (batched): {(wall - compute / args.workers) / n * 1e3:.3f} ms/job; "
-          f"batch sizes: {run['batch_sizes']}")
+    print(
+        f"per-job overhead (batched): {(wall - compute / args.workers) / n * 1e3:.3f} ms/job; "
+        f"batch sizes: {run['batch_sizes']}"
+    )
     print(f"client RSS before the sweep (and its scheduler): {before:.0f} MB")
     for mark, mb in sorted(hook.rss.items()):
         print(f"client RSS at {mark:>9,} jobs done: {mb:.0f} MB")
     first = min(hook.rss)
-    print(f"client RSS growth from {first:,} to {n:,} jobs: {hook.rss[max(hook.rss)] - hook.rss[first]:.0f} MB "
-          f"(peak {hook.peak:.0f} MB)")
+    print(
+        f"client RSS growth from {first:,} to {n:,} jobs: {hook.rss[max(hook.rss)] - hook.rss[first]:.0f} MB "
+        f"(peak {hook.peak:.0f} MB)"
+    )
     count, meta, per_var = store_files(store)
-    chunks = {v: int(np.prod([len(c) for c in xr.open_zarr(store)[v].chunks]))
-              for v in per_var if v in xr.open_zarr(store).variables
-              and xr.open_zarr(store)[v].chunks}
-    print(f"store: {count:,} files, metadata (zarr.json) {meta / 1024:.1f} KB, "
-          f"{sum(p.stat().st_size for p in store.rglob('*') if p.is_file()) / 2**20:.1f} MB in all")
+    chunks = {
+        v: int(np.prod([len(c) for c in xr.open_zarr(store)[v].chunks]))
+        for v in per_var
+        if v in xr.open_zarr(store).variables and xr.open_zarr(store)[v].chunks
+    }
+    print(
+        f"store: {count:,} files, metadata (zarr.json) {meta / 1024:.1f} KB, "
+        f"{sum(p.stat().st_size for p in store.rglob('*') if p.is_file()) / 2**20:.1f} MB in all"
+    )
     for v in sorted(per_var):
         print(f"  {v}: {per_var[v]} files, {chunks.get(v, '-')} chunks")
     shutil.rmtree(root)

@@ -29,24 +29,53 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     from gridnoise.inertia import InertiaFileError
     from sweep import StoreLockedError, StoreMismatchError
 
-    return (UserError, GridError, InertiaFileError, ConfigError, StoreMismatchError,
-            StoreLockedError)
+    return (
+        UserError,
+        GridError,
+        InertiaFileError,
+        ConfigError,
+        StoreMismatchError,
+        StoreLockedError,
+    )
 
 
 def _cmd_grids(args: argparse.Namespace) -> int:
     from gridnoise.grids import CATALOG
 
-    rows = [("name", "buses (raw)", "buses (prepared)", "branches (raw)", "generator buses",
-             "licence", "source")]
-    rows += [(c.name, f"{c.buses:,}", f"{c.prepared_buses:,}", f"{c.branches:,}",
-              f"{c.generators:,}", c.licence, c.source) for c in CATALOG.values()]
+    rows = [
+        (
+            "name",
+            "buses (raw)",
+            "buses (prepared)",
+            "branches (raw)",
+            "generator buses",
+            "licence",
+            "source",
+        )
+    ]
+    rows += [
+        (
+            c.name,
+            f"{c.buses:,}",
+            f"{c.prepared_buses:,}",
+            f"{c.branches:,}",
+            f"{c.generators:,}",
+            c.licence,
+            c.source,
+        )
+        for c in CATALOG.values()
+    ]
     widths = [max(len(r[k]) for r in rows) for k in range(6)]
     for r in rows:
         print("  ".join(v.ljust(w) for v, w in zip(r[:6], widths, strict=True)) + "  " + r[6])
-    print("\nAlso: any MATPOWER .m case file (gridnoise grid path/to/case.m); synthetic "
-          "ring, square lattice and random geometric graphs (gridnoise.grids).")
-    print("PEGASE data are CC-BY-4.0: cite Josz et al., arXiv:1603.01533, and "
-          "Fliscounakis et al., IEEE Trans. Power Syst. 28, 4909 (2013).")
+    print(
+        "\nAlso: any MATPOWER .m case file (gridnoise grid path/to/case.m); synthetic "
+        "ring, square lattice and random geometric graphs (gridnoise.grids)."
+    )
+    print(
+        "PEGASE data are CC-BY-4.0: cite Josz et al., arXiv:1603.01533, and "
+        "Fliscounakis et al., IEEE Trans. Power Syst. 28, 4909 (2013)."
+    )
     return 0
 
 
@@ -58,18 +87,29 @@ def _cmd_grid(args: argparse.Namespace) -> int:
         inertia = parse_inertia_label(args.inertia)
     except ConfigError as exc:
         raise UserError(f"--inertia: {exc}") from None
-    print(grid_summary(args.grid, kron=args.kron, merge_below=args.merge_below,
-                       inertia=inertia))
+    print(grid_summary(args.grid, kron=args.kron, merge_below=args.merge_below, inertia=inertia))
     return 0
 
 
 def _add_verbosity(p: argparse.ArgumentParser, suffix: str = "") -> None:
     """``-v``/``-q`` on the main parser and on every subcommand (``verbose_sub``: argparse
     parses a subcommand into a namespace of its own; :func:`main` adds both counts)."""
-    p.add_argument("-v", "--verbose", action="count", dest="verbose" + suffix, default=0,
-                   help="more log output (-vv: also dask's and pandapower's)")
-    p.add_argument("-q", "--quiet", action="count", dest="quiet" + suffix, default=0,
-                   help="errors only (no dashboard link)")
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        dest="verbose" + suffix,
+        default=0,
+        help="more log output (-vv: also dask's and pandapower's)",
+    )
+    p.add_argument(
+        "-q",
+        "--quiet",
+        action="count",
+        dest="quiet" + suffix,
+        default=0,
+        help="errors only (no dashboard link)",
+    )
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -86,14 +126,27 @@ def _parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("grid", help="summarise one grid after preparation")
     s.add_argument("grid", help="shipped grid name or MATPOWER .m file")
-    s.add_argument("--kron", default="negative", choices=[m.value for m in KronMode],
-                   help="Kron reduction (default: negative)")
-    s.add_argument("--merge-below", type=float, default=None, metavar="X",
-                   help="merge buses joined by branches with |x| < X pu")
-    s.add_argument("--inertia", default="homogeneous", metavar="PROFILE",
-                   help="inertia profile for the time scales, spelled as in a store's inertia "
-                        "labels: homogeneous (m=1, d=0.5), 'homogeneous(m=2,d=1)', realistic, "
-                        "'low_inertia(fraction=0.5)', kuramoto, 'file(path=machines.csv)'")
+    s.add_argument(
+        "--kron",
+        default="negative",
+        choices=[m.value for m in KronMode],
+        help="Kron reduction (default: negative)",
+    )
+    s.add_argument(
+        "--merge-below",
+        type=float,
+        default=None,
+        metavar="X",
+        help="merge buses joined by branches with |x| < X pu",
+    )
+    s.add_argument(
+        "--inertia",
+        default="homogeneous",
+        metavar="PROFILE",
+        help="inertia profile for the time scales, spelled as in a store's inertia "
+        "labels: homogeneous (m=1, d=0.5), 'homogeneous(m=2,d=1)', realistic, "
+        "'low_inertia(fraction=0.5)', kuramoto, 'file(path=machines.csv)'",
+    )
     s.set_defaults(func=_cmd_grid)
 
     _add_sweep_commands(sub)
@@ -121,8 +174,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
     try:
         result = run_sweep(
-            space, prepared.job_fn, store, prepared.template, attrs=attrs,
-            fingerprint=fingerprint(cfg), depends_on=depends, workers=args.workers,
+            space,
+            prepared.job_fn,
+            store,
+            prepared.template,
+            attrs=attrs,
+            fingerprint=fingerprint(cfg),
+            depends_on=depends,
+            workers=args.workers,
             scheduler=args.scheduler,
             cluster=None if (args.workers or args.scheduler) else cfg.cluster,
             overwrite=args.overwrite,
@@ -149,8 +208,10 @@ def _mismatch(store: Path, cfg, exc) -> str:
     keys = sorted(k for k in before.keys() | now.keys() if before and before.get(k) != now.get(k))
     what = ", ".join(f"{k}: {before.get(k)!r} -> {now.get(k)!r}" for k in keys[:3])
     what += f" and {len(keys) - 3} more" if len(keys) > 3 else ""
-    return (f"{store} holds a sweep of another config ({what or exc.why}); "
-            "rerun with --overwrite to restart it, or choose another -o")
+    return (
+        f"{store} holds a sweep of another config ({what or exc.why}); "
+        "rerun with --overwrite to restart it, or choose another -o"
+    )
 
 
 def _flat(tree, prefix: str = "") -> dict:
@@ -192,16 +253,18 @@ def _check_scheduler(address: str, timeout: float = 5.0) -> None:
         get_backend(scheme)
         host, port = parse_host_port(location) if scheme in ("tcp", "tls") else (None, None)
     except ValueError as exc:
-        raise UserError(f"--scheduler: {address!r} is not a scheduler address, e.g. "
-                        f"tcp://10.0.0.5:8786 ({exc})") from None
+        raise UserError(
+            f"--scheduler: {address!r} is not a scheduler address, e.g. tcp://10.0.0.5:8786 ({exc})"
+        ) from None
     if host is None:
         return
     try:
         socket.create_connection((host or "127.0.0.1", port), timeout=timeout).close()
     except OSError as exc:
         reason = exc.strerror or str(exc) or type(exc).__name__
-        raise UserError(f"--scheduler: cannot reach {address} ({reason}); is the scheduler "
-                        "running?") from None
+        raise UserError(
+            f"--scheduler: cannot reach {address} ({reason}); is the scheduler running?"
+        ) from None
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
@@ -251,15 +314,20 @@ def _cmd_report(args: argparse.Namespace) -> int:
     ds = _readable_store(args.store)
     n_done, n_failed = int(ds["done"].sum()), int(ds["failed"].sum())
     if n_done == 0:
-        raise UserError(f"{args.store}: no job has finished ({n_failed} failed, "
-                        f"{ds['done'].size - n_failed} not run): nothing to report")
+        raise UserError(
+            f"{args.store}: no job has finished ({n_failed} failed, "
+            f"{ds['done'].size - n_failed} not run): nothing to report"
+        )
     out = Path(args.output) if args.output else Path(f"{Path(args.store).stem}-report")
     failures: list[str] = []
     for p in write_report(args.store, out, failures):
         print(p)
     if failures:
-        print(f"gridnoise: report incomplete, {len(failures)} sections failed: "
-              + "; ".join(failures), file=sys.stderr)
+        print(
+            f"gridnoise: report incomplete, {len(failures)} sections failed: "
+            + "; ".join(failures),
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -268,13 +336,23 @@ def _add_sweep_commands(sub) -> None:
     """Register ``run``, ``config``, ``show``, ``report`` on the CLI's subparsers."""
     s = sub.add_parser("run", help="run (or resume) a sweep from a YAML config")
     s.add_argument("config", help="sweep config (YAML), e.g. configs/quickstart.yaml")
-    s.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
-                   help="override config keys (dotted keys, YAML values), e.g. "
-                        "noise.tau0=[1,2] simulation.realisations=32 inertia.0.m=2")
+    s.add_argument(
+        "overrides",
+        nargs="*",
+        metavar="KEY=VALUE",
+        help="override config keys (dotted keys, YAML values), e.g. "
+        "noise.tau0=[1,2] simulation.realisations=32 inertia.0.m=2",
+    )
     s.add_argument("-o", "--output", help="Zarr store (default: NAME.zarr from the config)")
-    s.add_argument("--workers", type=int, default=None, help="local worker processes (default: cores)")
-    s.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="join an existing dask scheduler, e.g. tcp://10.0.0.5:8786")
+    s.add_argument(
+        "--workers", type=int, default=None, help="local worker processes (default: cores)"
+    )
+    s.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="join an existing dask scheduler, e.g. tcp://10.0.0.5:8786",
+    )
     s.add_argument("--overwrite", action="store_true", help="discard an existing store and restart")
     s.add_argument("--no-progress", action="store_true", help="no progress bar")
     s.set_defaults(func=_cmd_run)
@@ -312,10 +390,13 @@ def _configure_logging(verbosity: int) -> None:
     ``-v`` gridnoise's and the sweep engine's progress; ``-vv`` their debug output and the
     third-party libraries' messages (dask, pandapower), silenced otherwise."""
     third_party = logging.INFO if verbosity >= 2 else logging.WARNING
-    logging.basicConfig(level=logging.ERROR if verbosity < 0 else third_party,
-                        format="%(levelname)s %(name)s: %(message)s")
+    logging.basicConfig(
+        level=logging.ERROR if verbosity < 0 else third_party,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
     own = {-1: logging.ERROR, 0: logging.WARNING, 1: logging.INFO}.get(
-        max(verbosity, -1), logging.DEBUG)
+        max(verbosity, -1), logging.DEBUG
+    )
     for name in ("gridnoise", "sweep"):
         logging.getLogger(name).setLevel(own)
     link = logging.getLogger("sweep.dashboard")  # the dask dashboard's address

@@ -32,11 +32,28 @@ from gridnoise.inertia import PROFILE_PARAMETERS, REQUIRED_PARAMETERS, InertiaPr
 from gridnoise.options import Dynamics, KronMode, Scheme
 
 __all__ = [
-    "ConfigError", "SweepConfig", "GridConfig", "InertiaConfig", "LevyNoiseConfig",
-    "LognormalNoiseConfig", "SourcesConfig", "SimulationConfig", "DisturbanceConfig",
-    "TheoryConfig", "ReportConfig", "LimitsConfig", "ThresholdsConfig", "Observable",
-    "AngleReference", "load_config", "parse_config", "read_mapping",
-    "parse_inertia_label", "TAU0_RANGE", "SIGMA_MAX", "MAX_JUMPS_PER_STEP",
+    "ConfigError",
+    "SweepConfig",
+    "GridConfig",
+    "InertiaConfig",
+    "LevyNoiseConfig",
+    "LognormalNoiseConfig",
+    "SourcesConfig",
+    "SimulationConfig",
+    "DisturbanceConfig",
+    "TheoryConfig",
+    "ReportConfig",
+    "LimitsConfig",
+    "ThresholdsConfig",
+    "Observable",
+    "AngleReference",
+    "load_config",
+    "parse_config",
+    "read_mapping",
+    "parse_inertia_label",
+    "TAU0_RANGE",
+    "SIGMA_MAX",
+    "MAX_JUMPS_PER_STEP",
 ]
 
 
@@ -69,7 +86,9 @@ _STEP_TOL = 1e-6
 #: A scheme as a config spells it (``auto | rk4 | stiff``), read into the one
 #: :class:`gridnoise.options.Scheme` (``stiff`` is ROS34PW2) and written back as spelt.
 SchemeSetting = Annotated[
-    Scheme, BeforeValidator(Scheme.from_config), PlainSerializer(lambda s: s.config_name, return_type=str)
+    Scheme,
+    BeforeValidator(Scheme.from_config),
+    PlainSerializer(lambda s: s.config_name, return_type=str),
 ]
 
 
@@ -123,12 +142,15 @@ class InertiaConfig(_Frozen):
         given = {k for k in _PROFILE_KEYS if getattr(self, k) is not None}
         extra = given - allowed
         if extra:
-            raise ValueError(f"profile {self.profile.value!r} takes {sorted(allowed) or 'no parameters'}, "
-                             f"not {sorted(extra)}")
+            raise ValueError(
+                f"profile {self.profile.value!r} takes {sorted(allowed) or 'no parameters'}, "
+                f"not {sorted(extra)}"
+            )
         required = REQUIRED_PARAMETERS.get(self.profile)
         if required is not None and getattr(self, required) is None:
-            raise ValueError(f"profile {self.profile.value!r} needs {required!r} "
-                             f"({_REQUIRED_HINTS[required]})")
+            raise ValueError(
+                f"profile {self.profile.value!r} needs {required!r} ({_REQUIRED_HINTS[required]})"
+            )
         return self
 
     def params(self) -> dict[str, Any]:
@@ -164,16 +186,20 @@ class _NoiseBase(_Frozen):
         lo, hi = TAU0_RANGE
         out = [t for t in v if not lo <= t <= hi]
         if out:
-            raise ValueError(f"{out[0]:g} s is outside {lo:g}..{hi:g} s, the correlation times "
-                             "the numerics support")
+            raise ValueError(
+                f"{out[0]:g} s is outside {lo:g}..{hi:g} s, the correlation times "
+                "the numerics support"
+            )
         return v
 
     @field_validator("sigma")
     @classmethod
     def _sigma(cls, v):
         if v > SIGMA_MAX:
-            raise ValueError(f"{v:g} pu exceeds {SIGMA_MAX:g} pu (a standard deviation of the "
-                             "feed-in in units of the base power)")
+            raise ValueError(
+                f"{v:g} pu exceeds {SIGMA_MAX:g} pu (a standard deviation of the "
+                "feed-in in units of the base power)"
+            )
         return v
 
 
@@ -195,17 +221,21 @@ class LevyNoiseConfig(_NoiseBase):
         for key in ("skewness", "kurtosis"):
             v = getattr(self, key)
             if isinstance(v, list) and len(v) != len(self.tau0):
-                raise ValueError(f"give {key} as one value or one per tau0 ({len(self.tau0)} "
-                                 f"values), got {len(v)}")
+                raise ValueError(
+                    f"give {key} as one value or one per tau0 ({len(self.tau0)} "
+                    f"values), got {len(v)}"
+                )
         for k, tau0 in enumerate(self.tau0):
             try:
                 noise = LevyNoise(tau0=tau0, **self.at_index(k))
             except ValueError as exc:
                 raise ValueError(str(exc)) from None
             if not all(np.isfinite(c) for c in noise.rates.values()):
-                raise ValueError(f"the cumulant rates c_p = p kappa_p/tau0 overflow at tau0 = "
-                                 f"{tau0:g} s (sigma {self.sigma:g} pu, kurtosis "
-                                 f"{self.at_index(k)['kurtosis']:g})")
+                raise ValueError(
+                    f"the cumulant rates c_p = p kappa_p/tau0 overflow at tau0 = "
+                    f"{tau0:g} s (sigma {self.sigma:g} pu, kurtosis "
+                    f"{self.at_index(k)['kurtosis']:g})"
+                )
         return self
 
     def at(self, tau0: float) -> dict[str, float]:
@@ -259,8 +289,10 @@ class SourcesConfig(_Frozen):
             seen: dict[frozenset, int] = {}
             for k, s in enumerate(self.nodes):
                 if frozenset(s) in seen:
-                    raise ValueError(f"nodes: source sets {seen[frozenset(s)]} and {k} (from 0) "
-                                     f"are the same buses {sorted(s)}")
+                    raise ValueError(
+                        f"nodes: source sets {seen[frozenset(s)]} and {k} (from 0) "
+                        f"are the same buses {sorted(s)}"
+                    )
                 seen[frozenset(s)] = k
         elif not self.n_sources:
             raise ValueError("n_sources: give at least one number of sources, e.g. [1, 4]")
@@ -287,13 +319,17 @@ class SimulationConfig(_Frozen):
         if self.dt is None:  # the per-job rule picks a step that divides both
             return self
         if self.dt >= self.duration:
-            raise ValueError(f"dt: {self.dt:g} s must be shorter than duration ({self.duration:g} s)")
+            raise ValueError(
+                f"dt: {self.dt:g} s must be shorter than duration ({self.duration:g} s)"
+            )
         for key in ("duration", "burn_in"):
             steps = getattr(self, key) / self.dt
             if abs(steps - round(steps)) > _STEP_TOL * max(1.0, steps):
                 lo, hi = np.floor(steps) * self.dt, np.ceil(steps) * self.dt
-                raise ValueError(f"{key}: {getattr(self, key):g} s is not a whole number of steps "
-                                 f"of dt = {self.dt:g} s (e.g. {lo:.6g} or {hi:.6g})")
+                raise ValueError(
+                    f"{key}: {getattr(self, key):g} s is not a whole number of steps "
+                    f"of dt = {self.dt:g} s (e.g. {lo:.6g} or {hi:.6g})"
+                )
         return self
 
 
@@ -355,8 +391,11 @@ class ThresholdsConfig(_Frozen):
 
 
 #: The observable keys' defaults: a config at these has today's store (and fingerprint).
-OBSERVABLE_DEFAULTS = {"observables": ["angle"], "thresholds": {"frequency": 0.2, "loading": 1.0},
-                       "angle_reference": "mean"}
+OBSERVABLE_DEFAULTS = {
+    "observables": ["angle"],
+    "thresholds": {"frequency": 0.2, "loading": 1.0},
+    "angle_reference": "mean",
+}
 
 
 class TheoryConfig(_Frozen):
@@ -369,11 +408,20 @@ class ReportConfig(_Frozen):
     """``report:`` — extra figures of ``gridnoise report`` (stored with the config)."""
 
     node_panels: bool = False  # per-node skewness and kurtosis for each M (paper Fig. 3)
-    map: bool = False          # store bus coordinates and branches; draw sources on a map
+    map: bool = False  # store bus coordinates and branches; draw sources on a map
 
 
-_SIZE_UNITS = {"b": 1, "kb": 10**3, "mb": 10**6, "gb": 10**9, "tb": 10**12,
-               "kib": 2**10, "mib": 2**20, "gib": 2**30, "tib": 2**40}
+_SIZE_UNITS = {
+    "b": 1,
+    "kb": 10**3,
+    "mb": 10**6,
+    "gb": 10**9,
+    "tb": 10**12,
+    "kib": 2**10,
+    "mib": 2**20,
+    "gib": 2**30,
+    "tib": 2**40,
+}
 
 
 class LimitsConfig(_Frozen):
@@ -394,8 +442,10 @@ class LimitsConfig(_Frozen):
     def _size(cls, v):
         if isinstance(v, str) and _parse_size(v) is not None:
             return v.strip()
-        raise ValueError("give a size with its unit, e.g. '4 GiB' or '500 MB', or a share of "
-                         f"the host's memory, e.g. '80%'; got {v!r}")
+        raise ValueError(
+            "give a size with its unit, e.g. '4 GiB' or '500 MB', or a share of "
+            f"the host's memory, e.g. '80%'; got {v!r}"
+        )
 
     def job_limits(self):
         """The :class:`sweep.JobLimits` of this section."""
@@ -403,8 +453,11 @@ class LimitsConfig(_Frozen):
 
         size = _parse_size(self.job_memory)
         kind = "job_memory_fraction" if self.job_memory.endswith("%") else "job_memory"
-        return JobLimits(job_seconds=self.job_seconds, **{kind: size},
-                         names=("limits.job_seconds", "limits.job_memory"))
+        return JobLimits(
+            job_seconds=self.job_seconds,
+            **{kind: size},
+            names=("limits.job_seconds", "limits.job_memory"),
+        )
 
 
 def _parse_size(text: str) -> float | int | None:
@@ -429,7 +482,9 @@ class SweepConfig(_Frozen):
     seed: Annotated[Integer, Field(ge=0)]
     grid: GridConfig
     inertia: list[InertiaConfig]
-    noise: Annotated[LevyNoiseConfig | LognormalNoiseConfig, Field(discriminator="model")] | None = None
+    noise: (
+        Annotated[LevyNoiseConfig | LognormalNoiseConfig, Field(discriminator="model")] | None
+    ) = None
     sources: SourcesConfig | None = None
     simulation: SimulationConfig | Literal[False] = SimulationConfig()
     disturbance: DisturbanceConfig | None = None
@@ -447,8 +502,10 @@ class SweepConfig(_Frozen):
         if len(set(v)) != len(v):
             raise ValueError("observables: a name is given twice")
         if Observable.angle not in v:
-            raise ValueError("must include 'angle' (the angle statistics are "
-                             "always stored), e.g. [angle, frequency, flow]")
+            raise ValueError(
+                "must include 'angle' (the angle statistics are "
+                "always stored), e.g. [angle, frequency, flow]"
+            )
         return v
 
     @model_serializer(mode="wrap")
@@ -484,7 +541,9 @@ class SweepConfig(_Frozen):
         if not names:
             raise ValueError("inertia: give at least one profile")
         if len(set(names)) != len(names):
-            raise ValueError("inertia: two entries have the same label; add 'label' to tell them apart")
+            raise ValueError(
+                "inertia: two entries have the same label; add 'label' to tell them apart"
+            )
         if self.cluster is not None:
             from sweep import check_jobqueue_spec
 
@@ -493,11 +552,24 @@ class SweepConfig(_Frozen):
             except (ValueError, TypeError, ImportError) as exc:
                 raise ValueError(f"cluster: {exc}") from None
         if self.disturbance is not None:
-            noisy = [k for k in ("noise", "sources", "simulation", "theory", "observables",
-                                 "thresholds", "angle_reference") if k in self.model_fields_set]
+            noisy = [
+                k
+                for k in (
+                    "noise",
+                    "sources",
+                    "simulation",
+                    "theory",
+                    "observables",
+                    "thresholds",
+                    "angle_reference",
+                )
+                if k in self.model_fields_set
+            ]
             if noisy:
-                raise ValueError(f"{noisy[0]}: not used with 'disturbance' (a disturbance job has "
-                                 "no noise; its time step and duration are disturbance keys)")
+                raise ValueError(
+                    f"{noisy[0]}: not used with 'disturbance' (a disturbance job has "
+                    "no noise; its time step and duration are disturbance keys)"
+                )
             return self
         for key in ("noise", "sources"):
             if getattr(self, key) is None:
@@ -519,7 +591,8 @@ class SweepConfig(_Frozen):
                 raise ValueError(
                     f"noise.tau0: {tau0:g} s with kurtosis {a4:g} needs {dt / (a4 * tau0):.3g} "
                     f"jumps per step of dt = {dt:g} s and source (the Lévy sampler supports up "
-                    f"to {MAX_JUMPS_PER_STEP:g}): raise tau0 or kurtosis, or lower dt")
+                    f"to {MAX_JUMPS_PER_STEP:g}): raise tau0 or kurtosis, or lower dt"
+                )
 
     @property
     def simulate(self) -> bool:
@@ -529,15 +602,17 @@ class SweepConfig(_Frozen):
 def _format(exc: ValidationError) -> str:
     errors = exc.errors()
     err = next((e for e in errors if e["type"] == "extra_forbidden"), errors[0])  # typos first
+
     def union_tag(p) -> bool:  # pydantic names union members in locations: drop them
-        return isinstance(p, str) and (p in ("levy", "lognormal", "float", "int", "bool")
-                                       or p[:1].isupper() or "[" in p)
+        return isinstance(p, str) and (
+            p in ("levy", "lognormal", "float", "int", "bool") or p[:1].isupper() or "[" in p
+        )
 
     loc = ".".join(str(p) for p in err["loc"] if not union_tag(p))
     msg = err["msg"].removeprefix("Value error, ")
     inner = re.match(r"([A-Za-z_][A-Za-z0-9_.]*): ", msg)  # a validator naming its own key
     if loc and inner:
-        loc, msg = f"{loc}.{inner.group(1)}", msg[inner.end():]
+        loc, msg = f"{loc}.{inner.group(1)}", msg[inner.end() :]
     if err["type"] == "extra_forbidden":
         msg = "unknown key"
     if err["type"] == "missing":
@@ -584,7 +659,9 @@ def read_mapping(text: str, source: str = "<config>") -> dict:
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" line {mark.line + 1}" if mark is not None else ""
-        raise ConfigError(f"{source}:{where} not valid YAML ({getattr(exc, 'problem', exc)})") from None
+        raise ConfigError(
+            f"{source}:{where} not valid YAML ({getattr(exc, 'problem', exc)})"
+        ) from None
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping of keys (name, seed, grid, ...)")
     return data
@@ -615,9 +692,11 @@ def load_config(path: str | Path) -> tuple[SweepConfig, str]:
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read config ({exc.strerror})") from None
     except UnicodeDecodeError as exc:
-        line = p.read_bytes()[:exc.start].count(b"\n") + 1
-        raise ConfigError(f"{p}: line {line} not UTF-8 text (byte {exc.object[exc.start]:#04x}); "
-                          "save the config as UTF-8") from None
+        line = p.read_bytes()[: exc.start].count(b"\n") + 1
+        raise ConfigError(
+            f"{p}: line {line} not UTF-8 text (byte {exc.object[exc.start]:#04x}); "
+            "save the config as UTF-8"
+        ) from None
     return parse_config(text, str(p)), text
 
 
@@ -650,9 +729,10 @@ def parse_inertia_label(text: str) -> InertiaConfig:
         try:
             data[key.strip()] = yaml.safe_load(value) if value.strip() else None
         except yaml.YAMLError:
-            raise ConfigError(f"{text!r}: parameter {item.strip()!r} has no readable value") from None
+            raise ConfigError(
+                f"{text!r}: parameter {item.strip()!r} has no readable value"
+            ) from None
     try:
         return InertiaConfig.model_validate(data)
     except ValidationError as exc:
         raise ConfigError(f"{text!r}: {_format(exc)}") from None
-

@@ -23,11 +23,34 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 __all__ = [
-    "AXES", "BRANCH", "COORDINATES", "DISTURBANCE_DIMS", "DISTURBANCE_DISTANCE",
-    "DISTURBANCE_VARIABLES", "EXPLICIT_PLACEMENT", "GREEN", "INERTIA", "INT_FILL", "JOB_DIMS",
-    "LAYOUT_DIMS", "LINE", "LINE_COORDS", "MAP_VARIABLES", "NODE", "NODE_ATTRS", "N_SOURCES",
-    "OBSERVABLE_SIMULATED", "OBSERVABLE_THEORY", "PLACEMENT", "PLACEMENT_COORDS",
-    "PLACEMENT_VARIABLES", "PROFILE_VARIABLES", "SIMULATED", "TAU0", "THEORY", "VARIABLES",
+    "AXES",
+    "BRANCH",
+    "COORDINATES",
+    "DISTURBANCE_DIMS",
+    "DISTURBANCE_DISTANCE",
+    "DISTURBANCE_VARIABLES",
+    "EXPLICIT_PLACEMENT",
+    "GREEN",
+    "INERTIA",
+    "INT_FILL",
+    "JOB_DIMS",
+    "LAYOUT_DIMS",
+    "LINE",
+    "LINE_COORDS",
+    "MAP_VARIABLES",
+    "NODE",
+    "NODE_ATTRS",
+    "N_SOURCES",
+    "OBSERVABLE_SIMULATED",
+    "OBSERVABLE_THEORY",
+    "PLACEMENT",
+    "PLACEMENT_COORDS",
+    "PLACEMENT_VARIABLES",
+    "PROFILE_VARIABLES",
+    "SIMULATED",
+    "TAU0",
+    "THEORY",
+    "VARIABLES",
     "Variable",
 ]
 
@@ -69,7 +92,9 @@ class Variable:
     def attrs(self, **fields) -> dict[str, str]:
         """``{"units": ..., "long_name": ...}``, the long name's ``{…}`` filled from ``fields``."""
         name = self.long_name.format(**fields) if fields else self.long_name
-        return {"long_name": name} if self.units is None else {"units": self.units, "long_name": name}
+        return (
+            {"long_name": name} if self.units is None else {"units": self.units, "long_name": name}
+        )
 
 
 _N = (NODE,)
@@ -93,12 +118,13 @@ def _moments(name: str) -> dict[str, Variable]:
     for stat, (power, text) in _STATISTICS.items():
         units = "1" if power is None else unit + power
         out[f"{name}_{stat}"] = Variable(dims, units, text.format(what=what))
-        out[f"{name}_{stat}_stderr"] = Variable(dims, units, f"standard error of {name}_{stat} "
-                                                "(batch means)")
+        out[f"{name}_{stat}_stderr"] = Variable(
+            dims, units, f"standard error of {name}_{stat} (batch means)"
+        )
         if stat != "mean":
-            out[f"theory_{name}_{stat}"] = Variable(dims, units, "exact stationary "
-                                                    + text.format(what=what)
-                                                    + " (linearised dynamics)")
+            out[f"theory_{name}_{stat}"] = Variable(
+                dims, units, "exact stationary " + text.format(what=what) + " (linearised dynamics)"
+            )
     return out
 
 
@@ -112,80 +138,131 @@ def _with_stderr(variables: dict[str, Variable]) -> dict[str, Variable]:
 #: Every variable a job kind writes, by name.
 VARIABLES: dict[str, Variable] = {
     # noise jobs: statistics of the simulated angle deviation (per node)
-    "mean": Variable(_N, "rad", "mean angle deviation from the operating point, relative to "
-                     "the network mean"),
+    "mean": Variable(
+        _N, "rad", "mean angle deviation from the operating point, relative to the network mean"
+    ),
     "variance": Variable(_N, "rad2", "variance kappa2 of the angle deviation"),
     "skewness": Variable(_N, "1", "standardized skewness kappa3/kappa2^1.5 of the angle deviation"),
-    "kurtosis": Variable(_N, "1", "standardized excess kurtosis kappa4/kappa2^2 of the angle "
-                         "deviation"),
+    "kurtosis": Variable(
+        _N, "1", "standardized excess kurtosis kappa4/kappa2^2 of the angle deviation"
+    ),
     "variance_stderr": Variable(_N, "rad2", "standard error of variance (batch means)"),
     "skewness_stderr": Variable(_N, "1", "standard error of skewness (batch means)"),
     "kurtosis_stderr": Variable(_N, "1", "standard error of kurtosis (batch means)"),
     # noise jobs: the exact theory
     "theory_variance": Variable(_N, "rad2", "exact stationary variance of the linearised dynamics"),
-    "theory_skewness": Variable(_N, "1", "exact stationary standardized skewness (linearised "
-                                "dynamics)"),
-    "theory_kurtosis": Variable(_N, "1", "exact stationary standardized excess kurtosis "
-                                "(linearised)"),
+    "theory_skewness": Variable(
+        _N, "1", "exact stationary standardized skewness (linearised dynamics)"
+    ),
+    "theory_kurtosis": Variable(
+        _N, "1", "exact stationary standardized excess kurtosis (linearised)"
+    ),
     # noise jobs: the source placement and the profile
-    "resistance_distance": Variable(_N, "1/pu", "resistance distance to the nearest source (rad "
-                                    "per pu power)"),
-    "participation_number": Variable(_N, "1", "participation number (sum_s G1~^2)^2 / sum_s "
-                                     "G1~^4 of the sources (long-tau0 Green's functions, "
-                                     "eq_moments)"),
+    "resistance_distance": Variable(
+        _N, "1/pu", "resistance distance to the nearest source (rad per pu power)"
+    ),
+    "participation_number": Variable(
+        _N,
+        "1",
+        "participation number (sum_s G1~^2)^2 / sum_s "
+        "G1~^4 of the sources (long-tau0 Green's functions, "
+        "eq_moments)",
+    ),
     "is_source": Variable(_N, None, "bus is a noise source"),
     "distance": Variable(_N, "1", "hops to the nearest source"),
-    **{f"green_g{p}": Variable(_N, "pu-1", f"{p}-particle Green's function summed over the "
-                               f"sources, sum_s G_{p}(s, i) (unweighted Laplacian modes)")
-       for p in range(1, 5)},
+    **{
+        f"green_g{p}": Variable(
+            _N,
+            "pu-1",
+            f"{p}-particle Green's function summed over the "
+            f"sources, sum_s G_{p}(s, i) (unweighted Laplacian modes)",
+        )
+        for p in range(1, 5)
+    },
     # noise jobs: the simulated noise itself
     "noise_skewness": Variable((), "1", "measured a3 of dP (mean over sources)"),
     "noise_kurtosis": Variable((), "1", "measured a4 of dP (mean over sources)"),
-    "histogram": Variable(("observer", "bin"), None, "counts of the angle deviation at "
-                          "observation buses (first and last bins: below and above the range)"),
-    "histogram_edges": Variable(("observer", "bin_edge"), "rad", "histogram bin edges (±6 "
-                                "standard deviations of the node)"),
-    "noise_series": Variable(("step",), "pu", "sample of the job's noise process dP, held step "
-                             "values (first source's process, own random stream)"),
+    "histogram": Variable(
+        ("observer", "bin"),
+        None,
+        "counts of the angle deviation at "
+        "observation buses (first and last bins: below and above the range)",
+    ),
+    "histogram_edges": Variable(
+        ("observer", "bin_edge"), "rad", "histogram bin edges (±6 standard deviations of the node)"
+    ),
+    "noise_series": Variable(
+        ("step",),
+        "pu",
+        "sample of the job's noise process dP, held step "
+        "values (first source's process, own random stream)",
+    ),
     "noise_dt": Variable((), "s", "time step of noise_series"),
     # disturbance jobs
     "max_rocof": Variable(("window", NODE), "rad s-2", "largest |d2theta/dt2| in the window"),
-    "arrival_time": Variable(_N, "s", "arrival time of the wave after the step (|RoCoF| first "
-                             "reaches {arrival_fraction:g} of its maximum)"),
+    "arrival_time": Variable(
+        _N,
+        "s",
+        "arrival time of the wave after the step (|RoCoF| first "
+        "reaches {arrival_fraction:g} of its maximum)",
+    ),
     "max_frequency_deviation": Variable(_N, "Hz", "largest |dtheta/dt|/2pi after the step"),
-    "rocof_at_step": Variable(_N, "rad s-2", "d2theta/dt2 just after the step (inertial nodes; "
-                              "NaN at first-order nodes)"),
+    "rocof_at_step": Variable(
+        _N, "rad s-2", "d2theta/dt2 just after the step (inertial nodes; NaN at first-order nodes)"
+    ),
     # the map (``report.map``; always in a disturbance store)
     "bus_x": Variable(_N, "1", "map x of the bus"),
     "bus_y": Variable(_N, "1", "map y of the bus"),
-    "branch_from": Variable((BRANCH,), None, "node index (position on node) of a branch's "
-                            "first end"),
-    "branch_to": Variable((BRANCH,), None, "node index (position on node) of a branch's "
-                          "second end"),
+    "branch_from": Variable(
+        (BRANCH,), None, "node index (position on node) of a branch's first end"
+    ),
+    "branch_to": Variable(
+        (BRANCH,), None, "node index (position on node) of a branch's second end"
+    ),
     # noise jobs with ``observables: [..., frequency, flow]``: moments (issue 12) ...
     **_moments("frequency"),
     **_moments("flow"),
     # ... and events: exceedances of ``thresholds`` and upcrossings
-    **_with_stderr({
-        "frequency_exceedance": Variable(_N, "1", "fraction of sampled time with |df| > "
-                                         "{frequency_threshold:g} Hz"),
-        "frequency_upcrossings": Variable(_N, "1/h", "upcrossings of +{frequency_threshold:g} "
-                                          "Hz per hour (sampled at every sample step)"),
-        "loading_exceedance": Variable(_L, "1", "fraction of sampled time with |F0 + dF| / "
-                                       "rating > {loading_threshold:g}; NaN without a rating"),
-    }),
+    **_with_stderr(
+        {
+            "frequency_exceedance": Variable(
+                _N, "1", "fraction of sampled time with |df| > {frequency_threshold:g} Hz"
+            ),
+            "frequency_upcrossings": Variable(
+                _N,
+                "1/h",
+                "upcrossings of +{frequency_threshold:g} "
+                "Hz per hour (sampled at every sample step)",
+            ),
+            "loading_exceedance": Variable(
+                _L,
+                "1",
+                "fraction of sampled time with |F0 + dF| / "
+                "rating > {loading_threshold:g}; NaN without a rating",
+            ),
+        }
+    ),
     "theory_frequency_exceedance": Variable(
-        _N, "1", "P(|df| > {frequency_threshold:g} Hz): Gaussian tail of the exact variance "
-        "with the Edgeworth correction from the exact skewness and kurtosis"),
+        _N,
+        "1",
+        "P(|df| > {frequency_threshold:g} Hz): Gaussian tail of the exact variance "
+        "with the Edgeworth correction from the exact skewness and kurtosis",
+    ),
     "theory_frequency_upcrossings": Variable(
-        _N, "1/h", "Rice's formula for upcrossings of +{frequency_threshold:g} Hz per hour "
+        _N,
+        "1/h",
+        "Rice's formula for upcrossings of +{frequency_threshold:g} Hz per hour "
         "from the exact variances of df and d(df)/dt (Gaussian); NaN where Var d(df)/dt is "
-        "infinite"),
+        "infinite",
+    ),
     # the lines' coordinates (with ``flow``)
     "from_bus": Variable(_L, "1", "case bus number of the line's from end"),
     "to_bus": Variable(_L, "1", "case bus number of the line's to end"),
-    "rating": Variable(_L, "MVA", "thermal rating RATE_A (summed over merged parallel "
-                       "branches; NaN where none or Kron-made)"),
+    "rating": Variable(
+        _L,
+        "MVA",
+        "thermal rating RATE_A (summed over merged parallel branches; NaN where none or Kron-made)",
+    ),
 }
 
 #: Coordinates of a job's own dimensions (``node`` is :data:`NODE_ATTRS`).
@@ -195,8 +272,15 @@ COORDINATES: dict[str, Variable] = {
 }
 
 #: Simulated statistics (absent from a ``simulation: false`` store).
-SIMULATED = ("mean", "variance", "skewness", "kurtosis",
-             "variance_stderr", "skewness_stderr", "kurtosis_stderr")
+SIMULATED = (
+    "mean",
+    "variance",
+    "skewness",
+    "kurtosis",
+    "variance_stderr",
+    "skewness_stderr",
+    "kurtosis_stderr",
+)
 #: The exact theory's standardized cumulants.
 THEORY = ("theory_variance", "theory_skewness", "theory_kurtosis")
 #: Green's functions summed over the sources (``theory.green_functions``).
@@ -210,16 +294,24 @@ PROFILE_VARIABLES = ("participation_number",)
 #: Simulated variables of each observable besides the angle (``observables:``), in store order.
 OBSERVABLE_SIMULATED = {
     "frequency": tuple(f"frequency_{s}{e}" for s in _STATISTICS for e in ("", "_stderr"))
-    + ("frequency_exceedance", "frequency_upcrossings", "frequency_exceedance_stderr",
-       "frequency_upcrossings_stderr"),
+    + (
+        "frequency_exceedance",
+        "frequency_upcrossings",
+        "frequency_exceedance_stderr",
+        "frequency_upcrossings_stderr",
+    ),
     "flow": tuple(f"flow_{s}{e}" for s in _STATISTICS for e in ("", "_stderr"))
     + ("loading_exceedance", "loading_exceedance_stderr"),
 }
 #: Exact-theory variables of each observable besides the angle.
 OBSERVABLE_THEORY = {
-    "frequency": ("theory_frequency_variance", "theory_frequency_skewness",
-                  "theory_frequency_kurtosis", "theory_frequency_exceedance",
-                  "theory_frequency_upcrossings"),
+    "frequency": (
+        "theory_frequency_variance",
+        "theory_frequency_skewness",
+        "theory_frequency_kurtosis",
+        "theory_frequency_exceedance",
+        "theory_frequency_upcrossings",
+    ),
     "flow": ("theory_flow_variance", "theory_flow_skewness", "theory_flow_kurtosis"),
 }
 #: Variables over ``line`` that xarray reads as coordinates (store attribute ``coordinates``).

@@ -26,5 +26,14 @@ from gridnoise.jobs.disturbance import (
     validate_for_grid,
 )
 
-__all__ = ["ARRIVAL_FLOOR", "StepResponse", "step_response", "build_space", "job_template",
-           "run_job", "validate_for_grid", "store_attrs", "LAYOUT_VARIABLES"]
+__all__ = [
+    "ARRIVAL_FLOOR",
+    "StepResponse",
+    "step_response",
+    "build_space",
+    "job_template",
+    "run_job",
+    "validate_for_grid",
+    "store_attrs",
+    "LAYOUT_VARIABLES",
+]

@@ -23,7 +23,25 @@ from gridnoise.jobs.noise import (
     validate_for_grid,
 )
 
-__all__ = ["JobContext", "context", "build_space", "job_template", "run_job", "validate_for_grid",
-           "draw_sources", "inertia_axis", "noise_for", "store_attrs", "store_depends_on", "SIMULATED",
-           "THEORY", "GREEN", "EXECUTION_KEYS", "job_config_text", "PLACEMENT_COORDS", "INT_FILL",
-           "MAX_COARSENING", "THEORY_TOL"]
+__all__ = [
+    "JobContext",
+    "context",
+    "build_space",
+    "job_template",
+    "run_job",
+    "validate_for_grid",
+    "draw_sources",
+    "inertia_axis",
+    "noise_for",
+    "store_attrs",
+    "store_depends_on",
+    "SIMULATED",
+    "THEORY",
+    "GREEN",
+    "EXECUTION_KEYS",
+    "job_config_text",
+    "PLACEMENT_COORDS",
+    "INT_FILL",
+    "MAX_COARSENING",
+    "THEORY_TOL",
+]

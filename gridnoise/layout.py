@@ -39,8 +39,9 @@ def spectral_layout(n: int, edges) -> np.ndarray:
     e = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
     if n < 3:
         return np.column_stack([np.arange(n, dtype=float), np.zeros(n)])
-    adj = sp.coo_matrix((np.ones(2 * len(e)), (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])),
-                        shape=(n, n)).tocsr()
+    adj = sp.coo_matrix(
+        (np.ones(2 * len(e)), (np.r_[e[:, 0], e[:, 1]], np.r_[e[:, 1], e[:, 0]])), shape=(n, n)
+    ).tocsr()
     adj.data[:] = 1.0  # parallel lines count once
     deg = np.asarray(adj.sum(axis=1)).ravel()
     deg = np.where(deg > 0, deg, 1.0)
@@ -51,8 +52,7 @@ def spectral_layout(n: int, edges) -> np.ndarray:
         _, vecs = np.linalg.eigh(norm.toarray())
         v = vecs[:, 1:3]
     else:
-        _, vecs = spla.eigsh(norm.tocsc(), k=3, sigma=-1e-3, which="LM",
-                             v0=np.ones(n) / np.sqrt(n))
+        _, vecs = spla.eigsh(norm.tocsc(), k=3, sigma=-1e-3, which="LM", v0=np.ones(n) / np.sqrt(n))
         v = vecs[:, 1:3]
     xy = v / np.sqrt(deg)[:, None]
     xy -= xy.mean(axis=0)
@@ -78,8 +78,13 @@ def map_variables(grid) -> dict:
     ``branch_to`` over ``branch`` (positions on ``node`` of each branch's ends).
     """
     xy = bus_layout(grid)
-    values = {"bus_x": xy[:, 0], "bus_y": xy[:, 1],
-              "branch_from": grid.edges[:, 0].astype(np.int64),
-              "branch_to": grid.edges[:, 1].astype(np.int64)}
-    return {name: (VARIABLES[name].dims, values[name], VARIABLES[name].attrs())
-            for name in MAP_VARIABLES}
+    values = {
+        "bus_x": xy[:, 0],
+        "bus_y": xy[:, 1],
+        "branch_from": grid.edges[:, 0].astype(np.int64),
+        "branch_to": grid.edges[:, 1].astype(np.int64),
+    }
+    return {
+        name: (VARIABLES[name].dims, values[name], VARIABLES[name].attrs())
+        for name in MAP_VARIABLES
+    }

@@ -17,8 +17,14 @@ import scipy.sparse.linalg as spla
 from gridnoise.grids import Grid, GridError
 from gridnoise.network import laplacian
 
-__all__ = ["OperatingPoint", "NoSynchronousState", "dc_angles", "solve_operating_point",
-           "operating_laplacian", "line_flows"]
+__all__ = [
+    "OperatingPoint",
+    "NoSynchronousState",
+    "dc_angles",
+    "solve_operating_point",
+    "operating_laplacian",
+    "line_flows",
+]
 
 log = logging.getLogger(__name__)
 
@@ -65,7 +71,9 @@ def _mismatch(grid: Grid, theta: np.ndarray) -> np.ndarray:
     i, j = grid.edges.T
     f = line_flows(grid, theta)
     n = grid.n_buses
-    return grid.power - (np.bincount(i, weights=f, minlength=n) - np.bincount(j, weights=f, minlength=n))
+    return grid.power - (
+        np.bincount(i, weights=f, minlength=n) - np.bincount(j, weights=f, minlength=n)
+    )
 
 
 def operating_laplacian(grid: Grid, theta: np.ndarray) -> sp.csr_matrix:
@@ -98,12 +106,15 @@ def _most_loaded(grid: Grid, theta: np.ndarray) -> str:
     k = int(np.argmax(dth))
     a, b = grid.bus_numbers[i[k]], grid.bus_numbers[j[k]]
     load = abs(grid.susceptance[k] * np.sin(theta[i[k]] - theta[j[k]]))
-    return (f"line {a}–{b} (DC flow {load:.3g} pu against capacity B = "
-            f"{grid.susceptance[k]:.3g} pu, angle difference {np.degrees(dth[k]):.1f}°)")
+    return (
+        f"line {a}–{b} (DC flow {load:.3g} pu against capacity B = "
+        f"{grid.susceptance[k]:.3g} pu, angle difference {np.degrees(dth[k]):.1f}°)"
+    )
 
 
-def solve_operating_point(grid: Grid, *, tol: float = 1e-10, max_iter: int = 20,
-                          reference: int | None = None) -> OperatingPoint:
+def solve_operating_point(
+    grid: Grid, *, tol: float = 1e-10, max_iter: int = 20, reference: int | None = None
+) -> OperatingPoint:
     """Solve the lossless power flow ``eq:powerflow`` by sparse Newton from the DC solution.
 
     Parameters
@@ -135,20 +146,25 @@ def solve_operating_point(grid: Grid, *, tol: float = 1e-10, max_iter: int = 20,
     (True, True)
     """
     if abs(grid.power.sum()) > 1e-8 * max(1.0, np.abs(grid.power).sum()):
-        raise GridError(f"grid {grid.name!r}: injections are not balanced "
-                        f"(sum P = {grid.power.sum():.3g} pu)")
+        raise GridError(
+            f"grid {grid.name!r}: injections are not balanced (sum P = {grid.power.sum():.3g} pu)"
+        )
     ref = grid.metadata.get("slack_index", 0) if reference is None else reference
     ref = min(int(ref), grid.n_buses - 1)
     theta = dc_angles(grid, ref)
     i, j = grid.edges.T
     dc_max = np.abs(theta[i] - theta[j]).max(initial=0.0)
     if dc_max >= np.pi / 2:
-        raise NoSynchronousState(f"grid {grid.name!r}: no synchronous state — the DC solution "
-                                 f"already exceeds π/2 on {_most_loaded(grid, theta)}")
+        raise NoSynchronousState(
+            f"grid {grid.name!r}: no synchronous state — the DC solution "
+            f"already exceeds π/2 on {_most_loaded(grid, theta)}"
+        )
     res = np.abs(_mismatch(grid, theta)).max()
     it = 0
     while res > tol and it < max_iter:
-        theta = theta + _grounded_solve(operating_laplacian(grid, theta), _mismatch(grid, theta), ref)
+        theta = theta + _grounded_solve(
+            operating_laplacian(grid, theta), _mismatch(grid, theta), ref
+        )
         res = np.abs(_mismatch(grid, theta)).max()
         it += 1
         if not np.isfinite(res):
@@ -157,7 +173,14 @@ def solve_operating_point(grid: Grid, *, tol: float = 1e-10, max_iter: int = 20,
     if not res <= tol or dmax >= np.pi / 2:
         raise NoSynchronousState(
             f"grid {grid.name!r}: no synchronous state (Newton residual {res:.2g} pu after {it} "
-            f"iterations); most loaded: {_most_loaded(grid, dc_angles(grid, ref))}")
+            f"iterations); most loaded: {_most_loaded(grid, dc_angles(grid, ref))}"
+        )
     log.info("%s: Newton converged in %d iterations (residual %.2g pu)", grid.name, it, res)
-    return OperatingPoint(theta=theta, laplacian=operating_laplacian(grid, theta), iterations=it,
-                          residual=float(res), max_angle_difference=float(dmax), reference=ref)
+    return OperatingPoint(
+        theta=theta,
+        laplacian=operating_laplacian(grid, theta),
+        iterations=it,
+        residual=float(res),
+        max_angle_difference=float(dmax),
+        reference=ref,
+    )

@@ -45,13 +45,16 @@ def parse_override(item: str) -> tuple[list[str], Any]:
     key, sep, raw = item.partition("=")
     parts = key.strip().split(".")
     if not sep or not all(p.strip() for p in parts):
-        raise ConfigError(f"override {item!r}: expected KEY=VALUE with a dotted key, "
-                          "e.g. noise.tau0=[1,2] or simulation.realisations=32")
+        raise ConfigError(
+            f"override {item!r}: expected KEY=VALUE with a dotted key, "
+            "e.g. noise.tau0=[1,2] or simulation.realisations=32"
+        )
     try:
         value = yaml.safe_load(raw) if raw.strip() else None
     except yaml.YAMLError as exc:
-        raise ConfigError(f"override {key}: value {raw!r} is not valid YAML "
-                          f"({getattr(exc, 'problem', exc)})") from None
+        raise ConfigError(
+            f"override {key}: value {raw!r} is not valid YAML ({getattr(exc, 'problem', exc)})"
+        ) from None
     return [p.strip() for p in parts], value
 
 
@@ -62,8 +65,10 @@ def _set(data: dict, parts: list[str], value: Any, key: str) -> None:
         where = ".".join(parts[:depth]) or "the config"
         if isinstance(node, list):
             if not part.lstrip("-").isdigit() or not -len(node) <= int(part) < len(node):
-                raise ConfigError(f"override {key}: {where} has {len(node)} entries; "
-                                  f"{part!r} is not an index 0..{len(node) - 1}")
+                raise ConfigError(
+                    f"override {key}: {where} has {len(node)} entries; "
+                    f"{part!r} is not an index 0..{len(node) - 1}"
+                )
             part = int(part)
         elif not isinstance(node, dict):
             raise ConfigError(f"override {key}: {where} is a value ({node!r}), not a mapping")
@@ -136,8 +141,11 @@ def dump_config(cfg: SweepConfig) -> str:
 
 def _without_nulls(value: Any, where: str) -> Any:
     if isinstance(value, dict):
-        return {k: _without_nulls(v, f"{where}{k}.") for k, v in value.items()
-                if v is not None or f"{where}{k}" in _MEANINGFUL_NULLS}
+        return {
+            k: _without_nulls(v, f"{where}{k}.")
+            for k, v in value.items()
+            if v is not None or f"{where}{k}" in _MEANINGFUL_NULLS
+        }
     if isinstance(value, list):
         return [_without_nulls(v, where) for v in value]
     return value

@@ -130,8 +130,13 @@ def _decay_section(r: _Report) -> list[str]:
                 f"distance_decay_{slug(inertia)}.png",
                 f"distance-decay figure ({inertia})",
                 lambda i=inertia: distance_decay_figure(
-                    r.ds, decays.get(("simulation", "hops")), decays[("theory", "hops")], i,
-                    r.m, scales, r.has_sim,
+                    r.ds,
+                    decays.get(("simulation", "hops")),
+                    decays[("theory", "hops")],
+                    i,
+                    r.m,
+                    scales,
+                    r.has_sim,
                 ),
             )
     return _decay_table(decays, r.m) if decays else []
@@ -156,8 +161,9 @@ def _berry_esseen_section(r: _Report) -> list[str]:
         return []
     bes = {"all": be}
     for cls in ("source", "nonsource"):
-        b = r.attempt(f"Berry–Esseen analysis ({cls} nodes)",
-                      lambda c=cls: berry_esseen(r.ds, node_class=c))
+        b = r.attempt(
+            f"Berry–Esseen analysis ({cls} nodes)", lambda c=cls: berry_esseen(r.ds, node_class=c)
+        )
         if b is not None:
             bes[cls] = b
     for inertia in r.ds.inertia.values:
@@ -172,8 +178,11 @@ def _berry_esseen_section(r: _Report) -> list[str]:
 def _figures_section(r: _Report) -> list[str]:
     """Theory against simulation, and the paper figures the store supports (no text)."""
     if r.has_sim:
-        r.figure("theory_vs_simulation.png", "theory-vs-simulation figure",
-                 lambda: theory_vs_simulation_figure(r.ds, r.m))
+        r.figure(
+            "theory_vs_simulation.png",
+            "theory-vs-simulation figure",
+            lambda: theory_vs_simulation_figure(r.ds, r.m),
+        )
     for file_name, what, thunk in extra_figures(r.ds):
         r.figure(file_name, f"{what} figure", thunk)
     return []
@@ -243,8 +252,12 @@ def _store_table(ds: xr.Dataset, a3, a4) -> list[str]:
         done = int(ds.done.sum().compute())
         failed = int(ds.failed.sum().compute()) if "failed" in ds else 0
         rows.append(["jobs", f"{total} total, {done} done, {failed} failed"])
-    rows.append(["injected noise", f"{_per_tau0(a3, 'a3')}, {_per_tau0(a4, 'a4')} "
-                                   f"(from {a3.attrs['origin']})"])
+    rows.append(
+        [
+            "injected noise",
+            f"{_per_tau0(a3, 'a3')}, {_per_tau0(a4, 'a4')} (from {a3.attrs['origin']})",
+        ]
+    )
     return ["## Store", ""] + table(["", ""], rows) + [""]
 
 
@@ -253,8 +266,10 @@ def _per_tau0(a: xr.DataArray, name: str) -> str:
     if "tau0" in a.dims and a.sizes["tau0"] > 1:
         a = a.mean([d for d in a.dims if d != "tau0"]) if a.ndim > 1 else a
         if np.ptp(a.values) > 0:
-            return ", ".join(f"{name} = {fmt(v)} at tau0 = {fmt(t)} s"
-                             for t, v in zip(a.tau0.values, a.values, strict=True))
+            return ", ".join(
+                f"{name} = {fmt(v)} at tau0 = {fmt(t)} s"
+                for t, v in zip(a.tau0.values, a.values, strict=True)
+            )
     return f"{name} = {fmt(a.mean())}"
 
 
@@ -317,8 +332,17 @@ def _decay_table(decays: dict, m) -> list[str]:
                             fmt(s.offset),
                         ]
                     )
-    head = ["source", "metric", "statistic", "inertia", "τ0 (s)", "decay length ℓ", "95 % CI",
-            "A", "c"]
+    head = [
+        "source",
+        "metric",
+        "statistic",
+        "inertia",
+        "τ0 (s)",
+        "decay length ℓ",
+        "95 % CI",
+        "A",
+        "c",
+    ]
     return (
         [
             f"## Distance decay (M = {m})",
@@ -387,9 +411,12 @@ def _berry_esseen_table(bes: dict[str, xr.Dataset]) -> list[str]:
             "and against the participation number P "
             f"({_participation_source(be)}), with 95 % intervals; nodes: all, the sources, "
             "the other nodes, summarized by "
-            + ("the median over the nodes of each placement, averaged over placements "
-               "(in P bins: the median)" if be.attrs.get("average") == "median"
-               else "the mean over nodes and placements")
+            + (
+                "the median over the nodes of each placement, averaged over placements "
+                "(in P bins: the median)"
+                if be.attrs.get("average") == "median"
+                else "the mean over nodes and placements"
+            )
             + ". Over a modest range of M the slopes in M are pre-asymptotic; "
             "the asymptotic rates apply in P.",
             "",
@@ -406,12 +433,19 @@ def _disturbance_report(ds: xr.Dataset) -> tuple[dict[str, Figure], str]:
     """Figures and summary of a disturbance store (paper Fig. 1)."""
     ds = ds.load()
     figures, sections = disturbance_figures(ds)
-    rows = [["grid", str(ds.attrs.get("grid", "—"))],
-            ["inertia", ", ".join(str(v) for v in ds.inertia.values)],
-            ["windows (s after the step)", ", ".join(fmt(w) for w in ds.window.values)]]
+    rows = [
+        ["grid", str(ds.attrs.get("grid", "—"))],
+        ["inertia", ", ".join(str(v) for v in ds.inertia.values)],
+        ["windows (s after the step)", ", ".join(fmt(w) for w in ds.window.values)],
+    ]
     if "done" in ds:
-        rows.append(["jobs", f"{int(ds.done.size)} total, {int(ds.done.sum())} done, "
-                             f"{int(ds.failed.sum()) if 'failed' in ds else 0} failed"])
+        rows.append(
+            [
+                "jobs",
+                f"{int(ds.done.size)} total, {int(ds.done.sum())} done, "
+                f"{int(ds.failed.sum()) if 'failed' in ds else 0} failed",
+            ]
+        )
     name = _name_from_config(ds) or "store"
     lines = [f"# gridnoise report: {name}", "", "## Store", ""] + table(["", ""], rows) + [""]
     lines += sections + ["## Figures", ""] + [f"![{Path(f).stem}]({f})" for f in figures] + [""]

@@ -18,14 +18,17 @@ def time_scales(m: np.ndarray, d: np.ndarray, lam2: float, lamn: float) -> dict[
     if inertial.any():
         gm = m[inertial] / d[inertial]
         out["damping time m/d"] = (gm.min(), gm.max())
-        out["mode period sqrt(m/lambda)"] = (np.sqrt(m[inertial].min() / lamn),
-                                             np.sqrt(m[inertial].max() / lam2))
+        out["mode period sqrt(m/lambda)"] = (
+            np.sqrt(m[inertial].min() / lamn),
+            np.sqrt(m[inertial].max() / lam2),
+        )
     out["d/lambda"] = (d.min() / lamn, d.max() / lam2)
     return out
 
 
-def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None = None,
-                 inertia="homogeneous") -> str:
+def grid_summary(
+    spec: str, *, kron: str = "negative", merge_below: float | None = None, inertia="homogeneous"
+) -> str:
     """Summary text: buses after preparation, spectrum, time scales, largest stable RK4 step.
 
     ``inertia`` is an :class:`~gridnoise.config.InertiaConfig` or its label spelling,
@@ -59,7 +62,8 @@ def grid_summary(spec: str, *, kron: str = "negative", merge_below: float | None
         f"grid        {grid.name}  ({meta.get('source', '')})",
         f"licence     {meta.get('licence', '')}",
         f"buses       {raw.n_buses} raw -> {grid.n_buses} prepared (kron: {kron}"
-        + (f", merged below |x| < {merge_below} pu" if merge_below else "") + ")",
+        + (f", merged below |x| < {merge_below} pu" if merge_below else "")
+        + ")",
         f"branches    {grid.n_branches} (parallel branches summed)",
         f"generators  {grid.n_generators} synchronous, {int(grid.is_inverter.sum())} inverter buses",
         *_dispatch_lines(grid),
@@ -86,19 +90,27 @@ def _dispatch_lines(grid, listed: int = 12) -> list[str]:
     mismatch = 0.0 if abs(mismatch) < 1e-12 else mismatch
     lines = []
     if "generation_mw" in meta:
-        lines.append(f"dispatch    generation {meta['generation_mw']:.6g} MW, demand "
-                     f"{meta['demand_mw']:.6g} MW ({meta.get('dispatch_source', '')})")
-    lines.append(f"balancing   mismatch {mismatch:.4g} pu "
-                 f"({100 * meta.get('balanced_mismatch_fraction_of_load', 0):.1f}% of load) "
-                 "spread over generators in proportion to their rating")
+        lines.append(
+            f"dispatch    generation {meta['generation_mw']:.6g} MW, demand "
+            f"{meta['demand_mw']:.6g} MW ({meta.get('dispatch_source', '')})"
+        )
+    lines.append(
+        f"balancing   mismatch {mismatch:.4g} pu "
+        f"({100 * meta.get('balanced_mismatch_fraction_of_load', 0):.1f}% of load) "
+        "spread over generators in proportion to their rating"
+    )
     gens = np.flatnonzero(grid.is_generator)
     p = grid.power[gens] * grid.base_mva
     if 0 < len(gens) <= listed:
-        lines.append("generators  net injection at generator buses (MW): " + ", ".join(
-            f"bus {b} {v:.6g}" for b, v in zip(grid.bus_numbers[gens], p, strict=True)))
+        lines.append(
+            "generators  net injection at generator buses (MW): "
+            + ", ".join(f"bus {b} {v:.6g}" for b, v in zip(grid.bus_numbers[gens], p, strict=True))
+        )
     elif len(gens):
-        lines.append(f"generators  net injection {p.sum():.6g} MW at {len(gens)} buses, "
-                     f"{p.min():.4g} .. {p.max():.4g} MW per bus")
+        lines.append(
+            f"generators  net injection {p.sum():.6g} MW at {len(gens)} buses, "
+            f"{p.min():.4g} .. {p.max():.4g} MW per bus"
+        )
     return lines
 
 

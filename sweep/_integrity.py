@@ -196,8 +196,11 @@ class _Verifier:
                     self.bad.append(f"{name}/{key}: missing")
                     yield region, None
                 else:
-                    yield region, np.full(
-                        tuple(s.stop - s.start for s in region) + arr.shape[k:], arr.fill_value
+                    yield (
+                        region,
+                        np.full(
+                            tuple(s.stop - s.start for s in region) + arr.shape[k:], arr.fill_value
+                        ),
                     )
                 continue
             try:

@@ -110,8 +110,10 @@ class Axis:
             _check_name(key)
             column = tuple(_scalar_label(key, v) for v in column)
             if len(column) != len(values):
-                raise ValueError(f"axis {self.name!r}: coordinate {key!r} has {len(column)} "
-                                 f"values for {len(values)} labels")
+                raise ValueError(
+                    f"axis {self.name!r}: coordinate {key!r} has {len(column)} "
+                    f"values for {len(values)} labels"
+                )
             _coordinate(column)
             coords[key] = column
         object.__setattr__(self, "values", values)

@@ -95,8 +95,10 @@ def assert_stores_equal(
             f"only in b {sorted(names_b - names_a)}"
         )
     if set(ds_a.coords) != set(ds_b.coords):
-        raise AssertionError(f"coordinates differ: {sorted(map(str, ds_a.coords))} != "
-                             f"{sorted(map(str, ds_b.coords))}")
+        raise AssertionError(
+            f"coordinates differ: {sorted(map(str, ds_a.coords))} != "
+            f"{sorted(map(str, ds_b.coords))}"
+        )
     for name in sorted(names_a):
         _assert_same_variable(name, ds_a.variables[name], ds_b.variables[name])
     if check_attrs:

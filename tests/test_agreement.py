@@ -44,8 +44,16 @@ def _setup(case118, profile):
 def _compare(case118, profile, tau0, realisations, duration, seed):
     system, lap, m, d, source = _setup(case118, profile)
     noise = LevyNoise(sigma=SIGMA, skewness=A3, kurtosis=A4, tau0=tau0)
-    res = simulate(system, noise, [source], duration=duration, burn_in=10.0,
-                   realisations=realisations, seed=seed, dynamics="linear")
+    res = simulate(
+        system,
+        noise,
+        [source],
+        duration=duration,
+        burn_in=10.0,
+        realisations=realisations,
+        seed=seed,
+        dynamics="linear",
+    )
     theory = standardize(stationary_cumulants(lap, m, d, [source], tau0, noise.rates))
     out = {}
     for name, th in zip(("variance", "skewness", "kurtosis"), theory, strict=True):

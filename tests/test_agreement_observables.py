@@ -61,12 +61,23 @@ def _setup(case, profile, source_rank=3):
     return system, op.laplacian, m, d, source
 
 
-def _run(case, profile, noise, *, realisations, duration, seed, threshold=0.2, source_rank=3,
-         dt=None):
+def _run(
+    case, profile, noise, *, realisations, duration, seed, threshold=0.2, source_rank=3, dt=None
+):
     system, lap, m, d, source = _setup(case, profile, source_rank)
-    res = simulate(system, noise, [source], duration=duration, burn_in=10.0, dt=dt,
-                   realisations=realisations, seed=seed, dynamics="linear",
-                   observables=["frequency", "flow"], frequency_threshold=threshold)
+    res = simulate(
+        system,
+        noise,
+        [source],
+        duration=duration,
+        burn_in=10.0,
+        dt=dt,
+        realisations=realisations,
+        seed=seed,
+        dynamics="linear",
+        observables=["frequency", "flow"],
+        frequency_threshold=threshold,
+    )
     freq = standardize(frequency_cumulants(lap, m, d, [source], noise.tau0, noise.rates))
     flow = standardize(flow_cumulants(lap, m, d, [source], noise.tau0, system.edges, noise.rates))
     return res, freq, flow, (system, lap, m, d, source)
@@ -123,8 +134,9 @@ def test_realistic_inertia_frequency_and_flow_agree_with_theory_at_the_default_s
 
 def test_user_matpower_file_frequency_and_flows_agree_with_theory(user_case):
     noise = LevyNoise(sigma=0.05, skewness=1.0, kurtosis=3.0, tau0=0.5)
-    _agree(user_case, "realistic", noise, realisations=64, duration=60.0, seed=[12, 2],
-           source_rank=0)
+    _agree(
+        user_case, "realistic", noise, realisations=64, duration=60.0, seed=[12, 2], source_rank=0
+    )
 
 
 def test_near_gaussian_exceedance_and_upcrossings_match_gaussian_tail_and_rice(case118):
@@ -132,8 +144,9 @@ def test_near_gaussian_exceedance_and_upcrossings_match_gaussian_tail_and_rice(c
     system, lap, m, d, source = _setup(case118, "homogeneous")
     var = frequency_cumulants(lap, m, d, [source], 1.0, noise.rates, orders=(2,))[2]
     u = float(np.sqrt(var[source]))  # one standard deviation at the source (Hz)
-    res, freq, _flow, _ = _run(case118, "homogeneous", noise, realisations=64, duration=60.0,
-                               seed=[12, 3], threshold=u)
+    res, freq, _flow, _ = _run(
+        case118, "homogeneous", noise, realisations=64, duration=60.0, seed=[12, 3], threshold=u
+    )
     obs = res.observables
     dvar = frequency_derivative_variance(lap, m, d, [source], 1.0, noise.rates)
     tail = gaussian_exceedance(freq[0], u)
@@ -143,8 +156,10 @@ def test_near_gaussian_exceedance_and_upcrossings_match_gaussian_tail_and_rice(c
         assert seen.sum() > 20
         z = np.full(len(seen), np.nan)
         z[seen] = (obs[name][seen] - theory[seen]) / obs[f"{name}_stderr"][seen]
-        print(f"{name} at the source: simulated {obs[name][source]:.5g} ± "
-              f"{obs[f'{name}_stderr'][source]:.2g}, theory {theory[source]:.5g}")
+        print(
+            f"{name} at the source: simulated {obs[name][source]:.5g} ± "
+            f"{obs[f'{name}_stderr'][source]:.2g}, theory {theory[source]:.5g}"
+        )
         assert abs(z[source]) < 4, f"{name} at the source: z = {z[source]:.2f}"
         z_med = np.nanmedian(z)
         assert abs(z_med) < 3, f"{name}, median over nodes: z = {z_med:.2f}"
@@ -160,15 +175,26 @@ def test_edgeworth_beats_gaussian_for_strongly_skewed_frequency(case118):
     system, lap, m, d, source = _setup(case118, "homogeneous")
     var, skew, kurt = standardize(frequency_cumulants(lap, m, d, [source], tau0, noise.rates))
     u = 2.0 * float(np.sqrt(var[source]))
-    res = simulate(system, noise, [source], duration=200.0, burn_in=10.0, realisations=64,
-                   seed=[12, 4], dynamics="linear", observables=["frequency"],
-                   frequency_threshold=u)
+    res = simulate(
+        system,
+        noise,
+        [source],
+        duration=200.0,
+        burn_in=10.0,
+        realisations=64,
+        seed=[12, 4],
+        dynamics="linear",
+        observables=["frequency"],
+        frequency_threshold=u,
+    )
     sim = res.observables["frequency_exceedance"][source]
     err = res.observables["frequency_exceedance_stderr"][source]
     gauss = float(gaussian_exceedance(var[source], u))
     edge = float(edgeworth_exceedance(var[source], skew[source], kurt[source], u))
-    print(f"P(|df| > {u:.3g} Hz) at the source (skewness {skew[source]:.2f}, kurtosis "
-          f"{kurt[source]:.2f}): simulated {sim:.5f} ± {err:.5f}, Gaussian {gauss:.5f}, "
-          f"Edgeworth {edge:.5f}")
+    print(
+        f"P(|df| > {u:.3g} Hz) at the source (skewness {skew[source]:.2f}, kurtosis "
+        f"{kurt[source]:.2f}): simulated {sim:.5f} ± {err:.5f}, Gaussian {gauss:.5f}, "
+        f"Edgeworth {edge:.5f}"
+    )
     assert abs(edge - sim) < abs(gauss - sim)
     assert abs(gauss - sim) > 3 * err, "the Gaussian tail should be measurably off"

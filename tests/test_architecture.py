@@ -161,14 +161,17 @@ def _tree(tmp_path: Path, files: dict[str, str]) -> Path:
 
 
 def test_the_walker_finds_cycles_through_relative_and_function_level_imports(tmp_path):
-    root = _tree(tmp_path, {
-        "pkg/__init__.py": "from .a import f\n",
-        "pkg/a.py": "from . import b\n\ndef f():\n    return b\n",
-        "pkg/b.py": "def g():\n    from .sub import c\n    return c\n",
-        "pkg/sub/__init__.py": "",
-        "pkg/sub/c.py": "from ..a import f\n",
-        "pkg/d.py": "import pkg.b\n",
-    })
+    root = _tree(
+        tmp_path,
+        {
+            "pkg/__init__.py": "from .a import f\n",
+            "pkg/a.py": "from . import b\n\ndef f():\n    return b\n",
+            "pkg/b.py": "def g():\n    from .sub import c\n    return c\n",
+            "pkg/sub/__init__.py": "",
+            "pkg/sub/c.py": "from ..a import f\n",
+            "pkg/d.py": "import pkg.b\n",
+        },
+    )
     graph = import_graph(root, ("pkg",))
     assert graph["pkg"] == {"pkg.a"}
     assert graph["pkg.b"] == {"pkg.sub.c"}
@@ -177,15 +180,18 @@ def test_the_walker_finds_cycles_through_relative_and_function_level_imports(tmp
 
 
 def test_the_walker_refuses_private_modules_only_across_packages(tmp_path):
-    root = _tree(tmp_path, {
-        "pkg/__init__.py": "from ._impl import x\nfrom .sub._hidden import y\n",
-        "pkg/_impl.py": "x = 1\n",
-        "pkg/user.py": "from pkg._impl import x\n",
-        "pkg/sub/__init__.py": "from ._hidden import y\n",
-        "pkg/sub/_hidden.py": "y = 2\n",
-        "pkg/sub/peer.py": "def h():\n    from pkg._impl import x\n    return x\n",
-        "other/__init__.py": "from pkg.sub import _hidden\n",
-    })
+    root = _tree(
+        tmp_path,
+        {
+            "pkg/__init__.py": "from ._impl import x\nfrom .sub._hidden import y\n",
+            "pkg/_impl.py": "x = 1\n",
+            "pkg/user.py": "from pkg._impl import x\n",
+            "pkg/sub/__init__.py": "from ._hidden import y\n",
+            "pkg/sub/_hidden.py": "y = 2\n",
+            "pkg/sub/peer.py": "def h():\n    from pkg._impl import x\n    return x\n",
+            "other/__init__.py": "from pkg.sub import _hidden\n",
+        },
+    )
     assert private_imports(root, ("pkg", "other")) == [
         "other -> pkg.sub._hidden",
         "pkg -> pkg.sub._hidden",

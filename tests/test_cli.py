@@ -31,42 +31,96 @@ GOOD = textwrap.dedent("""\
 def _run(tmp_path, capsys, text, *extra):
     cfg = tmp_path / "c.yaml"
     cfg.write_text(text)
-    rc = main(["run", str(cfg), "-o", str(tmp_path / "out.zarr"), "--workers", "1",
-               "--no-progress", *extra])
+    rc = main(
+        [
+            "run",
+            str(cfg),
+            "-o",
+            str(tmp_path / "out.zarr"),
+            "--workers",
+            "1",
+            "--no-progress",
+            *extra,
+        ]
+    )
     return rc, capsys.readouterr()
 
 
 BAD = [
     ("unknown top-level key", GOOD + "colour: blue\n", "colour: unknown key"),
-    ("unknown nested key", GOOD.replace("sigma: 0.05", "sigmaa: 0.05"), "noise.sigmaa: unknown key"),
+    (
+        "unknown nested key",
+        GOOD.replace("sigma: 0.05", "sigmaa: 0.05"),
+        "noise.sigmaa: unknown key",
+    ),
     ("wrong type", GOOD.replace("seed: 7", "seed: seven"), "seed: Input should be a valid integer"),
     ("missing key", GOOD.replace("seed: 7\n", ""), "seed: required key missing"),
-    ("non-positive tau0", GOOD.replace("tau0: [0.5]", "tau0: [0.5, -1]"), "noise.tau0.1: Input should be greater than 0"),
+    (
+        "non-positive tau0",
+        GOOD.replace("tau0: [0.5]", "tau0: [0.5, -1]"),
+        "noise.tau0.1: Input should be greater than 0",
+    ),
     ("unknown grid", GOOD.replace("case118", "case999"), "unknown grid 'case999'; available: gb"),
-    ("case and file", GOOD.replace("{case: case118}", "{case: case118, file: x.m}"), "grid: give exactly one of"),
-    ("unreadable grid file", GOOD.replace("{case: case118}", "{file: " + str(DATA / "broken.m") + "}"),
-     "broken.m' is not a readable MATPOWER case"),
-    ("too many sources", GOOD.replace("n_sources: [1]", "n_sources: [1, 500]"),
-     "sources.n_sources: 500 exceeds the 118 candidate buses"),
-    ("dt beyond RK4 bound", GOOD.replace("dt: 0.01, duration: 20.0, burn_in: 5.0",
-                                         "dt: 2.0, scheme: rk4, duration: 20.0, burn_in: 4.0"),
-     "simulation.dt: 2 s exceeds the largest stable rk4 step"),
-    ("Levy bound", GOOD.replace("skewness: -0.5, kurtosis: 2.0", "skewness: 2.0, kurtosis: 1.0"),
-     "skewness**2 <= (8/9)*kurtosis"),
-    ("unknown profile", GOOD.replace("profile: homogeneous, m: 1.0, d: 0.5", "profile: heavy"),
-     "inertia.0.profile: Input should be 'homogeneous'"),
-    ("profile parameter", GOOD.replace("m: 1.0, d: 0.5", "m: 1.0, d: 0.5, H: 4"),
-     "profile 'homogeneous' takes ['d', 'm'], not ['H']"),
+    (
+        "case and file",
+        GOOD.replace("{case: case118}", "{case: case118, file: x.m}"),
+        "grid: give exactly one of",
+    ),
+    (
+        "unreadable grid file",
+        GOOD.replace("{case: case118}", "{file: " + str(DATA / "broken.m") + "}"),
+        "broken.m' is not a readable MATPOWER case",
+    ),
+    (
+        "too many sources",
+        GOOD.replace("n_sources: [1]", "n_sources: [1, 500]"),
+        "sources.n_sources: 500 exceeds the 118 candidate buses",
+    ),
+    (
+        "dt beyond RK4 bound",
+        GOOD.replace(
+            "dt: 0.01, duration: 20.0, burn_in: 5.0",
+            "dt: 2.0, scheme: rk4, duration: 20.0, burn_in: 4.0",
+        ),
+        "simulation.dt: 2 s exceeds the largest stable rk4 step",
+    ),
+    (
+        "Levy bound",
+        GOOD.replace("skewness: -0.5, kurtosis: 2.0", "skewness: 2.0, kurtosis: 1.0"),
+        "skewness**2 <= (8/9)*kurtosis",
+    ),
+    (
+        "unknown profile",
+        GOOD.replace("profile: homogeneous, m: 1.0, d: 0.5", "profile: heavy"),
+        "inertia.0.profile: Input should be 'homogeneous'",
+    ),
+    (
+        "profile parameter",
+        GOOD.replace("m: 1.0, d: 0.5", "m: 1.0, d: 0.5, H: 4"),
+        "profile 'homogeneous' takes ['d', 'm'], not ['H']",
+    ),
     ("burn-in too long", GOOD.replace("burn_in: 5.0", "burn_in: 50.0"), "burn_in must be shorter"),
-    ("unknown dynamics", GOOD.replace("dt: 0.01", "dt: 0.01, dynamics: quantum"),
-     "simulation.dynamics: Input should be 'nonlinear' or 'linear'"),
-    ("bus not in grid", GOOD.replace("{n_sources: [1], placements: 1}", "{nodes: [[999]]}"),
-     "sources.nodes: bus 999 is not in grid"),
-    ("observation bus", GOOD.replace("realisations: 4", "realisations: 4, observe: [0]"),
-     "simulation.observe: bus 0 is not in grid"),
+    (
+        "unknown dynamics",
+        GOOD.replace("dt: 0.01", "dt: 0.01, dynamics: quantum"),
+        "simulation.dynamics: Input should be 'nonlinear' or 'linear'",
+    ),
+    (
+        "bus not in grid",
+        GOOD.replace("{n_sources: [1], placements: 1}", "{nodes: [[999]]}"),
+        "sources.nodes: bus 999 is not in grid",
+    ),
+    (
+        "observation bus",
+        GOOD.replace("realisations: 4", "realisations: 4, observe: [0]"),
+        "simulation.observe: bus 0 is not in grid",
+    ),
     ("invalid YAML", GOOD + "  - : [\n", "not valid YAML"),
-    ("negative realisations", GOOD.replace("realisations: 4", "realisations: -4"),
-     "simulation.realisations: Input should be greater than or equal to 1"),
+    (
+        "negative realisations",
+        GOOD.replace("realisations: 4", "realisations: -4"),
+        "simulation.realisations: Input should be greater than or equal to 1",
+    ),
 ]
 
 
@@ -98,9 +152,11 @@ def test_config_choices_are_the_integrators_enums_and_stiff_is_ros34pw2():
 
 
 def test_reading_a_config_imports_no_numba_kernels_and_no_grid_reader():
-    code = ("import sys, gridnoise.config; "
-            "print(sorted(m for m in ('numba', 'gridnoise.dynamics', 'gridnoise.grids', "
-            "'pandapower') if m in sys.modules))")
+    code = (
+        "import sys, gridnoise.config; "
+        "print(sorted(m for m in ('numba', 'gridnoise.dynamics', 'gridnoise.grids', "
+        "'pandapower') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 
@@ -111,10 +167,13 @@ def test_missing_config_file(tmp_path, capsys):
 
 
 def test_bad_grid_name_lists_grids_without_traceback():
-    p = subprocess.run([sys.executable, "-m", "gridnoise", "grid", "nosuch"],
-                       capture_output=True, text=True)
+    p = subprocess.run(
+        [sys.executable, "-m", "gridnoise", "grid", "nosuch"], capture_output=True, text=True
+    )
     assert p.returncode == 2
-    assert "available: gb, pegase1354, pegase2869, pegase9241, case118, case300, iceland" in p.stderr
+    assert (
+        "available: gb, pegase1354, pegase2869, pegase9241, case118, case300, iceland" in p.stderr
+    )
     assert "Traceback" not in p.stderr
 
 

@@ -59,24 +59,32 @@ def test_overrides_reach_the_workers_are_recorded_and_resume(tiny, tmp_path, cap
     assert effective.noise.sigma == 0.1 and effective.noise.tau0 == [0.5, 2.0]
     assert json.loads(a.attrs["overrides"]) == [] and a.attrs["config"] == TINY
     # same effective config: nothing to compute
-    rc, out = _run(capsys, tiny, over, "noise.tau0=[0.5, 2.0]", "noise.sigma=0.1",
-                   "sources.candidates=all")
+    rc, out = _run(
+        capsys, tiny, over, "noise.tau0=[0.5, 2.0]", "noise.sigma=0.1", "sources.candidates=all"
+    )
     assert rc == 0 and "0 computed, 4 already done" in out.out
     rc, out = _run(capsys, tiny, over, "noise.sigma=0.2", "noise.tau0=[0.5, 2.0]")
     assert rc == 2 and "holds a sweep of another config (noise.sigma: 0.1 -> 0.2)" in out.err
 
 
-@pytest.mark.parametrize("override, message", [
-    ("noise.tau=[1]", "noise.tau: unknown key"),
-    ("sources.placements=0", "sources.placements: Input should be greater than or equal to 1"),
-    ("simulation.dt=0.01", "override simulation.dt: simulation is a value (False), not a mapping"),
-    ("inertia.3.m=2", "override inertia.3.m: inertia has 1 entries"),
-    ("noise.sigma", "override 'noise.sigma': expected KEY=VALUE"),
-    ("seed.x=1", "override seed.x: seed is a value (7), not a mapping"),
-    ("noise.tau0=[1,", "override noise.tau0: value '[1,' is not valid YAML"),
-])
-def test_a_bad_override_is_one_line_exit_2_and_writes_nothing(tiny, tmp_path, capsys,
-                                                              override, message):
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("noise.tau=[1]", "noise.tau: unknown key"),
+        ("sources.placements=0", "sources.placements: Input should be greater than or equal to 1"),
+        (
+            "simulation.dt=0.01",
+            "override simulation.dt: simulation is a value (False), not a mapping",
+        ),
+        ("inertia.3.m=2", "override inertia.3.m: inertia has 1 entries"),
+        ("noise.sigma", "override 'noise.sigma': expected KEY=VALUE"),
+        ("seed.x=1", "override seed.x: seed is a value (7), not a mapping"),
+        ("noise.tau0=[1,", "override noise.tau0: value '[1,' is not valid YAML"),
+    ],
+)
+def test_a_bad_override_is_one_line_exit_2_and_writes_nothing(
+    tiny, tmp_path, capsys, override, message
+):
     rc, out = _run(capsys, tiny, tmp_path / "x.zarr", override)
     assert rc == 2
     lines = out.err.strip().splitlines()
@@ -121,8 +129,13 @@ def test_version_and_verbosity_before_or_after_the_subcommand(capsys):
 
 
 def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "gridnoise", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "gridnoise", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
 
 
 def test_run_shows_the_dashboard_link_and_no_third_party_chatter(tiny, tmp_path):
@@ -139,8 +152,9 @@ def test_run_shows_the_dashboard_link_and_no_third_party_chatter(tiny, tmp_path)
     assert "plotly" not in p.stderr and "pandapower" not in p.stderr
     p = _cli("-v", "grid", "case118", "-v", cwd=tmp_path)  # -vv: third parties speak
     assert p.returncode == 0 and "pandapower" in p.stderr
-    p = _cli("-q", "run", str(tiny), "-o", "b.zarr", "--workers", "1", "--no-progress",
-             cwd=tmp_path)
+    p = _cli(
+        "-q", "run", str(tiny), "-o", "b.zarr", "--workers", "1", "--no-progress", cwd=tmp_path
+    )
     assert p.returncode == 0 and p.stderr == "", p.stderr
 
 

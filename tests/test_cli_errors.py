@@ -25,7 +25,6 @@ DATA = Path(__file__).parent / "data"
 CASE5 = (DATA / "case5_traps.m").read_text()
 
 
-
 def _sub(old: str, new: str, text: str = GOOD) -> str:
     assert old in text, old
     return text.replace(old, new)
@@ -33,16 +32,20 @@ def _sub(old: str, new: str, text: str = GOOD) -> str:
 
 def _case_file(name: str, text: str):
     """A hand-made variant of tests/data/case5_traps.m, written into the test's folder."""
+
     def write(tmp: Path) -> Path:
         path = tmp / "inputs" / f"{name}.m"
         path.write_text(text.replace("function mpc = case5_traps", f"function mpc = {name}"))
         return path
+
     return write
 
 
 _BUS50 = "\t50\t1\t30\t5\t0\t0\t1\t1\t0\t230\t1\t1.1\t0.9;\n"
-_BR = {k: f"\t{k[0]}0\t{k[1]}0\t0.01\t{x}\t0\t0\t0\t0\t{tap}\t{sh}\t1\t-360\t360;\n"
-       for k, x, tap, sh in (("34", "0.20", 0, 0), ("51", "0.30", 0, 0))}
+_BR = {
+    k: f"\t{k[0]}0\t{k[1]}0\t0.01\t{x}\t0\t0\t0\t0\t{tap}\t{sh}\t1\t-360\t360;\n"
+    for k, x, tap, sh in (("34", "0.20", 0, 0), ("51", "0.30", 0, 0))
+}
 ISOLATED = _case_file("isolated", _sub(_BUS50, _BUS50 + _BUS50.replace("\t50\t", "\t60\t"), CASE5))
 ISLANDS = _case_file("islands", _sub(_BR["34"], "", _sub(_BR["51"], "", CASE5)))
 NO_GEN = _case_file("nogen", re.sub(r"mpc\.gen = \[.*?\];", "mpc.gen = [\n];", CASE5, flags=re.S))
@@ -51,8 +54,10 @@ NAN_X = _case_file("nanx", _sub("\t30\t40\t0.01\t0.20", "\t30\t40\t0.01\tNaN", C
 
 def _grid(spec) -> callable:
     """A config on the grid ``spec(tmp)`` (a case file written for the test)."""
+
     def text(tmp: Path) -> str:
         return _sub("{case: case118}", "{file: " + str(spec(tmp)) + "}")
+
     return text
 
 
@@ -60,7 +65,10 @@ def _inertia_csv(body: str):
     def text(tmp: Path) -> str:
         path = tmp / "inputs" / "machines.csv"
         path.write_text(body)
-        return _sub("{profile: homogeneous, m: 1.0, d: 0.5}", "{profile: file, path: " + str(path) + "}")
+        return _sub(
+            "{profile: homogeneous, m: 1.0, d: 0.5}", "{profile: file, path: " + str(path) + "}"
+        )
+
     return text
 
 
@@ -75,60 +83,147 @@ def _folder_m(tmp: Path) -> Path:
 
 
 CONFIGS = [
-    ("duration not whole steps", _sub("dt: 0.01, duration: 20.0", "dt: 0.03, duration: 20.0"),
-     "simulation.duration: 20 s is not a whole number of steps of dt = 0.03 s (e.g. 19.98 or 20.01)"),
-    ("burn-in not whole steps", _sub("burn_in: 5.0", "burn_in: 5.005"),
-     "simulation.burn_in: 5.005 s is not a whole number of steps of dt = 0.01 s"),
-    ("step longer than the run", _sub("dt: 0.01", "dt: 30.0, scheme: stiff"),
-     "simulation.dt: 30 s must be shorter than duration (20 s)"),
-    ("stiff step resolving nothing",
-     _sub("dt: 0.01, duration: 20.0, burn_in: 5.0", "dt: 30.0, scheme: stiff, duration: 300.0, burn_in: 60.0"),
-     "simulation.dt: 30 s is more than 20× the accuracy step 0.01 s of the dynamics"),
-    ("tau0 below the numerics' range", _sub("tau0: [0.5]", "tau0: [1.0e-300]"),
-     "noise.tau0: 1e-300 s is outside 1e-09..1e+09 s"),
-    ("tau0 above the numerics' range", _sub("tau0: [0.5]", "tau0: [0.5, 1.0e+300]"),
-     "noise.tau0: 1e+300 s is outside 1e-09..1e+09 s"),
-    ("Lévy jumps per step", _sub("tau0: [0.5]", "tau0: [1.0e-5]"),
-     "noise.tau0: 1e-05 s with kurtosis 2 needs 500 jumps per step of dt = 0.01 s"),
-    ("cumulant rates overflowing", _sub("sigma: 0.05, skewness: -0.5, kurtosis: 2.0",
-                                                      "sigma: 100.0, skewness: -0.5, kurtosis: 1.0e300"),
-     "noise: the cumulant rates c_p = p kappa_p/tau0 overflow at tau0 = 0.5 s"),
-    ("sigma overflowing", _sub("sigma: 0.05", "sigma: 1.0e300"), "noise.sigma: 1e+300 pu exceeds 1000 pu"),
+    (
+        "duration not whole steps",
+        _sub("dt: 0.01, duration: 20.0", "dt: 0.03, duration: 20.0"),
+        "simulation.duration: 20 s is not a whole number of steps of dt = 0.03 s (e.g. 19.98 or 20.01)",
+    ),
+    (
+        "burn-in not whole steps",
+        _sub("burn_in: 5.0", "burn_in: 5.005"),
+        "simulation.burn_in: 5.005 s is not a whole number of steps of dt = 0.01 s",
+    ),
+    (
+        "step longer than the run",
+        _sub("dt: 0.01", "dt: 30.0, scheme: stiff"),
+        "simulation.dt: 30 s must be shorter than duration (20 s)",
+    ),
+    (
+        "stiff step resolving nothing",
+        _sub(
+            "dt: 0.01, duration: 20.0, burn_in: 5.0",
+            "dt: 30.0, scheme: stiff, duration: 300.0, burn_in: 60.0",
+        ),
+        "simulation.dt: 30 s is more than 20× the accuracy step 0.01 s of the dynamics",
+    ),
+    (
+        "tau0 below the numerics' range",
+        _sub("tau0: [0.5]", "tau0: [1.0e-300]"),
+        "noise.tau0: 1e-300 s is outside 1e-09..1e+09 s",
+    ),
+    (
+        "tau0 above the numerics' range",
+        _sub("tau0: [0.5]", "tau0: [0.5, 1.0e+300]"),
+        "noise.tau0: 1e+300 s is outside 1e-09..1e+09 s",
+    ),
+    (
+        "Lévy jumps per step",
+        _sub("tau0: [0.5]", "tau0: [1.0e-5]"),
+        "noise.tau0: 1e-05 s with kurtosis 2 needs 500 jumps per step of dt = 0.01 s",
+    ),
+    (
+        "cumulant rates overflowing",
+        _sub(
+            "sigma: 0.05, skewness: -0.5, kurtosis: 2.0",
+            "sigma: 100.0, skewness: -0.5, kurtosis: 1.0e300",
+        ),
+        "noise: the cumulant rates c_p = p kappa_p/tau0 overflow at tau0 = 0.5 s",
+    ),
+    (
+        "sigma overflowing",
+        _sub("sigma: 0.05", "sigma: 1.0e300"),
+        "noise.sigma: 1e+300 pu exceeds 1000 pu",
+    ),
     ("infinite inertia", _sub("m: 1.0", "m: .inf"), "inertia.0.m: Input should be a finite number"),
     ("NaN damping", _sub("d: 0.5", "d: .nan"), "inertia.0.d: Input should be a finite number"),
-    ("merge leaving one bus", _sub("{case: case118}", "{case: case118, merge_below: 1.0e6}"),
-     "merge_below: merging the branches with |x| < 1e+06 pu leaves 1 bus"),
-    ("no numbers of sources", _sub("n_sources: [1]", "n_sources: []"),
-     "sources.n_sources: give at least one number of sources"),
-    ("no source sets", _sub("{n_sources: [1], placements: 1}", "{nodes: []}"),
-     "sources.nodes: give at least one source set"),
-    ("duplicate source sets", _sub("{n_sources: [1], placements: 1}", "{nodes: [[1, 5], [3], [5, 1]]}"),
-     "sources.nodes: source sets 0 and 2 (from 0) are the same buses [1, 5]"),
+    (
+        "merge leaving one bus",
+        _sub("{case: case118}", "{case: case118, merge_below: 1.0e6}"),
+        "merge_below: merging the branches with |x| < 1e+06 pu leaves 1 bus",
+    ),
+    (
+        "no numbers of sources",
+        _sub("n_sources: [1]", "n_sources: []"),
+        "sources.n_sources: give at least one number of sources",
+    ),
+    (
+        "no source sets",
+        _sub("{n_sources: [1], placements: 1}", "{nodes: []}"),
+        "sources.nodes: give at least one source set",
+    ),
+    (
+        "duplicate source sets",
+        _sub("{n_sources: [1], placements: 1}", "{nodes: [[1, 5], [3], [5, 1]]}"),
+        "sources.nodes: source sets 0 and 2 (from 0) are the same buses [1, 5]",
+    ),
     ("seed true", _sub("seed: 7", "seed: true"), "seed: Input should be a valid integer"),
     ("seed a float", _sub("seed: 7", "seed: 7.0"), "seed: Input should be a valid integer"),
-    ("realisations true", _sub("realisations: 4", "realisations: true"),
-     "simulation.realisations: Input should be a valid integer"),
-    ("duplicate top-level key", GOOD + "seed: 8\n", "line 9: seed: key given twice (first on line 2)"),
-    ("duplicate nested key", _sub("sigma: 0.05,", "sigma: 0.05, sigma: 0.06,"),
-     "line 6: sigma: key given twice (first on line 6)"),
-    ("duplicate key in a block mapping", GOOD + "theory:\n  green_functions: true\n  green_functions: false\n",
-     "line 11: green_functions: key given twice (first on line 10)"),
-    ("isolated bus in a case file", _grid(ISOLATED),
-     "the in-service branches form 2 islands; the main one has 5 buses, not connected to it: 60"),
-    ("two islands in a case file", _grid(ISLANDS),
-     "the in-service branches form 2 islands; the main one has 3 buses, not connected to it: 40, 50"),
+    (
+        "realisations true",
+        _sub("realisations: 4", "realisations: true"),
+        "simulation.realisations: Input should be a valid integer",
+    ),
+    (
+        "duplicate top-level key",
+        GOOD + "seed: 8\n",
+        "line 9: seed: key given twice (first on line 2)",
+    ),
+    (
+        "duplicate nested key",
+        _sub("sigma: 0.05,", "sigma: 0.05, sigma: 0.06,"),
+        "line 6: sigma: key given twice (first on line 6)",
+    ),
+    (
+        "duplicate key in a block mapping",
+        GOOD + "theory:\n  green_functions: true\n  green_functions: false\n",
+        "line 11: green_functions: key given twice (first on line 10)",
+    ),
+    (
+        "isolated bus in a case file",
+        _grid(ISOLATED),
+        "the in-service branches form 2 islands; the main one has 5 buses, not connected to it: 60",
+    ),
+    (
+        "two islands in a case file",
+        _grid(ISLANDS),
+        "the in-service branches form 2 islands; the main one has 3 buses, not connected to it: 40, 50",
+    ),
     ("empty mpc.gen", _grid(NO_GEN), "nogen.m': mpc.gen is empty"),
-    ("NaN reactance", _grid(NAN_X), "grid 'nanx': 1 in-service branches have a non-finite reactance"),
+    (
+        "NaN reactance",
+        _grid(NAN_X),
+        "grid 'nanx': 1 in-service branches have a non-finite reactance",
+    ),
     ("grid file a directory", _grid(_folder), "somedir' is a directory, not a MATPOWER .m file"),
     ("grid file a .m directory", _grid(_folder_m), "dir.m' is a directory, not a MATPOWER .m file"),
-    ("inertia CSV missing column", _inertia_csv("bus,m\n1,2\n"),
-     "inertia.0: {tmp}/inputs/machines.csv: missing column 'd' (expected bus, m, d)"),
-    ("inertia CSV bad value", _inertia_csv("bus,m,d\n1,2,zero\n"), "inertia.0: {tmp}/inputs/machines.csv: line 2"),
-    ("inertia CSV unknown bus", _inertia_csv("bus,m,d\n999,2,1\n"), "line 2: bus 999 is not a bus of the grid"),
-    ("inertia CSV missing buses", _inertia_csv("bus,m,d\n1,2,1\n"), "machines.csv: 117 buses missing: 2, 3,"),
-    ("inertia CSV absent", lambda tmp: _sub("{profile: homogeneous, m: 1.0, d: 0.5}",
-                                            "{profile: file, path: " + str(tmp / "none.csv") + "}"),
-     "inertia.0: {tmp}/none.csv: cannot read the file"),
+    (
+        "inertia CSV missing column",
+        _inertia_csv("bus,m\n1,2\n"),
+        "inertia.0: {tmp}/inputs/machines.csv: missing column 'd' (expected bus, m, d)",
+    ),
+    (
+        "inertia CSV bad value",
+        _inertia_csv("bus,m,d\n1,2,zero\n"),
+        "inertia.0: {tmp}/inputs/machines.csv: line 2",
+    ),
+    (
+        "inertia CSV unknown bus",
+        _inertia_csv("bus,m,d\n999,2,1\n"),
+        "line 2: bus 999 is not a bus of the grid",
+    ),
+    (
+        "inertia CSV missing buses",
+        _inertia_csv("bus,m,d\n1,2,1\n"),
+        "machines.csv: 117 buses missing: 2, 3,",
+    ),
+    (
+        "inertia CSV absent",
+        lambda tmp: _sub(
+            "{profile: homogeneous, m: 1.0, d: 0.5}",
+            "{profile: file, path: " + str(tmp / "none.csv") + "}",
+        ),
+        "inertia.0: {tmp}/none.csv: cannot read the file",
+    ),
 ]
 
 
@@ -185,8 +280,9 @@ def _corrupt_store(tmp: Path) -> Path:
 def _foreign_store(tmp: Path) -> Path:
     store = tmp / "inputs" / "other.zarr"
     store.mkdir()
-    (store / "zarr.json").write_text(json.dumps({"zarr_format": 3, "node_type": "group",
-                                                 "attributes": {}}))
+    (store / "zarr.json").write_text(
+        json.dumps({"zarr_format": 3, "node_type": "group", "attributes": {}})
+    )
     return store
 
 
@@ -217,52 +313,121 @@ def _run(*extra, output=None):
     def argv(tmp: Path) -> list[str]:
         out = output(tmp) if output else tmp / "out.zarr"
         return ["run", str(_good(tmp)), "-o", str(out), "--no-progress", *extra]
+
     return argv
 
 
 COMMANDS = [
-    ("non-UTF-8 config", lambda tmp: ["run", str(_non_utf8(tmp)), "-o", str(tmp / "out.zarr")],
-     "latin1.yaml: line 1 not UTF-8 text (byte 0xe9)"),
-    ("-o a file", _run("--workers", "1", output=_a_file), "notes.txt: a file is there, not a store folder"),
-    ("-o missing parent", _run("--workers", "1", output=lambda tmp: tmp / "no" / "such" / "x.zarr"),
-     "/no/such does not exist"),
-    ("-o in a read-only folder", _run("--workers", "1", output=lambda tmp: _readonly_folder(tmp) / "x.zarr"),
-     ": cannot write in "),
-    ("--scheduler unreachable", _run("--scheduler", "tcp://127.0.0.1:1"),
-     "--scheduler: cannot reach tcp://127.0.0.1:1"),
-    ("--scheduler malformed", _run("--scheduler", "nonsense::://"),
-     "--scheduler: 'nonsense::://' is not a scheduler address"),
-    ("--scheduler without port", _run("--scheduler", "tcp://localhost"),
-     "--scheduler: 'tcp://localhost' is not a scheduler address"),
-    ("show a folder", lambda tmp: ["show", str(_folder(tmp))], "somedir: not a sweep store (no zarr.json)"),
-    ("show a file", lambda tmp: ["show", str(_a_file(tmp))], "notes.txt: a file, not a sweep store"),
-    ("show a corrupt zarr.json", lambda tmp: ["show", str(_corrupt_store(tmp))], "bad.zarr: zarr.json is corrupt"),
-    ("show a foreign Zarr store", lambda tmp: ["show", str(_foreign_store(tmp))],
-     "other.zarr: not a sweep store (a Zarr store not written by gridnoise run)"),
-    ("report a folder", lambda tmp: ["report", str(_folder(tmp)), "-o", str(tmp / "rep")],
-     "somedir: not a sweep store (no zarr.json)"),
-    ("report a corrupt zarr.json", lambda tmp: ["report", str(_corrupt_store(tmp)), "-o", str(tmp / "rep")],
-     "bad.zarr: zarr.json is corrupt"),
-    ("grid --inertia unknown", lambda tmp: ["grid", "case118", "--inertia", "bogus"],
-     "--inertia: 'bogus': profile: Input should be 'homogeneous'"),
-    ("grid --inertia file without path", lambda tmp: ["grid", "case118", "--inertia", "file"],
-     "--inertia: 'file': profile 'file' needs 'path'"),
-    ("grid --inertia bad CSV", lambda tmp: ["grid", "case118", "--inertia", _bad_csv_label(tmp)],
-     "machines.csv: missing column 'd'"),
-    ("grid --inertia wrong parameter", lambda tmp: ["grid", "case118", "--inertia", "homogeneous(H=4)"],
-     "profile 'homogeneous' takes ['d', 'm'], not ['H']"),
-    ("grid --inertia not key=value", lambda tmp: ["grid", "case118", "--inertia", "homogeneous(m)"],
-     "parameter 'm' is not key=value"),
+    (
+        "non-UTF-8 config",
+        lambda tmp: ["run", str(_non_utf8(tmp)), "-o", str(tmp / "out.zarr")],
+        "latin1.yaml: line 1 not UTF-8 text (byte 0xe9)",
+    ),
+    (
+        "-o a file",
+        _run("--workers", "1", output=_a_file),
+        "notes.txt: a file is there, not a store folder",
+    ),
+    (
+        "-o missing parent",
+        _run("--workers", "1", output=lambda tmp: tmp / "no" / "such" / "x.zarr"),
+        "/no/such does not exist",
+    ),
+    (
+        "-o in a read-only folder",
+        _run("--workers", "1", output=lambda tmp: _readonly_folder(tmp) / "x.zarr"),
+        ": cannot write in ",
+    ),
+    (
+        "--scheduler unreachable",
+        _run("--scheduler", "tcp://127.0.0.1:1"),
+        "--scheduler: cannot reach tcp://127.0.0.1:1",
+    ),
+    (
+        "--scheduler malformed",
+        _run("--scheduler", "nonsense::://"),
+        "--scheduler: 'nonsense::://' is not a scheduler address",
+    ),
+    (
+        "--scheduler without port",
+        _run("--scheduler", "tcp://localhost"),
+        "--scheduler: 'tcp://localhost' is not a scheduler address",
+    ),
+    (
+        "show a folder",
+        lambda tmp: ["show", str(_folder(tmp))],
+        "somedir: not a sweep store (no zarr.json)",
+    ),
+    (
+        "show a file",
+        lambda tmp: ["show", str(_a_file(tmp))],
+        "notes.txt: a file, not a sweep store",
+    ),
+    (
+        "show a corrupt zarr.json",
+        lambda tmp: ["show", str(_corrupt_store(tmp))],
+        "bad.zarr: zarr.json is corrupt",
+    ),
+    (
+        "show a foreign Zarr store",
+        lambda tmp: ["show", str(_foreign_store(tmp))],
+        "other.zarr: not a sweep store (a Zarr store not written by gridnoise run)",
+    ),
+    (
+        "report a folder",
+        lambda tmp: ["report", str(_folder(tmp)), "-o", str(tmp / "rep")],
+        "somedir: not a sweep store (no zarr.json)",
+    ),
+    (
+        "report a corrupt zarr.json",
+        lambda tmp: ["report", str(_corrupt_store(tmp)), "-o", str(tmp / "rep")],
+        "bad.zarr: zarr.json is corrupt",
+    ),
+    (
+        "grid --inertia unknown",
+        lambda tmp: ["grid", "case118", "--inertia", "bogus"],
+        "--inertia: 'bogus': profile: Input should be 'homogeneous'",
+    ),
+    (
+        "grid --inertia file without path",
+        lambda tmp: ["grid", "case118", "--inertia", "file"],
+        "--inertia: 'file': profile 'file' needs 'path'",
+    ),
+    (
+        "grid --inertia bad CSV",
+        lambda tmp: ["grid", "case118", "--inertia", _bad_csv_label(tmp)],
+        "machines.csv: missing column 'd'",
+    ),
+    (
+        "grid --inertia wrong parameter",
+        lambda tmp: ["grid", "case118", "--inertia", "homogeneous(H=4)"],
+        "profile 'homogeneous' takes ['d', 'm'], not ['H']",
+    ),
+    (
+        "grid --inertia not key=value",
+        lambda tmp: ["grid", "case118", "--inertia", "homogeneous(m)"],
+        "parameter 'm' is not key=value",
+    ),
     ("grid isolated bus", lambda tmp: ["grid", str(ISOLATED(tmp))], "form 2 islands"),
-    ("grid two islands", lambda tmp: ["grid", str(ISLANDS(tmp))], "the main one has 3 buses, not connected to it: 40, 50"),
+    (
+        "grid two islands",
+        lambda tmp: ["grid", str(ISLANDS(tmp))],
+        "the main one has 3 buses, not connected to it: 40, 50",
+    ),
     ("grid empty mpc.gen", lambda tmp: ["grid", str(NO_GEN(tmp))], "mpc.gen is empty"),
-    ("grid a directory", lambda tmp: ["grid", str(_folder_m(tmp))], "is a directory, not a MATPOWER .m file"),
+    (
+        "grid a directory",
+        lambda tmp: ["grid", str(_folder_m(tmp))],
+        "is a directory, not a MATPOWER .m file",
+    ),
     ("grid NaN reactance", lambda tmp: ["grid", str(NAN_X(tmp))], "non-finite reactance"),
 ]
 
 
 @pytest.mark.parametrize("argv, message", [c[1:] for c in COMMANDS], ids=[c[0] for c in COMMANDS])
-def test_a_command_line_mistake_is_one_line_exit_2_and_writes_nothing(inputs, capsys, argv, message):
+def test_a_command_line_mistake_is_one_line_exit_2_and_writes_nothing(
+    inputs, capsys, argv, message
+):
     args = argv(inputs)
     before = _files(inputs)
     t0 = time.perf_counter()
@@ -284,15 +449,21 @@ def test_grid_takes_m_and_d_in_the_label_spelling(capsys):
 def test_a_locked_store_is_one_line_naming_the_holder(inputs, capsys):
     store = inputs / "held.zarr"
     holder = subprocess.Popen(
-        [sys.executable, "-c", textwrap.dedent(f"""\
+        [
+            sys.executable,
+            "-c",
+            textwrap.dedent(f"""\
             import sys, time
             from pathlib import Path
             from sweep._lock import StoreLock
             with StoreLock(Path({str(store)!r})):
                 print("held", flush=True)
                 time.sleep(60)
-            """)],
-        stdout=subprocess.PIPE, text=True)
+            """),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         assert holder.stdout.readline().strip() == "held"
         cfg = _good(inputs)
@@ -326,7 +497,9 @@ def test_report_on_a_store_without_a_finished_job_is_one_line(tmp_path, capsys):
     rc = main(["run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress"])
     line = _one_error_line(capsys)
     assert rc == 2
-    assert "failed.zarr holds a sweep of another config (seed: 7 -> 8); rerun with --overwrite" in line
+    assert (
+        "failed.zarr holds a sweep of another config (seed: 7 -> 8); rerun with --overwrite" in line
+    )
     assert len(line) < 200
 
 
@@ -337,10 +510,27 @@ def test_the_console_script_gives_one_line_for_an_unreachable_scheduler(inputs):
         port = s.getsockname()[1]
     cfg = _good(tmp_path)
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
-    p = subprocess.run([sys.executable, "-m", "gridnoise", "run", str(cfg), "-o",
-                        str(tmp_path / "s.zarr"), "--scheduler", f"tcp://127.0.0.1:{port}"],
-                       capture_output=True, text=True, timeout=120, env=env)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gridnoise",
+            "run",
+            str(cfg),
+            "-o",
+            str(tmp_path / "s.zarr"),
+            "--scheduler",
+            f"tcp://127.0.0.1:{port}",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
     assert p.returncode == 2, p.stderr
-    assert p.stderr.startswith("gridnoise: error: --scheduler: cannot reach") and "Traceback" not in p.stderr
+    assert (
+        p.stderr.startswith("gridnoise: error: --scheduler: cannot reach")
+        and "Traceback" not in p.stderr
+    )
     assert len(p.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "s.zarr").exists()

@@ -40,8 +40,10 @@ def _system(grid, op, profile, **kw):
     return SwingSystem.from_grid(grid, op.theta, m, d)
 
 
-@pytest.mark.parametrize("profile, kw, scheme", [("homogeneous", {"m": 1.0, "d": 0.5}, "rk4"),
-                                                 ("realistic", {}, "ros34pw2")])
+@pytest.mark.parametrize(
+    "profile, kw, scheme",
+    [("homogeneous", {"m": 1.0, "d": 0.5}, "rk4"), ("realistic", {}, "ros34pw2")],
+)
 def test_rocof_at_the_disturbed_bus_is_newtons_law(case118, profile, kw, scheme):
     """At t = at+ the grid is still at the operating point with zero frequency deviation,
     so m θ'' = −ΔP at the disturbed bus and θ'' = 0 elsewhere (`eq:generators`)."""
@@ -116,8 +118,12 @@ def test_disturbance_sweep_store_and_report(tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["report", str(store), "-o", str(out)]) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == ["arrival_time.png", "rocof_maps_homogeneous_m_1.0_d_0.5.png",
-                     "rocof_maps_realistic.png", "summary.md"]
+    assert names == [
+        "arrival_time.png",
+        "rocof_maps_homogeneous_m_1.0_d_0.5.png",
+        "rocof_maps_realistic.png",
+        "summary.md",
+    ]
     for n in names[:-1]:
         assert (out / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = (out / "summary.md").read_text(encoding="utf-8")
@@ -126,16 +132,41 @@ def test_disturbance_sweep_store_and_report(tmp_path, capsys):
 
 
 BAD = [
-    ("noise with disturbance",
-     CONFIG + "noise: {model: levy, sigma: 0.05, tau0: [1.0]}\n", "noise: not used with 'disturbance'"),
-    ("bus not in grid", CONFIG.replace(f"bus: {BUS}", "bus: 999"), "disturbance.bus: bus 999 is not in grid"),
-    ("step beyond RK4", CONFIG.replace("dt: 0.005", "dt: 0.5, scheme: rk4"), "disturbance.dt: 0.5 s exceeds"),
-    ("window not whole steps", CONFIG.replace("window: 0.25", "window: 0.2537"),
-     "disturbance.window: window = 0.2537 s is not a whole number of steps"),
-    ("at after duration", CONFIG.replace("at: 0.05", "at: 2.0"), "'at' must be earlier than 'duration'"),
-    ("zero loss", CONFIG.replace("delta_p: 200.0", "delta_p: 0"), "delta_p: give a non-zero power loss"),
-    ("neither noise nor disturbance", CONFIG.split("disturbance:")[0],
-     "noise: required key missing (or give 'disturbance' instead)"),
+    (
+        "noise with disturbance",
+        CONFIG + "noise: {model: levy, sigma: 0.05, tau0: [1.0]}\n",
+        "noise: not used with 'disturbance'",
+    ),
+    (
+        "bus not in grid",
+        CONFIG.replace(f"bus: {BUS}", "bus: 999"),
+        "disturbance.bus: bus 999 is not in grid",
+    ),
+    (
+        "step beyond RK4",
+        CONFIG.replace("dt: 0.005", "dt: 0.5, scheme: rk4"),
+        "disturbance.dt: 0.5 s exceeds",
+    ),
+    (
+        "window not whole steps",
+        CONFIG.replace("window: 0.25", "window: 0.2537"),
+        "disturbance.window: window = 0.2537 s is not a whole number of steps",
+    ),
+    (
+        "at after duration",
+        CONFIG.replace("at: 0.05", "at: 2.0"),
+        "'at' must be earlier than 'duration'",
+    ),
+    (
+        "zero loss",
+        CONFIG.replace("delta_p: 200.0", "delta_p: 0"),
+        "delta_p: give a non-zero power loss",
+    ),
+    (
+        "neither noise nor disturbance",
+        CONFIG.split("disturbance:")[0],
+        "noise: required key missing (or give 'disturbance' instead)",
+    ),
 ]
 
 
@@ -143,7 +174,9 @@ BAD = [
 def test_bad_disturbance_configs_exit_2(tmp_path, capsys, text, message):
     cfg = tmp_path / "c.yaml"
     cfg.write_text(text)
-    rc = main(["run", str(cfg), "-o", str(tmp_path / "out.zarr"), "--workers", "1", "--no-progress"])
+    rc = main(
+        ["run", str(cfg), "-o", str(tmp_path / "out.zarr"), "--workers", "1", "--no-progress"]
+    )
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and err[0].startswith("gridnoise: error: ")
     assert message in err[0]

@@ -27,10 +27,14 @@ def _system() -> SwingSystem:
     edges = [[1, 0], [1, 2], [3, 2], [0, 3], [4, 3], [5, 4], [2, 5]]
     b = [1.5, 1.0, 2.0, 0.8, 1.2, 1.1, 0.9]
     power = np.array([0.3, -0.2, 0.1, -0.4, 0.25, -0.05])
-    return SwingSystem(edges=edges, susceptance=b, power=power,
-                       inertia=[1.0, 0.0, 0.5, 2.0, 0.0, 1.0],
-                       damping=[0.5, 0.8, 0.3, 1.0, 0.6, 0.4],
-                       theta0=_theta0(edges, b, power))
+    return SwingSystem(
+        edges=edges,
+        susceptance=b,
+        power=power,
+        inertia=[1.0, 0.0, 0.5, 2.0, 0.0, 1.0],
+        damping=[0.5, 0.8, 0.3, 1.0, 0.6, 0.4],
+        theta0=_theta0(edges, b, power),
+    )
 
 
 def _theta0(edges, b, power):
@@ -40,7 +44,11 @@ def _theta0(edges, b, power):
     for _ in range(50):
         diff = theta[edges[:, 0]] - theta[edges[:, 1]]
         flow = b * np.sin(diff)
-        f = power - np.bincount(edges[:, 0], flow, len(power)) + np.bincount(edges[:, 1], flow, len(power))
+        f = (
+            power
+            - np.bincount(edges[:, 0], flow, len(power))
+            + np.bincount(edges[:, 1], flow, len(power))
+        )
         jac = np.zeros((len(power), len(power)))
         for (i, j), w in zip(edges, b * np.cos(diff), strict=True):
             jac[i, i] += w
@@ -54,39 +62,56 @@ def _theta0(edges, b, power):
 
 def _replay(system, noise, sources, seed, dynamics, scheme):
     n_steps, burn = round(DURATION / DT), round(BURN / DT)
-    forcing = NoiseStream([noise] * len(sources), np.random.SeedSequence(seed), R, DT, 1).take(n_steps)
+    forcing = NoiseStream([noise] * len(sources), np.random.SeedSequence(seed), R, DT, 1).take(
+        n_steps
+    )
     d = np.zeros((system.n_nodes, R))
     w = np.zeros((system.n_nodes, R))
     i, j = system.edges.T
     linear = dynamics == "linear"
     freq, flow = [], []
     for k in range(n_steps):
-        d, w = propagate(system, d, w, dt=DT, n_steps=1, sources=sources,
-                         forcing=forcing[k : k + 1], dynamics=dynamics, scheme=scheme)
+        d, w = propagate(
+            system,
+            d,
+            w,
+            dt=DT,
+            n_steps=1,
+            sources=sources,
+            forcing=forcing[k : k + 1],
+            dynamics=dynamics,
+            scheme=scheme,
+        )
         if k + 1 <= burn:
             continue
         if linear:
             s = system.edge_weight[:, None] * (d[i] - d[j])
             p = np.zeros(system.n_nodes)
         else:
-            s = system.susceptance[:, None] * (np.sin(system.edge_delta0[:, None] + d[i] - d[j])
-                                                - np.sin(system.edge_delta0)[:, None])
-            p = system.power - np.bincount(i, system.susceptance * np.sin(system.edge_delta0),
-                                           system.n_nodes) \
+            s = system.susceptance[:, None] * (
+                np.sin(system.edge_delta0[:, None] + d[i] - d[j])
+                - np.sin(system.edge_delta0)[:, None]
+            )
+            p = (
+                system.power
+                - np.bincount(i, system.susceptance * np.sin(system.edge_delta0), system.n_nodes)
                 + np.bincount(j, system.susceptance * np.sin(system.edge_delta0), system.n_nodes)
+            )
         net = np.zeros_like(d)
         np.add.at(net, i, s)
         np.add.at(net, j, -s)
         net[sources] -= forcing[k]
-        thdot = np.where(system.second_order[:, None], w,
-                         (p[:, None] - net) / system.damping[:, None])
+        thdot = np.where(
+            system.second_order[:, None], w, (p[:, None] - net) / system.damping[:, None]
+        )
         freq.append(thdot / (2 * np.pi))
         flow.append(s)
     return np.array(freq), np.array(flow)
 
 
-@pytest.mark.parametrize(("dynamics", "scheme"),
-                         [("linear", "rk4"), ("nonlinear", "rk4"), ("nonlinear", "ros34pw2")])
+@pytest.mark.parametrize(
+    ("dynamics", "scheme"), [("linear", "rk4"), ("nonlinear", "rk4"), ("nonlinear", "ros34pw2")]
+)
 def test_streamed_frequency_and_flow_statistics_equal_a_replay(dynamics, scheme):
     system = _system()
     noise = LevyNoise(sigma=0.05, skewness=1.0, kurtosis=3.0, tau0=0.2)
@@ -95,10 +120,22 @@ def test_streamed_frequency_and_flow_statistics_equal_a_replay(dynamics, scheme)
     f0 = system.susceptance * np.sin(system.edge_delta0)
     # limits at the operating flows: about half of the samples exceed them
     limit = np.where([False, True, True, False, True, True, True], np.abs(f0), np.nan)
-    res = simulate(system, noise, sources, dt=DT, duration=DURATION, burn_in=BURN,
-                   realisations=R, seed=seed, dynamics=dynamics, scheme=scheme,
-                   batch_length=100, observables=["frequency", "flow"],
-                   frequency_threshold=THRESHOLD, loading_limit=limit)
+    res = simulate(
+        system,
+        noise,
+        sources,
+        dt=DT,
+        duration=DURATION,
+        burn_in=BURN,
+        realisations=R,
+        seed=seed,
+        dynamics=dynamics,
+        scheme=scheme,
+        batch_length=100,
+        observables=["frequency", "flow"],
+        frequency_threshold=THRESHOLD,
+        loading_limit=limit,
+    )
     freq, flow = _replay(system, noise, sources, seed, dynamics, scheme)
     obs = res.observables
     for name, series in (("frequency", freq), ("flow", flow)):
@@ -126,8 +163,15 @@ def test_streamed_frequency_and_flow_statistics_equal_a_replay(dynamics, scheme)
 def test_angles_alone_are_bitwise_unchanged_by_observables():
     system = _system()
     noise = LevyNoise(sigma=0.05, skewness=1.0, kurtosis=3.0, tau0=0.2)
-    kw = dict(dt=DT, duration=DURATION, burn_in=BURN, realisations=R, seed=[1],
-              dynamics="nonlinear", scheme="rk4")
+    kw = dict(
+        dt=DT,
+        duration=DURATION,
+        burn_in=BURN,
+        realisations=R,
+        seed=[1],
+        dynamics="nonlinear",
+        scheme="rk4",
+    )
     plain = simulate(system, noise, [1, 3], **kw)
     more = simulate(system, noise, [1, 3], observables=["frequency", "flow"], **kw)
     assert plain.observables == {}
@@ -137,8 +181,16 @@ def test_angles_alone_are_bitwise_unchanged_by_observables():
 
 def test_unknown_observable_is_refused():
     with pytest.raises(ValueError, match="observables must be among"):
-        simulate(_system(), LevyNoise(sigma=0.05, skewness=0.0, kurtosis=0.0, tau0=0.2), [1],
-                 dt=DT, duration=2.0, realisations=1, seed=[0], observables=["voltage"])
+        simulate(
+            _system(),
+            LevyNoise(sigma=0.05, skewness=0.0, kurtosis=0.0, tau0=0.2),
+            [1],
+            dt=DT,
+            duration=2.0,
+            realisations=1,
+            seed=[0],
+            observables=["voltage"],
+        )
 
 
 @pytest.mark.parametrize("scheme", ["rk4", "ros34pw2"])
@@ -147,8 +199,16 @@ def test_centre_of_inertia_reference_shifts_every_sample_by_the_weighted_mean(sc
     noise = LevyNoise(sigma=0.05, skewness=1.0, kurtosis=3.0, tau0=0.2)
     weights = system.inertia / system.inertia.sum()
     everything = np.arange(system.n_nodes)
-    kw = dict(dt=DT, duration=DURATION, burn_in=BURN, realisations=R, seed=[3], scheme=scheme,
-              observe=everything, series_every=1)
+    kw = dict(
+        dt=DT,
+        duration=DURATION,
+        burn_in=BURN,
+        realisations=R,
+        seed=[3],
+        scheme=scheme,
+        observe=everything,
+        series_every=1,
+    )
     plain = simulate(system, noise, [1, 3], **kw)
     centred = simulate(system, noise, [1, 3], angle_weights=weights, **kw)
     x = plain.series  # (S, N, R), relative to the plain mean
@@ -161,5 +221,13 @@ def test_centre_of_inertia_reference_shifts_every_sample_by_the_weighted_mean(sc
 
 def test_angle_weights_must_sum_to_one():
     with pytest.raises(ValueError, match="angle_weights must sum to 1"):
-        simulate(_system(), LevyNoise(sigma=0.05, skewness=0.0, kurtosis=0.0, tau0=0.2), [1],
-                 dt=DT, duration=2.0, realisations=1, seed=[0], angle_weights=np.ones(6))
+        simulate(
+            _system(),
+            LevyNoise(sigma=0.05, skewness=0.0, kurtosis=0.0, tau0=0.2),
+            [1],
+            dt=DT,
+            duration=2.0,
+            realisations=1,
+            seed=[0],
+            angle_weights=np.ones(6),
+        )

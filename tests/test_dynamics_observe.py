@@ -42,8 +42,17 @@ def _per_step(system, d, w, forcing, bus, dt, scheme):
     """The trajectory (states after 0..n steps) by one `propagate` call per step."""
     traj = [(d.copy(), w.copy())]
     for k in range(len(forcing)):
-        d, w = propagate(system, d, w, dt=dt, n_steps=1, sources=[bus], forcing=forcing[k:k + 1],
-                         dynamics="nonlinear", scheme=scheme)
+        d, w = propagate(
+            system,
+            d,
+            w,
+            dt=dt,
+            n_steps=1,
+            sources=[bus],
+            forcing=forcing[k : k + 1],
+            dynamics="nonlinear",
+            scheme=scheme,
+        )
         traj.append((d.copy(), w.copy()))
     return np.array([t[0] for t in traj]), np.array([t[1] for t in traj])
 
@@ -73,21 +82,32 @@ def test_states_are_bitwise_those_of_a_per_step_loop(case118, profile, kw, schem
     forcing[10:] = [[-1.5, -0.5]]
     ref_d, ref_w = _per_step(system, d0, np.zeros((n, 2)), forcing, bus, dt, scheme)
     for saveat in (SaveAt(every=1), SaveAt(steps=[0, 7, 10, 11, 39]), ()):
-        sol = integrate(system, d0, dt=dt, n_steps=n_steps, sources=[bus], saveat=saveat,
-                        forcing=PiecewiseForcing.step(10, [[0.0, 0.0]], [[-1.5, -0.5]]),
-                        scheme=scheme)
+        sol = integrate(
+            system,
+            d0,
+            dt=dt,
+            n_steps=n_steps,
+            sources=[bus],
+            saveat=saveat,
+            forcing=PiecewiseForcing.step(10, [[0.0, 0.0]], [[-1.5, -0.5]]),
+            scheme=scheme,
+        )
         assert np.array_equal(sol.delta, ref_d[-1]) and np.array_equal(sol.omega, ref_w[-1])
         if saveat:
             delta, omega = sol.ys
-            assert np.array_equal(delta, ref_d[sol.steps]) and np.array_equal(omega, ref_w[sol.steps])
-    per_step = integrate(system, d0, dt=dt, n_steps=n_steps, sources=[bus], forcing=forcing,
-                         scheme=scheme)  # the forcing as an array, one level per step
+            assert np.array_equal(delta, ref_d[sol.steps]) and np.array_equal(
+                omega, ref_w[sol.steps]
+            )
+    per_step = integrate(
+        system, d0, dt=dt, n_steps=n_steps, sources=[bus], forcing=forcing, scheme=scheme
+    )  # the forcing as an array, one level per step
     assert np.array_equal(per_step.delta, ref_d[-1])
 
 
 @pytest.mark.parametrize("profile, kw, scheme", SCHEMES)
 def test_observed_values_are_the_function_of_the_step_by_step_trajectory(
-        case118, monkeypatch, profile, kw, scheme):
+    case118, monkeypatch, profile, kw, scheme
+):
     """Each SaveAt's function, applied by the integrator chunk by chunk (a buffer of 5
     states here), equals the function applied to the trajectory computed step by step; the
     saved imbalance equals P + δP − Σ B sin(Δθ) evaluated with numpy to rounding (1e-12
@@ -103,10 +123,21 @@ def test_observed_values_are_the_function_of_the_step_by_step_trajectory(
     def speed(state: ObservedState):
         return np.abs(state.omega).max(axis=(1, 2)), state.t
 
-    subs = [SaveAt(steps=[0, 3, 4, 5, 17, 29, 30], fn=lambda s: (s.imbalance, s.step)),
-            SaveAt(every=4, fn=speed), SaveAt(steps=range(20, 31))]
-    sol = integrate(system, np.zeros(n), dt=dt, n_steps=n_steps, sources=[bus], saveat=subs,
-                    forcing=PiecewiseForcing.step(4, [[0.0]], [[-2.0]]), scheme=scheme)
+    subs = [
+        SaveAt(steps=[0, 3, 4, 5, 17, 29, 30], fn=lambda s: (s.imbalance, s.step)),
+        SaveAt(every=4, fn=speed),
+        SaveAt(steps=range(20, 31)),
+    ]
+    sol = integrate(
+        system,
+        np.zeros(n),
+        dt=dt,
+        n_steps=n_steps,
+        sources=[bus],
+        saveat=subs,
+        forcing=PiecewiseForcing.step(4, [[0.0]], [[-2.0]]),
+        scheme=scheme,
+    )
     (imb, steps), (top, t), (delta, omega) = sol.ys
     assert steps.tolist() == [0, 3, 4, 5, 17, 29, 30] == sol.steps[0].tolist()
     levels = np.where(steps >= 4, -2.0, 0.0)[:, None]
@@ -145,18 +176,22 @@ def test_step_response_equals_its_per_step_loop(case118, profile, kw, scheme):
     np.testing.assert_allclose(new[0], old[0], rtol=1e-6, atol=1e-12 * top)
     np.testing.assert_allclose(new[1], old[1], rtol=1e-12, atol=0)
     np.testing.assert_allclose(new[2], old[2], rtol=0, atol=1e-12 * top, equal_nan=True)
-    res = step_response(system, bus, 2.0, at=0.05, duration=0.3, window=0.05, dt=0.005,
-                        scheme=scheme)
+    res = step_response(
+        system, bus, 2.0, at=0.05, duration=0.3, window=0.05, dt=0.005, scheme=scheme
+    )
     assert res.max_rocof.shape == (5, system.n_nodes)
 
 
-@pytest.mark.parametrize("kwargs, message", [
-    ({}, "exactly one of steps and every"),
-    ({"steps": [1], "every": 2}, "exactly one of steps and every"),
-    ({"every": 0}, "every must be an integer >= 1"),
-    ({"steps": [3, 2]}, "strictly increasing"),
-    ({"steps": [0.5]}, "sequence of step indices"),
-])
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({}, "exactly one of steps and every"),
+        ({"steps": [1], "every": 2}, "exactly one of steps and every"),
+        ({"every": 0}, "every must be an integer >= 1"),
+        ({"steps": [3, 2]}, "strictly increasing"),
+        ({"steps": [0.5]}, "sequence of step indices"),
+    ],
+)
 def test_saveat_refuses_bad_choices_of_steps(kwargs, message):
     with pytest.raises(ValueError, match=message):
         SaveAt(**kwargs)
@@ -183,6 +218,13 @@ def test_a_loss_of_synchrony_is_reported_with_its_step(case118):
     make, bus = case118
     system = make("homogeneous", m=1.0, d=0.5)
     with pytest.raises(SimulationError, match="loss of synchrony") as info:
-        integrate(system, np.zeros(system.n_nodes), dt=0.005, n_steps=400, sources=[bus],
-                  forcing=PiecewiseForcing.step(0, [[0.0]], [[-500.0]]), saveat=SaveAt(every=1))
+        integrate(
+            system,
+            np.zeros(system.n_nodes),
+            dt=0.005,
+            n_steps=400,
+            sources=[bus],
+            forcing=PiecewiseForcing.step(0, [[0.0]], [[-500.0]]),
+            saveat=SaveAt(every=1),
+        )
     assert 0.0 < info.value.time < 2.0

@@ -111,14 +111,21 @@ def test_loss_of_synchrony_near_the_stability_limit_suggests_a_safe_dt():
     """A step within a factor of two of RK4's limit is suspected: half the limit is
     suggested. Same two-node system, dt at 0.9 of the limit."""
     delta = math.asin(0.9)
-    system = SwingSystem(edges=[[0, 1]], susceptance=[1.0], power=[0.9, -0.9],
-                         inertia=[1.0, 1.0], damping=[0.5, 0.5], theta0=[delta, 0.0])
+    system = SwingSystem(
+        edges=[[0, 1]],
+        susceptance=[1.0],
+        power=[0.9, -0.9],
+        inertia=[1.0, 1.0],
+        damping=[0.5, 0.5],
+        theta0=[delta, 0.0],
+    )
     limit = rk4_stability_limit(system)
     dt = 0.9 * limit
     noise = LevyNoise(sigma=0.5, skewness=0.0, kurtosis=0.0, tau0=1.0)
     with pytest.raises(SimulationError) as info:
-        simulate(system, noise, [0], dt=dt, duration=2000 * dt, realisations=4, seed=0,
-                 scheme="rk4")
+        simulate(
+            system, noise, [0], dt=dt, duration=2000 * dt, realisations=4, seed=0, scheme="rk4"
+        )
     err = info.value
     assert err.safe_dt == pytest.approx(0.5 * limit)
     assert f"a safe dt for a rerun is {0.5 * limit:.3g} s" in str(err)

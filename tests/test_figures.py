@@ -19,8 +19,9 @@ from gridnoise.job import noise_for
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
 FIGURE_CONFIGS = sorted(CONFIGS.glob("fig*.yaml"))
 #: Configs that run in minutes: validated against their grid here.
-SMALL = [p for p in FIGURE_CONFIGS
-         if p.stem.endswith("-small") or p.stem.startswith(("figS1", "figS2"))]
+SMALL = [
+    p for p in FIGURE_CONFIGS if p.stem.endswith("-small") or p.stem.startswith(("figS1", "figS2"))
+]
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -58,8 +59,12 @@ def test_small_figure_config_validates_against_its_grid(path):
 #: Every sweep config shipped (the cluster sample is a section to merge, not a sweep).
 SWEEPS = sorted(p for p in CONFIGS.glob("*.yaml") if p.stem != "cluster-slurm")
 #: Sweeps outside the figure set that run in minutes, or map the theory alone.
-QUICK = [p for p in SWEEPS if not p.stem.startswith("fig")
-         and (p.stem.endswith(("-small", "-theory")) or p.stem == "quickstart")]
+QUICK = [
+    p
+    for p in SWEEPS
+    if not p.stem.startswith("fig")
+    and (p.stem.endswith(("-small", "-theory")) or p.stem == "quickstart")
+]
 
 
 @pytest.mark.parametrize("path", SWEEPS, ids=lambda p: p.stem)
@@ -86,18 +91,29 @@ def test_noise_parameters_per_tau0():
         inertia: {profile: homogeneous, m: 1.0, d: 0.5}
         sources: {n_sources: [1]}
         """)
-    cfg = parse_config(base + "noise: {model: levy, sigma: 0.1, skewness: [-0.15, -1.4], "
-                       "kurtosis: [0.4, 18.9], tau0: [100.0, 0.2]}\n")
+    cfg = parse_config(
+        base + "noise: {model: levy, sigma: 0.1, skewness: [-0.15, -1.4], "
+        "kurtosis: [0.4, 18.9], tau0: [100.0, 0.2]}\n"
+    )
     long, short = noise_for(cfg, 100.0), noise_for(cfg, 0.2)
     assert (long.skewness, long.kurtosis, long.tau0) == (-0.15, 0.4, 100.0)
     assert (short.skewness, short.kurtosis, short.tau0) == (-1.4, 18.9, 0.2)
-    with pytest.raises(ConfigError, match="noise: give skewness as one value or one per tau0 "
-                                          r"\(2 values\), got 3"):
-        parse_config(base + "noise: {model: levy, sigma: 0.1, skewness: [0, 0, 0], "
-                     "kurtosis: 1.0, tau0: [1.0, 2.0]}\n")
-    with pytest.raises(ConfigError, match=r"noise: \(skewness, kurtosis\) = \(3.0, 1.0\) is outside"):
-        parse_config(base + "noise: {model: levy, sigma: 0.1, skewness: [0.0, 3.0], "
-                     "kurtosis: [1.0, 1.0], tau0: [1.0, 2.0]}\n")
+    with pytest.raises(
+        ConfigError,
+        match="noise: give skewness as one value or one per tau0 "
+        r"\(2 values\), got 3",
+    ):
+        parse_config(
+            base + "noise: {model: levy, sigma: 0.1, skewness: [0, 0, 0], "
+            "kurtosis: 1.0, tau0: [1.0, 2.0]}\n"
+        )
+    with pytest.raises(
+        ConfigError, match=r"noise: \(skewness, kurtosis\) = \(3.0, 1.0\) is outside"
+    ):
+        parse_config(
+            base + "noise: {model: levy, sigma: 0.1, skewness: [0.0, 3.0], "
+            "kurtosis: [1.0, 1.0], tau0: [1.0, 2.0]}\n"
+        )
 
 
 def test_normalized_density_of_a_gaussian_histogram():
@@ -180,10 +196,14 @@ def test_report_draws_the_paper_figures(tiny_store, tmp_path):
     out = tmp_path / "report"
     assert main(["report", str(tiny_store), "-o", str(out)]) == 0
     names = sorted(p.name for p in out.iterdir())
-    for want in ("node_panels_homogeneous_m_1.0_d_0.5.png",
-                 "angle_distributions_homogeneous_m_1.0_d_0.5_M1.png",
-                 "angle_distributions_homogeneous_m_1.0_d_0.5_M4.png",
-                 "green_ratios.png", "noise_series.png", "theory_vs_simulation.png"):
+    for want in (
+        "node_panels_homogeneous_m_1.0_d_0.5.png",
+        "angle_distributions_homogeneous_m_1.0_d_0.5_M1.png",
+        "angle_distributions_homogeneous_m_1.0_d_0.5_M4.png",
+        "green_ratios.png",
+        "noise_series.png",
+        "theory_vs_simulation.png",
+    ):
         assert want in names
         assert (out / want).read_bytes()[:8] == PNG
     text = (out / "summary.md").read_text(encoding="utf-8")
@@ -217,7 +237,15 @@ def test_green_ratio_prefactors_match_the_exact_short_tau0_theory(tmp_path):
         job = space.job(k)
         out = run_job(job.params, job.seed, config_text=text)
         r = green_ratios(out)
-        np.testing.assert_allclose(out.theory_skewness, p3 * r.ratio3, rtol=2e-3,
-                                   atol=1e-3 * p3 * float(abs(r.ratio3).max()))
-        np.testing.assert_allclose(out.theory_kurtosis, p4 * r.ratio4, rtol=2e-3,
-                                   atol=1e-3 * p4 * float(abs(r.ratio4).max()))
+        np.testing.assert_allclose(
+            out.theory_skewness,
+            p3 * r.ratio3,
+            rtol=2e-3,
+            atol=1e-3 * p3 * float(abs(r.ratio3).max()),
+        )
+        np.testing.assert_allclose(
+            out.theory_kurtosis,
+            p4 * r.ratio4,
+            rtol=2e-3,
+            atol=1e-3 * p4 * float(abs(r.ratio4).max()),
+        )

@@ -48,8 +48,12 @@ def scheduler():
     """A real dask scheduler with one single-threaded worker process, shared by the cases."""
     from distributed import Client, LocalCluster
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                      dashboard_address=":0") as cluster, Client(cluster):
+    with (
+        LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0"
+        ) as cluster,
+        Client(cluster),
+    ):
         yield cluster.scheduler_address
 
 
@@ -65,6 +69,7 @@ def inputs(tmp_path_factory) -> Path:
 
 # --- the config generator ---------------------------------------------------------------
 
+
 def either(valid, broken, p_broken=0.1):
     """A key's value: valid, or (with probability about p_broken) broken.
 
@@ -73,74 +78,104 @@ def either(valid, broken, p_broken=0.1):
     return st.integers(0, 99).flatmap(lambda u: broken if u >= 100 * (1 - p_broken) else valid)
 
 
-NUM_BROKEN = st.sampled_from([0, -1.0, float("inf"), float("nan"), 1e300, -1e-300, "x", None,
-                              True, [1.0]])
+NUM_BROKEN = st.sampled_from(
+    [0, -1.0, float("inf"), float("nan"), 1e300, -1e-300, "x", None, True, [1.0]]
+)
 
 
 def grid_section(inputs: Path, big: bool):
-    valid = [{"file": str(CASE5)}, {"file": str(CASE5), "kron": "none"},
-             {"file": str(CASE5), "merge_below": 0.05}]
+    valid = [
+        {"file": str(CASE5)},
+        {"file": str(CASE5), "kron": "none"},
+        {"file": str(CASE5), "merge_below": 0.05},
+    ]
     if big:
         valid.append({"case": "case118"})
-    broken = [{"case": "case999"}, {"file": str(inputs / "missing.m")},
-              {"file": str(inputs / "folder")}, {"file": str(inputs / "machines.csv")},
-              {"case": "case118", "file": str(CASE5)}, {"file": str(CASE5), "kron": "bogus"},
-              {"file": str(CASE5), "merge_below": 1e6}, {"file": str(CASE5), "merge_below": -1},
-              {}, "case118"]
+    broken = [
+        {"case": "case999"},
+        {"file": str(inputs / "missing.m")},
+        {"file": str(inputs / "folder")},
+        {"file": str(inputs / "machines.csv")},
+        {"case": "case118", "file": str(CASE5)},
+        {"file": str(CASE5), "kron": "bogus"},
+        {"file": str(CASE5), "merge_below": 1e6},
+        {"file": str(CASE5), "merge_below": -1},
+        {},
+        "case118",
+    ]
     return either(st.sampled_from(valid), st.sampled_from(broken))
 
 
 def inertia_entry(inputs: Path):
     valid = st.one_of(
-        st.builds(lambda m, d: {"profile": "homogeneous", "m": m, "d": d},
-                  st.sampled_from([0.0, 0.5, 1.0, 4.0]), st.sampled_from([0.1, 0.5, 2.0])),
+        st.builds(
+            lambda m, d: {"profile": "homogeneous", "m": m, "d": d},
+            st.sampled_from([0.0, 0.5, 1.0, 4.0]),
+            st.sampled_from([0.1, 0.5, 2.0]),
+        ),
         st.just({"profile": "kuramoto"}),
         st.just({"profile": "realistic"}),
-        st.builds(lambda f: {"profile": "low_inertia", "fraction": f, "seed": 3},
-                  st.sampled_from([0.0, 0.5, 1.0])),
+        st.builds(
+            lambda f: {"profile": "low_inertia", "fraction": f, "seed": 3},
+            st.sampled_from([0.0, 0.5, 1.0]),
+        ),
         st.just({"profile": "file", "path": str(inputs / "machines.csv")}),
     )
     broken = st.one_of(
         st.builds(lambda v: {"profile": "homogeneous", "m": v, "d": 0.5}, NUM_BROKEN),
         st.builds(lambda v: {"profile": "homogeneous", "m": 1.0, "d": v}, NUM_BROKEN),
-        st.sampled_from([{"profile": "heavy"}, {"profile": "homogeneous", "H": 4},
-                         {"profile": "low_inertia"}, {"profile": "file"},
-                         {"profile": "file", "path": str(inputs / "broken.csv")},
-                         {"profile": "file", "path": str(inputs / "none.csv")},
-                         {"profile": "low_inertia", "fraction": 0.5, "seed": True},
-                         {"profile": "homogeneous", "m": 1e-9, "d": 1e9}]),
+        st.sampled_from(
+            [
+                {"profile": "heavy"},
+                {"profile": "homogeneous", "H": 4},
+                {"profile": "low_inertia"},
+                {"profile": "file"},
+                {"profile": "file", "path": str(inputs / "broken.csv")},
+                {"profile": "file", "path": str(inputs / "none.csv")},
+                {"profile": "low_inertia", "fraction": 0.5, "seed": True},
+                {"profile": "homogeneous", "m": 1e-9, "d": 1e9},
+            ]
+        ),
     )
     return either(valid, broken)
 
 
 def inertia_section(inputs: Path):
     entries = st.lists(inertia_entry(inputs), min_size=1, max_size=2, unique_by=str)
-    return either(entries, st.sampled_from([[], None, "homogeneous", [{"profile": "kuramoto"}] * 2]))
+    return either(
+        entries, st.sampled_from([[], None, "homogeneous", [{"profile": "kuramoto"}] * 2])
+    )
 
 
 def tau0_list():
-    valid = st.lists(st.sampled_from([0.01, 0.1, 0.5, 5.0, 1000.0]), min_size=1, max_size=2,
-                     unique=True)
-    broken = st.sampled_from([[], [0.5, 0.5], [-1.0], [1e-300], [1e300], [1e-5], ["a"], 0.0,
-                              [float("nan")]])
+    valid = st.lists(
+        st.sampled_from([0.01, 0.1, 0.5, 5.0, 1000.0]), min_size=1, max_size=2, unique=True
+    )
+    broken = st.sampled_from(
+        [[], [0.5, 0.5], [-1.0], [1e-300], [1e300], [1e-5], ["a"], 0.0, [float("nan")]]
+    )
     return either(valid, broken)
 
 
 def noise_section():
-    levy = st.fixed_dictionaries({
-        "model": st.just("levy"),
-        "sigma": either(st.sampled_from([0.02, 50.0, 0.001, 0.1]), NUM_BROKEN),  # 50: jobs fail
-        "skewness": either(st.sampled_from([0.0, -0.5, 0.3]), st.sampled_from([5.0, "x"])),
-        "kurtosis": either(st.sampled_from([0.0, 1.0, 2.0]), st.sampled_from([-1.0, 0.01])),
-        "tau0": tau0_list(),
-    })
-    lognormal = st.fixed_dictionaries({
-        "model": st.just("lognormal"),
-        "sigma": either(st.sampled_from([0.01, 0.05]), NUM_BROKEN),
-        "log_std": either(st.sampled_from([0.2, 0.5, 1.0]), st.sampled_from([0.0, 4.0])),
-        "asymmetry": either(st.sampled_from([-0.5, 0.0, 0.7]), st.sampled_from([2.0])),
-        "tau0": tau0_list(),
-    })
+    levy = st.fixed_dictionaries(
+        {
+            "model": st.just("levy"),
+            "sigma": either(st.sampled_from([0.02, 50.0, 0.001, 0.1]), NUM_BROKEN),  # 50: jobs fail
+            "skewness": either(st.sampled_from([0.0, -0.5, 0.3]), st.sampled_from([5.0, "x"])),
+            "kurtosis": either(st.sampled_from([0.0, 1.0, 2.0]), st.sampled_from([-1.0, 0.01])),
+            "tau0": tau0_list(),
+        }
+    )
+    lognormal = st.fixed_dictionaries(
+        {
+            "model": st.just("lognormal"),
+            "sigma": either(st.sampled_from([0.01, 0.05]), NUM_BROKEN),
+            "log_std": either(st.sampled_from([0.2, 0.5, 1.0]), st.sampled_from([0.0, 4.0])),
+            "asymmetry": either(st.sampled_from([-0.5, 0.0, 0.7]), st.sampled_from([2.0])),
+            "tau0": tau0_list(),
+        }
+    )
     return either(st.one_of(levy, lognormal), st.sampled_from([{"model": "cauchy"}, {}, None, 3]))
 
 
@@ -148,55 +183,96 @@ def sources_section():
     counts = st.lists(st.integers(1, 3), min_size=1, max_size=2, unique=True)
     random = st.fixed_dictionaries(
         {"n_sources": counts},
-        optional={"placements": st.integers(1, 2), "nested": st.booleans(),
-                  "candidates": st.sampled_from(["all", "generators", "loads"])})
-    sets = st.lists(st.lists(st.sampled_from(BUSES), min_size=1, max_size=2, unique=True),
-                    min_size=1, max_size=2).map(lambda s: {"nodes": s})
-    broken = st.sampled_from([{"n_sources": []}, {"nodes": []}, {"n_sources": [0]},
-                              {"n_sources": [99]}, {"nodes": [[999]]}, {"nodes": [[10], [10]]},
-                              {"nodes": [[10], [20, 30], [40, 50]]}, {"n_sources": [1, 1]},
-                              {"n_sources": [1], "nodes": [[10]]}, {"placements": 2},
-                              {"n_sources": [True]}, {"nodes": [[10, 10]]}])
+        optional={
+            "placements": st.integers(1, 2),
+            "nested": st.booleans(),
+            "candidates": st.sampled_from(["all", "generators", "loads"]),
+        },
+    )
+    sets = st.lists(
+        st.lists(st.sampled_from(BUSES), min_size=1, max_size=2, unique=True),
+        min_size=1,
+        max_size=2,
+    ).map(lambda s: {"nodes": s})
+    broken = st.sampled_from(
+        [
+            {"n_sources": []},
+            {"nodes": []},
+            {"n_sources": [0]},
+            {"n_sources": [99]},
+            {"nodes": [[999]]},
+            {"nodes": [[10], [10]]},
+            {"nodes": [[10], [20, 30], [40, 50]]},
+            {"n_sources": [1, 1]},
+            {"n_sources": [1], "nodes": [[10]]},
+            {"placements": 2},
+            {"n_sources": [True]},
+            {"nodes": [[10, 10]]},
+        ]
+    )
     return either(st.one_of(random, sets), broken)
 
 
 def simulation_section():
     run = st.fixed_dictionaries(
-        {"duration": st.sampled_from([2.0, 3.0]), "burn_in": st.sampled_from([0.0, 0.5, 1.0]),
-         "realisations": st.integers(1, 2)},
-        optional={"dt": st.sampled_from([0.005, 0.01, 0.02]),
-                  "dynamics": st.sampled_from(["nonlinear", "linear"]),
-                  "scheme": st.sampled_from(["auto", "rk4", "stiff"]),
-                  "observe": st.lists(st.sampled_from(BUSES), min_size=1, max_size=2, unique=True),
-                  "record_noise": st.sampled_from([0, 10])})
-    broken = st.sampled_from([
-        {"dt": 0.03, "duration": 2.0}, {"duration": 2.0, "burn_in": 2.0}, {"dt": 30.0},
-        {"dt": 1.0, "duration": 300.0, "burn_in": 60.0, "scheme": "stiff"},
-        {"dt": 0.5, "duration": 2.0, "burn_in": 0.5, "scheme": "rk4"},
-        {"duration": 2.0, "burn_in": 0.505, "dt": 0.01}, {"scheme": "euler"},
-        {"duration": 2.0, "realisations": 0}, {"duration": 2.0, "observe": [999]},
-        {"duration": 2.0, "histogram_bins": 1}, {"duration": -1.0}, "yes"])
+        {
+            "duration": st.sampled_from([2.0, 3.0]),
+            "burn_in": st.sampled_from([0.0, 0.5, 1.0]),
+            "realisations": st.integers(1, 2),
+        },
+        optional={
+            "dt": st.sampled_from([0.005, 0.01, 0.02]),
+            "dynamics": st.sampled_from(["nonlinear", "linear"]),
+            "scheme": st.sampled_from(["auto", "rk4", "stiff"]),
+            "observe": st.lists(st.sampled_from(BUSES), min_size=1, max_size=2, unique=True),
+            "record_noise": st.sampled_from([0, 10]),
+        },
+    )
+    broken = st.sampled_from(
+        [
+            {"dt": 0.03, "duration": 2.0},
+            {"duration": 2.0, "burn_in": 2.0},
+            {"dt": 30.0},
+            {"dt": 1.0, "duration": 300.0, "burn_in": 60.0, "scheme": "stiff"},
+            {"dt": 0.5, "duration": 2.0, "burn_in": 0.5, "scheme": "rk4"},
+            {"duration": 2.0, "burn_in": 0.505, "dt": 0.01},
+            {"scheme": "euler"},
+            {"duration": 2.0, "realisations": 0},
+            {"duration": 2.0, "observe": [999]},
+            {"duration": 2.0, "histogram_bins": 1},
+            {"duration": -1.0},
+            "yes",
+        ]
+    )
     return either(st.one_of(run, st.just(False)), broken)
 
 
 def disturbance_section():
     valid = st.fixed_dictionaries(
         {"bus": st.sampled_from(BUSES), "delta_p": st.sampled_from([20.0, -10.0])},
-        optional={"window": st.just(0.1), "duration": st.just(0.3), "dt": st.just(0.005)})
-    broken = st.sampled_from([{"bus": 999, "delta_p": 20.0}, {"bus": 10, "delta_p": 0.0},
-                              {"bus": 10, "delta_p": 20.0, "window": 5.0},
-                              {"bus": 10, "delta_p": 20.0, "dt": 0.007, "duration": 0.3},
-                              {"bus": True, "delta_p": 20.0}])
+        optional={"window": st.just(0.1), "duration": st.just(0.3), "dt": st.just(0.005)},
+    )
+    broken = st.sampled_from(
+        [
+            {"bus": 999, "delta_p": 20.0},
+            {"bus": 10, "delta_p": 0.0},
+            {"bus": 10, "delta_p": 20.0, "window": 5.0},
+            {"bus": 10, "delta_p": 20.0, "dt": 0.007, "duration": 0.3},
+            {"bus": True, "delta_p": 20.0},
+        ]
+    )
     return either(valid, broken)
 
 
 @st.composite
 def configs(draw, inputs: Path, big: bool = False) -> bytes:
     """YAML bytes of one config: mostly valid keys, some broken, some broken text."""
-    cfg = {"name": draw(either(st.just("fuzz"), st.sampled_from(["", "a b", 3]))),
-           "seed": draw(either(st.integers(0, 2**32), st.sampled_from([True, -1, 1.5, "7", None]))),
-           "grid": draw(grid_section(inputs, big)),
-           "inertia": draw(inertia_section(inputs))}
+    cfg = {
+        "name": draw(either(st.just("fuzz"), st.sampled_from(["", "a b", 3]))),
+        "seed": draw(either(st.integers(0, 2**32), st.sampled_from([True, -1, 1.5, "7", None]))),
+        "grid": draw(grid_section(inputs, big)),
+        "inertia": draw(inertia_section(inputs)),
+    }
     if draw(st.integers(0, 9)) == 9:
         cfg["disturbance"] = draw(disturbance_section())
         if draw(st.booleans()):
@@ -224,6 +300,7 @@ def configs(draw, inputs: Path, big: bool = False) -> bytes:
 
 # --- running one case -------------------------------------------------------------------
 
+
 def _alarm(signum, frame):
     raise Hang(f"a case ran past {CASE_SECONDS} s")
 
@@ -245,13 +322,15 @@ def run_case(config: bytes, scheduler: str) -> None:
         root.setLevel(logging.WARNING)
         try:
             with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-                rc = main(["run", str(path), "-o", str(store), "--scheduler", scheduler,
-                           "--no-progress"])
+                rc = main(
+                    ["run", str(path), "-o", str(store), "--scheduler", scheduler, "--no-progress"]
+                )
         except Hang:
             pytest.fail(f"hang on\n{config.decode(errors='replace')}")
         except BaseException as exc:  # a traceback: the defect this test hunts
-            raise AssertionError(f"{type(exc).__name__}: {exc}\non config:\n"
-                                 f"{config.decode(errors='replace')}") from exc
+            raise AssertionError(
+                f"{type(exc).__name__}: {exc}\non config:\n{config.decode(errors='replace')}"
+            ) from exc
         finally:
             signal.alarm(0)
             signal.signal(signal.SIGALRM, previous)
@@ -291,18 +370,26 @@ inertia: [{{profile: homogeneous, m: 1.0, d: 0.5}}]
 noise: {{model: levy, sigma: SIGMA, skewness: -0.5, kurtosis: 2.0, tau0: [0.5]}}
 sources: {{n_sources: [1, 2]}}
 """
-FAILING = (_SMALL.replace("SIGMA", "50.0")
-           + "simulation: {dt: 0.01, duration: 3.0, burn_in: 1.0, realisations: 1}\n").encode()
+FAILING = (
+    _SMALL.replace("SIGMA", "50.0")
+    + "simulation: {dt: 0.01, duration: 3.0, burn_in: 1.0, realisations: 1}\n"
+).encode()
 
 
 # --- the tests --------------------------------------------------------------------------
 
-FAST = settings(derandomize=True, max_examples=30, deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+FAST = settings(
+    derandomize=True,
+    max_examples=30,
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 
 def test_every_generated_config_is_run_or_refused_in_one_line(scheduler, inputs):
     """Default suite: 30 fixed-seed cases on the five-bus case (about a minute at most)."""
+
     @FAST
     @given(config=configs(inputs))
     @example(config=FAILING)  # exit 1: every realisation desynchronises
@@ -329,15 +416,34 @@ SUBPROCESS_CASES = [
 ]
 
 
-@pytest.mark.parametrize("text, expected", [
-    pytest.param(*c[1:], id=c[0], marks=[pytest.mark.slow] if c[2] == 0 else [])
-    for c in SUBPROCESS_CASES])  # exit 0 through the CLI: tests/test_cli.py
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        pytest.param(*c[1:], id=c[0], marks=[pytest.mark.slow] if c[2] == 0 else [])
+        for c in SUBPROCESS_CASES
+    ],
+)  # exit 0 through the CLI: tests/test_cli.py
 def test_the_console_script_gives_the_same_three_outcomes(tmp_path, text, expected):
     cfg, store = tmp_path / "c.yaml", tmp_path / "out.zarr"
     cfg.write_text(text)
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[1]))
-    p = subprocess.run([sys.executable, "-m", "gridnoise", "run", str(cfg), "-o", str(store),
-                        "--workers", "1", "--no-progress"],
-                       capture_output=True, text=True, timeout=300, env=env)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gridnoise",
+            "run",
+            str(cfg),
+            "-o",
+            str(store),
+            "--workers",
+            "1",
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+    )
     assert p.returncode == expected, p.stderr
     check_outcome(p.returncode, p.stderr, store, text.encode())

@@ -20,8 +20,15 @@ def test_file_case_traps_match_hand_computed_dc_model():
     g, _ = load_raw(DATA / "case5_traps.m")
     assert g.bus_numbers.tolist() == [10, 20, 30, 40, 50]
     b = dict(zip(map(tuple, g.edges.tolist()), g.susceptance, strict=True))
-    assert b == pytest.approx({(0, 1): 1 / 0.1 + 1 / 0.2, (1, 2): 1 / (0.25 * 1.05),
-                               (2, 3): 1 / 0.2, (3, 4): 1 / 0.1, (0, 4): 1 / 0.3})
+    assert b == pytest.approx(
+        {
+            (0, 1): 1 / 0.1 + 1 / 0.2,
+            (1, 2): 1 / (0.25 * 1.05),
+            (2, 3): 1 / 0.2,
+            (3, 4): 1 / 0.1,
+            (0, 4): 1 / 0.3,
+        }
+    )
     shift = np.deg2rad(3.0) * 10.0  # b·shift of branch 40-50
     expected = np.array([1.0, -0.6, 0.6 - 0.4, -0.5 - 0.05 + shift, -0.3 - shift])
     np.testing.assert_allclose(g.power, expected, atol=1e-12)
@@ -48,8 +55,8 @@ def test_file_mismatch_is_the_true_one_and_spread_by_rating(tmp_path):
     text = (DATA / "case6_balanced.m").read_text()
     text = text.replace("\t6\t1\t70\t10\t", "\t6\t1\t90\t10\t").replace(
         "\t3\t110\t0\t300\t-300\t1\t100\t1\t150\t0;\n",
-        "\t3\t110\t0\t300\t-300\t1\t100\t1\t150\t0;\n"
-        "\t2\t50\t0\t300\t-300\t1\t100\t0\t150\t0;\n")
+        "\t3\t110\t0\t300\t-300\t1\t100\t1\t150\t0;\n\t2\t50\t0\t300\t-300\t1\t100\t0\t150\t0;\n",
+    )
     assert "\t2\t50\t0\t300\t-300\t1\t100\t0\t" in text  # the unit out of service
     path = tmp_path / "case6_mismatch.m"
     path.write_text(text)
@@ -83,9 +90,14 @@ def test_every_shipped_case_prepares_balanced_connected_definite(name, shipped_g
         assert g.metadata["licence"] == "CC-BY-4.0" and "Josz" in g.metadata["citation"]
 
 
-@pytest.mark.parametrize("name, raw_negatives, n_prepared", [
-    ("case300", 1, 299), ("iceland", 1, 187), ("pegase9241", 16, 9216),
-])
+@pytest.mark.parametrize(
+    "name, raw_negatives, n_prepared",
+    [
+        ("case300", 1, 299),
+        ("iceland", 1, 187),
+        ("pegase9241", 16, 9216),
+    ],
+)
 def test_negative_reactances_are_kron_reduced(name, raw_negatives, n_prepared, shipped_grid):
     """Negative-reactance branches make the Laplacian indefinite; the default minimal Kron
     reduction of their zero-injection end buses restores positive semi-definiteness."""
@@ -143,7 +155,10 @@ def test_kron_onto_generators_keeps_static_response(shipped_grid):
 
 
 def test_synthetic_grids_are_reproducible_and_connected():
-    a, b = random_geometric(40, seed=3, power_scale=0.1), random_geometric(40, seed=3, power_scale=0.1)
+    a, b = (
+        random_geometric(40, seed=3, power_scale=0.1),
+        random_geometric(40, seed=3, power_scale=0.1),
+    )
     np.testing.assert_array_equal(a.edges, b.edges)
     np.testing.assert_array_equal(a.power, b.power)
     from gridnoise.network import is_connected
@@ -159,10 +174,13 @@ def test_bad_name_lists_the_available_grids():
         load_grid("pegase0")
 
 
-@pytest.mark.parametrize("path, match", [
-    (DATA / "broken.m", "broken.m.*not a readable MATPOWER case"),
-    (DATA / "missing.m", "missing.m.*does not exist"),
-])
+@pytest.mark.parametrize(
+    "path, match",
+    [
+        (DATA / "broken.m", "broken.m.*not a readable MATPOWER case"),
+        (DATA / "missing.m", "missing.m.*does not exist"),
+    ],
+)
 def test_unreadable_case_file_names_the_file(path, match):
     with pytest.raises(GridError, match=match):
         load_grid(path)

@@ -16,8 +16,10 @@ RATED = DATA / "case5_rated.m"
 
 
 def by_pair(grid):
-    return {(int(a), int(b)): r for a, b, r in zip(grid.from_bus, grid.to_bus, grid.rating_mva,
-                                                   strict=True)}
+    return {
+        (int(a), int(b)): r
+        for a, b, r in zip(grid.from_bus, grid.to_bus, grid.rating_mva, strict=True)
+    }
 
 
 def test_file_ratings_are_summed_over_parallel_branches_and_nan_where_unlimited():
@@ -65,10 +67,14 @@ def test_case118_carries_its_rate_a_and_line_orientation():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         net = net_from_case("case118")
-    case = {(int(net.bus.name[f]), int(net.bus.name[t]))
-            for f, t in zip(net.line.from_bus, net.line.to_bus, strict=True)}
-    case |= {(int(net.bus.name[f]), int(net.bus.name[t]))
-             for f, t in zip(net.trafo.hv_bus, net.trafo.lv_bus, strict=True)}
+    case = {
+        (int(net.bus.name[f]), int(net.bus.name[t]))
+        for f, t in zip(net.line.from_bus, net.line.to_bus, strict=True)
+    }
+    case |= {
+        (int(net.bus.name[f]), int(net.bus.name[t]))
+        for f, t in zip(net.trafo.hv_bus, net.trafo.lv_bus, strict=True)
+    }
     ours = set(by_pair(g))
     assert ours <= case and len(ours) == g.n_branches
 

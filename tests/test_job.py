@@ -26,8 +26,10 @@ def jobs(tmp_path_factory):
     path = tmp_path_factory.mktemp("job") / "participation.yaml"
     path.write_text(CONFIG)
     _cfg, _text, _ctx, space, _template, _fn = prepare_sweep(path)
-    return [(space.job(k).params, run_job(space.job(k).params, space.job(k).seed,
-                                          config_text=CONFIG)) for k in range(space.size)]
+    return [
+        (space.job(k).params, run_job(space.job(k).params, space.job(k).seed, config_text=CONFIG))
+        for k in range(space.size)
+    ]
 
 
 def test_participation_number_is_a4_over_the_long_tau0_kurtosis(jobs):

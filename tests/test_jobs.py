@@ -49,8 +49,14 @@ def test_the_kind_is_chosen_once_from_the_config():
 @pytest.mark.parametrize("kind", [noise, disturbance])
 def test_each_kind_module_has_every_function_of_the_protocol(kind):
     members = [m for m in vars(JobKind) if not m.startswith("_")]
-    assert set(members) == {"build_space", "validate_for_grid", "job_template",
-                            "store_depends_on", "store_attrs", "run"}
+    assert set(members) == {
+        "build_space",
+        "validate_for_grid",
+        "job_template",
+        "store_depends_on",
+        "store_attrs",
+        "run",
+    }
     assert all(callable(getattr(kind, m)) for m in members)
     assert kind.run is kind.run_job  # workers get run_job by reference
 
@@ -67,8 +73,11 @@ def test_gridnoise_job_re_exports_the_noise_kind():
 def test_templates_name_dims_units_and_long_names_as_the_contract(prepared, name):
     template = prepared[name].template
     for var, da in template.data_vars.items():
-        spec = contract.DISTURBANCE_DISTANCE if (name, var) == ("disturbance", "distance") \
+        spec = (
+            contract.DISTURBANCE_DISTANCE
+            if (name, var) == ("disturbance", "distance")
             else contract.VARIABLES[var]
+        )
         assert da.dims == spec.dims, var
         assert da.attrs.get("units") == spec.units, var
         assert da.attrs["long_name"].startswith(spec.long_name.split("{")[0]), var
@@ -77,8 +86,9 @@ def test_templates_name_dims_units_and_long_names_as_the_contract(prepared, name
 
 def test_a_noise_store_holds_every_optional_group_its_config_asks_for(prepared):
     names = set(prepared["noise"].template.data_vars)
-    assert set(contract.SIMULATED + contract.THEORY + contract.GREEN
-               + contract.MAP_VARIABLES) <= names
+    assert (
+        set(contract.SIMULATED + contract.THEORY + contract.GREEN + contract.MAP_VARIABLES) <= names
+    )
     assert {"histogram", "histogram_edges", "noise_series", "noise_dt"} <= names
     assert prepared["noise"].space.dims == contract.JOB_DIMS
     assert prepared["disturbance"].space.dims == contract.DISTURBANCE_DIMS
@@ -100,8 +110,9 @@ def test_prepare_sweep_validates_the_config_once(tmp_path, monkeypatch):
     path.write_text(NOISE)
     calls = []
     validate = SweepConfig.model_validate
-    monkeypatch.setattr(SweepConfig, "model_validate",
-                        lambda data, **kw: calls.append(1) or validate(data, **kw))
+    monkeypatch.setattr(
+        SweepConfig, "model_validate", lambda data, **kw: calls.append(1) or validate(data, **kw)
+    )
     prepare_sweep(path)
     assert len(calls) == 1
 

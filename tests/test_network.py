@@ -329,12 +329,15 @@ def test_laplacian_solver_reuses_one_factorisation_for_every_product():
     np.testing.assert_allclose(solver.apply(block[:, 0]), pinv @ block[:, 0], atol=1e-10)
     np.testing.assert_allclose(solver.diagonal, np.diag(pinv), atol=1e-12)
     for sources in ([7], [0, 31, 59]):
-        np.testing.assert_allclose(solver.resistance_rows(sources),
-                                   resistance_distance(L)[sources], atol=1e-11)
+        np.testing.assert_allclose(
+            solver.resistance_rows(sources), resistance_distance(L)[sources], atol=1e-11
+        )
 
 
 def test_resistance_distance_by_linear_solves_equals_the_pseudoinverse_route(monkeypatch):
-    monkeypatch.setattr(network._resistance, "SOLVE_BLOCK", 7)  # exercise the blocked diagonal solves
+    monkeypatch.setattr(
+        network._resistance, "SOLVE_BLOCK", 7
+    )  # exercise the blocked diagonal solves
     L, _ = random_laplacian(80, 100, seed=5)
     full = resistance_distance(L)
     sources = np.array([0, 13, 79])

@@ -25,25 +25,43 @@ BASE = textwrap.dedent(f"""\
     sources: {{n_sources: [1], placements: 1, candidates: generators}}
     simulation: {{dt: 0.01, duration: 20.0, burn_in: 5.0, realisations: 4}}
     """)
-OBSERVED = BASE + ("observables: [angle, frequency, flow]\nthresholds: {frequency: 0.002, "
-                   "loading: 0.5}\nreport: {map: true}\n")
+OBSERVED = BASE + (
+    "observables: [angle, frequency, flow]\nthresholds: {frequency: 0.002, "
+    "loading: 0.5}\nreport: {map: true}\n"
+)
 
 CONTRACT_NODE = [
     f"{p}frequency_{s}" for p in ("", "theory_") for s in ("variance", "skewness", "kurtosis")
-] + ["frequency_mean", "frequency_mean_stderr", "frequency_variance_stderr",
-     "frequency_skewness_stderr", "frequency_kurtosis_stderr", "frequency_exceedance",
-     "frequency_exceedance_stderr", "frequency_upcrossings", "frequency_upcrossings_stderr",
-     "theory_frequency_exceedance", "theory_frequency_upcrossings"]
+] + [
+    "frequency_mean",
+    "frequency_mean_stderr",
+    "frequency_variance_stderr",
+    "frequency_skewness_stderr",
+    "frequency_kurtosis_stderr",
+    "frequency_exceedance",
+    "frequency_exceedance_stderr",
+    "frequency_upcrossings",
+    "frequency_upcrossings_stderr",
+    "theory_frequency_exceedance",
+    "theory_frequency_upcrossings",
+]
 CONTRACT_LINE = [c.replace("frequency", "flow") for c in CONTRACT_NODE[:6]] + [
-    "flow_mean", "flow_mean_stderr", "flow_variance_stderr", "flow_skewness_stderr",
-    "flow_kurtosis_stderr", "loading_exceedance", "loading_exceedance_stderr"]
+    "flow_mean",
+    "flow_mean_stderr",
+    "flow_variance_stderr",
+    "flow_skewness_stderr",
+    "flow_kurtosis_stderr",
+    "loading_exceedance",
+    "loading_exceedance_stderr",
+]
 
 
 def _run(tmp_path, capsys, text):
     cfg = tmp_path / "c.yaml"
     cfg.write_text(text)
-    rc = main(["run", str(cfg), "-o", str(tmp_path / "out.zarr"), "--workers", "1",
-               "--no-progress"])
+    rc = main(
+        ["run", str(cfg), "-o", str(tmp_path / "out.zarr"), "--workers", "1", "--no-progress"]
+    )
     return rc, capsys.readouterr()
 
 
@@ -77,8 +95,14 @@ def test_a_sweep_with_frequency_and_flow_writes_every_contract_variable(tmp_path
     assert rated.any() and not rated.all()
     assert np.all(np.isnan(one.loading_exceedance.values[~rated]))
     assert np.all(np.isfinite(one.loading_exceedance.values[rated]))
-    for name in ("frequency_variance", "theory_frequency_variance", "flow_variance",
-                 "theory_flow_variance", "theory_frequency_exceedance", "frequency_exceedance"):
+    for name in (
+        "frequency_variance",
+        "theory_frequency_variance",
+        "flow_variance",
+        "theory_flow_variance",
+        "theory_frequency_exceedance",
+        "frequency_exceedance",
+    ):
         assert np.all(np.isfinite(one[name].values)), name
     assert "Edgeworth" in ds.theory_frequency_exceedance.attrs["long_name"]
     assert "Rice" in ds.theory_frequency_upcrossings.attrs["long_name"]
@@ -90,7 +114,8 @@ def test_a_sweep_with_frequency_and_flow_writes_every_contract_variable(tmp_path
     expected = np.sort(np.abs(one.flow_skewness.values))[::-1][:3]
     np.testing.assert_allclose(top.score.values, expected)
     assert set(zip(top.from_bus.values, top.to_bus.values, strict=True)) <= set(
-        zip(ds.from_bus.values, ds.to_bus.values, strict=True))
+        zip(ds.from_bus.values, ds.to_bus.values, strict=True)
+    )
     decay = flow_distance_decay(ds)
     assert int(decay["count"].sum()) == ds.sizes["line"]
     assert main(["report", str(tmp_path / "out.zarr"), "-o", str(tmp_path / "rep")]) == 0
@@ -98,15 +123,22 @@ def test_a_sweep_with_frequency_and_flow_writes_every_contract_variable(tmp_path
     assert {"flow_map_realistic.png", "frequency_exceedance_realistic.png"} <= names, names
 
 
-@pytest.mark.parametrize(("extra", "message"), [
-    ("observables: [angle, voltage]\n", "observables.1: Input should be 'angle', 'frequency' or 'flow'"),
-    ("observables: [frequency]\n", "observables: must include 'angle'"),
-    ("thresholds: {frequency: 0}\n", "thresholds.frequency: Input should be greater than 0"),
-    ("thresholds: {voltage: 1}\n", "thresholds.voltage: unknown key"),
-    ("angle_reference: median\n", "angle_reference: Input should be 'mean' or 'inertia'"),
-])
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            "observables: [angle, voltage]\n",
+            "observables.1: Input should be 'angle', 'frequency' or 'flow'",
+        ),
+        ("observables: [frequency]\n", "observables: must include 'angle'"),
+        ("thresholds: {frequency: 0}\n", "thresholds.frequency: Input should be greater than 0"),
+        ("thresholds: {voltage: 1}\n", "thresholds.voltage: unknown key"),
+        ("angle_reference: median\n", "angle_reference: Input should be 'mean' or 'inertia'"),
+    ],
+)
 def test_an_observable_key_mistake_is_one_line_exit_2_and_writes_nothing(
-        tmp_path, capsys, extra, message):
+    tmp_path, capsys, extra, message
+):
     rc, out = _run(tmp_path, capsys, BASE + extra)
     assert rc == 2
     assert out.err.count("\n") == 1 and message in out.err, out.err

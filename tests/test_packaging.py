@@ -18,8 +18,11 @@ def _names(requirement: str) -> set[str]:
     """The distribution a requirement names, and those its extras pull in (dask[distributed])."""
     head = re.split(r"[\s<>=!;~]", requirement, maxsplit=1)[0]
     base, _, extras = head.partition("[")
-    return {n.strip().lower().replace("_", "-") for n in [base, *extras.rstrip("]").split(",")]
-            if n.strip()}
+    return {
+        n.strip().lower().replace("_", "-")
+        for n in [base, *extras.rstrip("]").split(",")]
+        if n.strip()
+    }
 
 
 def _imports(package: str) -> set[str]:

@@ -18,7 +18,7 @@ README = (REPO / "README.md").read_text()
 def _section(title: str) -> str:
     start = README.index(f"\n## {title}\n")
     end = README.find("\n## ", start + 1)
-    return README[start:end if end > 0 else None]
+    return README[start : end if end > 0 else None]
 
 
 def _table(text: str) -> list[list[str]]:
@@ -32,8 +32,15 @@ def test_grids_table_is_what_gridnoise_grids_prints(capsys):
     printed = {line.split()[0]: line.split()[1:5] for line in table[1:]}
     readme = {row[0].strip("`"): row[1:5] for row in _table(_section("Grids"))}
     assert readme == printed
-    assert set(readme) == {"gb", "pegase1354", "pegase2869", "pegase9241", "case118",
-                           "case300", "iceland"}
+    assert set(readme) == {
+        "gb",
+        "pegase1354",
+        "pegase2869",
+        "pegase9241",
+        "case118",
+        "case300",
+        "iceland",
+    }
 
 
 @pytest.mark.parametrize("name", ["case300", "gb"])
@@ -57,8 +64,9 @@ def test_every_catalogue_count_matches_the_prepared_grid(shipped_grid):
 
 
 def test_command_table_names_every_subcommand():
-    commands = {re.match(r"`gridnoise (\w+)", row[0]).group(1)
-                for row in _table(_section("Command line"))}
+    commands = {
+        re.match(r"`gridnoise (\w+)", row[0]).group(1) for row in _table(_section("Command line"))
+    }
     sub = next(a for a in _parser()._actions if a.dest == "command")
     assert commands == set(sub.choices)
 
@@ -73,11 +81,29 @@ def quickstart_store(tmp_path_factory):
     """A short quickstart (same axes' labels, fewer and shorter jobs) as quickstart.zarr."""
     tmp = tmp_path_factory.mktemp("readme")
     p = subprocess.run(
-        [sys.executable, "-m", "gridnoise", "run", str(REPO / "configs/quickstart.yaml"),
-         "-o", "quickstart.zarr", "--workers", "1", "--no-progress", "-q",
-         "sources.n_sources=[1]", "sources.placements=1", "simulation.duration=30",
-         "simulation.burn_in=5", "simulation.realisations=4"],
-        cwd=tmp, capture_output=True, text=True, timeout=600)
+        [
+            sys.executable,
+            "-m",
+            "gridnoise",
+            "run",
+            str(REPO / "configs/quickstart.yaml"),
+            "-o",
+            "quickstart.zarr",
+            "--workers",
+            "1",
+            "--no-progress",
+            "-q",
+            "sources.n_sources=[1]",
+            "sources.placements=1",
+            "simulation.duration=30",
+            "simulation.burn_in=5",
+            "simulation.realisations=4",
+        ],
+        cwd=tmp,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert p.returncode == 0, p.stderr
     return tmp
 
@@ -91,7 +117,12 @@ def test_readme_python_recipes_run_as_written(quickstart_store):
     assert len(blocks) >= 2
     script = quickstart_store / "recipes.py"
     script.write_text("\n".join(blocks))
-    p = subprocess.run([sys.executable, "-W", "error::DeprecationWarning", str(script)],
-                       cwd=quickstart_store, capture_output=True, text=True, timeout=300)
+    p = subprocess.run(
+        [sys.executable, "-W", "error::DeprecationWarning", str(script)],
+        cwd=quickstart_store,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     assert (quickstart_store / "quickstart.nc").is_file()

@@ -19,10 +19,15 @@ def _steps(span: float, dt: float) -> float:
 
 
 @settings(derandomize=True, max_examples=200, deadline=None)
-@given(dt=st.floats(1e-4, 0.05), duration=st.integers(1, 20_000), burn=st.integers(0, 999),
-       digits=st.integers(0, 3))
-def test_whole_step_divides_every_span_and_shortens_the_step_at_most_twofold(dt, duration,
-                                                                             burn, digits):
+@given(
+    dt=st.floats(1e-4, 0.05),
+    duration=st.integers(1, 20_000),
+    burn=st.integers(0, 999),
+    digits=st.integers(0, 3),
+)
+def test_whole_step_divides_every_span_and_shortens_the_step_at_most_twofold(
+    dt, duration, burn, digits
+):
     # decimal spans as a user writes them (e.g. 250.0, 20.5, 0.125 s)
     duration, burn = duration / 10**digits, min(burn / 10**digits, duration / 2)
     step = whole_step(dt, duration, burn)

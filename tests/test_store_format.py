@@ -40,17 +40,45 @@ def six(tmp_path_factory):
     cfg = tmp / "six.yaml"
     cfg.write_text(SIX)
     stores = tmp / "six.zarr", tmp / "six-theory.zarr"
-    assert main(["run", str(cfg), "-o", str(stores[0]), "--workers", "1", "--no-progress",
-                 "inertia=[{profile: homogeneous, m: 1.0, d: 0.5}]"]) == 1  # jobs failed
-    assert main(["run", str(cfg), "-o", str(stores[1]), "--workers", "1", "--no-progress",
-                 "simulation=false"]) == 0
+    assert (
+        main(
+            [
+                "run",
+                str(cfg),
+                "-o",
+                str(stores[0]),
+                "--workers",
+                "1",
+                "--no-progress",
+                "inertia=[{profile: homogeneous, m: 1.0, d: 0.5}]",
+            ]
+        )
+        == 1
+    )  # jobs failed
+    assert (
+        main(
+            [
+                "run",
+                str(cfg),
+                "-o",
+                str(stores[1]),
+                "--workers",
+                "1",
+                "--no-progress",
+                "simulation=false",
+            ]
+        )
+        == 0
+    )
     return stores
 
 
 def test_failed_jobs_keep_theory_and_placement_and_name_buses(six):
     ds = xr.open_zarr(six[0]).isel(inertia=0, tau0=0, n_sources=0).compute()
     assert ds.failed.values.tolist() == [False, True, True]
-    assert bool(ds.theory_variance.notnull().all()) and bool(ds.participation_number.notnull().all())
+    assert bool(ds.theory_variance.notnull().all()) and bool(
+        ds.participation_number.notnull().all()
+    )
     assert bool(ds.skewness.isel(placement=[1, 2]).isnull().all())
     assert ds.distance.values.tolist() == [HOPS[1], HOPS[4], HOPS[6]]
     assert ds.node.values[ds.is_source.values.argmax(axis=1)].tolist() == [1, 4, 6]
@@ -96,8 +124,14 @@ def test_labels_read_back_as_plain_str_with_profile_and_units(six):
 
 def test_theory_only_store_has_no_simulation_variables(six):
     ds = xr.open_zarr(six[1])
-    assert not {"mean", "variance", "skewness", "kurtosis", "variance_stderr",
-                "noise_skewness"} & set(ds.variables)
+    assert not {
+        "mean",
+        "variance",
+        "skewness",
+        "kurtosis",
+        "variance_stderr",
+        "noise_skewness",
+    } & set(ds.variables)
     assert bool(ds.done.all()) and bool(ds.theory_kurtosis.notnull().all())
 
 
@@ -124,7 +158,8 @@ def test_stores_of_the_old_layout_still_analyse():
 
     ds = synthetic_dataset(seed=2)
     old = ds.reset_coords(["is_source", "distance", "resistance_distance"]).drop_vars(
-        "inertia_profile")
+        "inertia_profile"
+    )
     for analysis in (distance_decay, berry_esseen):
         new_result = analysis(ds)
         assert new_result.inertia_profile.values.tolist() == ["homogeneous", "realistic"]

@@ -67,7 +67,11 @@ def _run(store, address, **kwargs):
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-m", "gridnoise", *args],
-        capture_output=True, text=True, env=ENV, cwd=cwd, timeout=600,
+        capture_output=True,
+        text=True,
+        env=ENV,
+        cwd=cwd,
+        timeout=600,
     )
 
 
@@ -166,8 +170,9 @@ def test_a_locked_store_is_one_line_and_exit_2_naming_the_holder(tmp_path):
     cfg.write_text(QUICK)
     store = tmp_path / "q.zarr"
     with _lock_held(store) as holder:
-        out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress",
-                   cwd=tmp_path)
+        out = _cli(
+            "run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress", cwd=tmp_path
+        )
     assert out.returncode == 2, out.stderr
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("gridnoise: error: store ")
@@ -254,8 +259,9 @@ def test_a_damaged_chunk_of_a_variable_over_fewer_dims_recomputes_its_jobs(
     path, log = chunked
     (path / "picked" / "c" / "1" / "0" / "0").unlink()  # n_pick = 1, pick = 0..1
     _rerun(path, address, log)
-    assert _executions(log) == [(s, lab, 1, p) for s in range(3) for lab in range(2)
-                                for p in range(2)]
+    assert _executions(log) == [
+        (s, lab, 1, p) for s in range(3) for lab in range(2) for p in range(2)
+    ]
     assert_stores_equal(path, reference)
 
 
@@ -263,8 +269,9 @@ def test_done_forced_true_without_data_is_recomputed(address, reference, tmp_pat
     """A mask set without its data: the jobs' cells hold only fill values."""
     path, log = tmp_path / "k.zarr", tmp_path / "log"
     log.mkdir()
-    result = _run(path, address, jobs_per_chunk=3,
-                  job_fn=functools.partial(example_job, fail_label="y"))
+    result = _run(
+        path, address, jobs_per_chunk=3, job_fn=functools.partial(example_job, fail_label="y")
+    )
     assert result.failed == N_JOBS // 2
     group = zarr.open_group(str(path), mode="r+")
     group["done"][...] = True  # as if the masks had been written before the data
@@ -327,11 +334,17 @@ def _alive(pid: int) -> bool:
 @pytest.mark.parametrize(
     "runaway, limits, message",
     [
-        ((2.0, "cpu"), JobLimits(job_seconds=1.5),
-         r"JobLimitError: job stopped after 1\.\d+ s, past its limit job_seconds = 1.5 s"),
-        ((2.0, "memory"), JobLimits(job_memory=600 * 2**20),
-         r"JobLimitError: job stopped at 0\.\d+ GiB of resident memory, past its limit "
-         r"job_memory = 0.586 GiB"),
+        (
+            (2.0, "cpu"),
+            JobLimits(job_seconds=1.5),
+            r"JobLimitError: job stopped after 1\.\d+ s, past its limit job_seconds = 1.5 s",
+        ),
+        (
+            (2.0, "memory"),
+            JobLimits(job_memory=600 * 2**20),
+            r"JobLimitError: job stopped at 0\.\d+ GiB of resident memory, past its limit "
+            r"job_memory = 0.586 GiB",
+        ),
     ],
     ids=["time", "memory"],
 )
@@ -367,8 +380,12 @@ def test_jobs_under_their_limits_give_the_same_bits(address, reference, tmp_path
 
 def test_a_job_whose_process_dies_is_recorded_failed(address, tmp_path):
     path = tmp_path / "x.zarr"
-    result = _run(path, address, job_fn=functools.partial(example_job, runaway=(1.0, "exit")),
-                  limits=JobLimits(job_seconds=60.0))
+    result = _run(
+        path,
+        address,
+        job_fn=functools.partial(example_job, runaway=(1.0, "exit")),
+        limits=JobLimits(job_seconds=60.0),
+    )
     assert result.failed == N_JOBS // 3
     assert "JobProcessError: the job's process died (exit code 7)" in result.errors[0][1]
 
@@ -376,20 +393,27 @@ def test_a_job_whose_process_dies_is_recorded_failed(address, tmp_path):
 @pytest.mark.slow  # 35 s; the engine's enforcement is tested above, the config's below
 def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
     cfg, store = tmp_path / "c.yaml", tmp_path / "q.zarr"
-    cfg.write_text(QUICK.replace("sources: {n_sources: [1, 2], placements: 1}",
-                                 "sources: {n_sources: [1], placements: 1}")
-                   .replace("simulation: false",
-                            "simulation: {dt: 0.01, duration: 1.0e+7, realisations: 2}\n"
-                            "limits: {job_seconds: 8, job_memory: 4 GiB}"))
+    cfg.write_text(
+        QUICK.replace(
+            "sources: {n_sources: [1, 2], placements: 1}",
+            "sources: {n_sources: [1], placements: 1}",
+        ).replace(
+            "simulation: false",
+            "simulation: {dt: 0.01, duration: 1.0e+7, realisations: 2}\n"
+            "limits: {job_seconds: 8, job_memory: 4 GiB}",
+        )
+    )
     start = time.perf_counter()
-    out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress",
-               cwd=tmp_path)
+    out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress", cwd=tmp_path)
     assert out.returncode == 1, out.stderr
     assert time.perf_counter() - start < 120
     assert "0/1 jobs done, 1 failed" in out.stdout
     (error,) = xr.open_zarr(store)["error"].values.ravel().tolist()
-    assert re.fullmatch(r"JobLimitError: job stopped after \d+\.\d s, past its limit "
-                        r"limits\.job_seconds = 8 s", error), error
+    assert re.fullmatch(
+        r"JobLimitError: job stopped after \d+\.\d s, past its limit "
+        r"limits\.job_seconds = 8 s",
+        error,
+    ), error
     record = sweep.read_runs(store)[-1]
     assert record["limits"]["job_seconds"] == 8.0
     assert record["limits"]["job_memory"] == 4 * 2**30
@@ -407,7 +431,10 @@ def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
 def test_the_limits_section_becomes_the_engines_limits(section, seconds, memory, fraction):
     limits = parse_config(QUICK + section).limits.job_limits()
     assert (limits.job_seconds, limits.job_memory, limits.job_memory_fraction) == (
-        seconds, memory, fraction)
+        seconds,
+        memory,
+        fraction,
+    )
     assert limits.names == ("limits.job_seconds", "limits.job_memory")
 
 

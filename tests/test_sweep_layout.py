@@ -141,13 +141,20 @@ def test_tiny_chunks_are_sharded_and_a_killed_sweep_resumes_bit_for_bit(tmp_path
     run_sweep(space, trivial_job, whole, trivial_template(), workers=1, jobs_per_chunk=100)
     # the first half of the space, then the whole: chunks of a shard written at two times
     half = ParameterSpace([Axis("a", list(range(20))), Axis("b", list(range(50)))], seed=5)
-    run_sweep(half, _first_half(trivial_job), parts, trivial_template(), workers=1,
-              jobs_per_chunk=100)
+    run_sweep(
+        half, _first_half(trivial_job), parts, trivial_template(), workers=1, jobs_per_chunk=100
+    )
     assert run_sweep(space, trivial_job, parts, trivial_template(), workers=1).computed == 500
     for store in (whole, parts):
         meta = xr.open_zarr(store)
-        assert meta["value"].encoding["shards"] == (20, 50) and meta["value"].chunks == ((2,) * 10, (50,))
-        assert len([p for p in (store / "value").rglob("*") if p.is_file() and p.name != "zarr.json"]) == 1
+        assert meta["value"].encoding["shards"] == (20, 50) and meta["value"].chunks == (
+            (2,) * 10,
+            (50,),
+        )
+        assert (
+            len([p for p in (store / "value").rglob("*") if p.is_file() and p.name != "zarr.json"])
+            == 1
+        )
     assert_stores_equal(parts, whole)
 
 

@@ -72,8 +72,7 @@ def test_a_job_on_a_worker_thread_does_not_import_dask_jobqueue(tmp_path):
         assert "dask_jobqueue" not in sys.modules
         print("ok")
         """)
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
 
 
@@ -83,7 +82,9 @@ def test_fingerprint_ignores_where_jobs_run_and_how_reports_look():
     assert _fingerprint(GOOD + CLUSTER) == base
     assert _fingerprint(GOOD + CLUSTER.replace("00:20:00", "04:00:00")) == base
     assert _fingerprint(GOOD + REPORT) == base
-    assert _fingerprint("# a comment\n" + GOOD.replace("realisations: 4", "realisations: 4 ")) == base
+    assert (
+        _fingerprint("# a comment\n" + GOOD.replace("realisations: 4", "realisations: 4 ")) == base
+    )
     assert _fingerprint(GOOD.replace("seed: 7", "seed: 8")) != base
     assert _fingerprint(GOOD + "report: {map: true}\n") != base  # the map is in the store
 
@@ -96,8 +97,9 @@ def test_store_begun_locally_resumes_under_cluster_section_and_scheduler(tmp_pat
     rc, out = _run(tmp_path, capsys, GOOD + CLUSTER + REPORT, "--workers", "1")
     assert rc == 0 and "0 computed, 2 already done" in out.out, out.err
     with LocalCluster(n_workers=1, threads_per_worker=1, dashboard_address=":0") as local:
-        rc, out = _run(tmp_path, capsys, GOOD + CLUSTER, "--scheduler", local.scheduler_address,
-                       "--overwrite")
+        rc, out = _run(
+            tmp_path, capsys, GOOD + CLUSTER, "--scheduler", local.scheduler_address, "--overwrite"
+        )
         assert rc == 0, out.err
         address = local.scheduler_address
     runs = read_runs(tmp_path / "out.zarr")
@@ -117,7 +119,10 @@ def test_runs_record_local_placement(tmp_path, capsys):
 def test_a_different_sweep_is_refused_in_one_short_line_naming_the_flag(tmp_path, capsys):
     rc, out = _run(tmp_path, capsys, GOOD, "--workers", "1")
     assert rc == 0, out.err
-    for text in (GOOD.replace("seed: 7", "seed: 8"), GOOD.replace("placements: 2", "placements: 3")):
+    for text in (
+        GOOD.replace("seed: 7", "seed: 8"),
+        GOOD.replace("placements: 2", "placements: 3"),
+    ):
         rc, out = _run(tmp_path, capsys, text, "--workers", "1")
         (line,) = out.err.strip().splitlines()
         assert rc == 2 and line.startswith("gridnoise: error: ")
@@ -126,11 +131,17 @@ def test_a_different_sweep_is_refused_in_one_short_line_naming_the_flag(tmp_path
         assert len(line.replace(str(tmp_path / "out.zarr"), "")) < 200, line
 
 
-@pytest.mark.parametrize("section, message", [
-    ("cluster: {kind: kubernetes, cores: 1}", "cluster: cluster.kind must be one of"),
-    ("cluster: {kind: slurm, cores: 1, colour: red}", "cluster: unknown keys ['colour'] for kind 'slurm'"),
-    ("cluster: {kind: slurm, cores: 1, jobs: 2, adapt: {maximum_jobs: 2}}", "not both"),
-])
+@pytest.mark.parametrize(
+    "section, message",
+    [
+        ("cluster: {kind: kubernetes, cores: 1}", "cluster: cluster.kind must be one of"),
+        (
+            "cluster: {kind: slurm, cores: 1, colour: red}",
+            "cluster: unknown keys ['colour'] for kind 'slurm'",
+        ),
+        ("cluster: {kind: slurm, cores: 1, jobs: 2, adapt: {maximum_jobs: 2}}", "not both"),
+    ],
+)
 def test_a_cluster_section_that_cannot_work_is_a_config_error(tmp_path, capsys, section, message):
     pytest.importorskip("dask_jobqueue")
     rc, out = _run(tmp_path, capsys, GOOD + section + "\n")
@@ -152,8 +163,7 @@ def test_a_cluster_section_without_dask_jobqueue_names_the_extra(tmp_path):
         from gridnoise.cli import main
         sys.exit(main(["run", {str(cfg)!r}, "-o", {str(tmp_path / "o.zarr")!r}]))
         """)
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     (line,) = done.stderr.strip().splitlines()
     assert done.returncode == 2 and line.startswith("gridnoise: error: ")
     assert "pip install 'gridnoise[cluster]'" in line, line

@@ -37,8 +37,10 @@ pytest.importorskip("dask_jobqueue")
 
 SCRIPT = Path(__file__).parent / "cluster" / "slurm.sh"
 CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
-HOWTO = ("no SLURM here: as root, `tests/cluster/slurm.sh start DIR` installs slurm-wlm and "
-         "munge (apt-get) and starts a single-node SLURM; in CI (CI=true) these tests run")
+HOWTO = (
+    "no SLURM here: as root, `tests/cluster/slurm.sh start DIR` installs slurm-wlm and "
+    "munge (apt-get) and starts a single-node SLURM; in CI (CI=true) these tests run"
+)
 
 #: 32 jobs of ~0.1 s on case118 (a few seconds on two workers).
 SMALL = textwrap.dedent("""\
@@ -52,17 +54,20 @@ SMALL = textwrap.dedent("""\
     simulation: {dt: 0.01, duration: 20.0, burn_in: 5.0, realisations: 4}
     """)
 #: The same grid with jobs of ~0.5 s: long enough to stop a sweep on one worker midway.
-MEDIUM = SMALL.replace("duration: 20.0", "duration: 150.0").replace("name: slurmtest",
-                                                                     "name: slurmmedium")
+MEDIUM = SMALL.replace("duration: 20.0", "duration: 150.0").replace(
+    "name: slurmtest", "name: slurmmedium"
+)
 #: Jobs of ~4 s: a sweep that outlasts SLURM's time-limit check (every 30 s) with one worker
 #: left after the cancellation (at 2 s per job, a quiet machine finished it first once).
-SLOW = SMALL.replace("duration: 20.0", "duration: 1200.0").replace("name: slurmtest",
-                                                                   "name: slurmslow")
+SLOW = SMALL.replace("duration: 20.0", "duration: 1200.0").replace(
+    "name: slurmtest", "name: slurmslow"
+)
 
 
 def _start_slurm(where: str) -> str:
-    done = subprocess.run(["bash", str(SCRIPT), "start", where], capture_output=True, text=True,
-                          timeout=900)
+    done = subprocess.run(
+        ["bash", str(SCRIPT), "start", where], capture_output=True, text=True, timeout=900
+    )
     if done.returncode != 0:
         raise RuntimeError(done.stderr.strip()[-3000:] or f"slurm.sh exited {done.returncode}")
     return os.path.join(where, "slurm.conf")
@@ -108,15 +113,28 @@ def _prologue() -> list[str]:
 
 
 def _with_cluster(text: str, tmp_path: Path, **section) -> str:
-    spec = {"kind": "slurm", "cores": 1, "memory": "2GB", "walltime": "00:10:00",
-            "log_directory": str(tmp_path / "slurm-logs"), "job_script_prologue": _prologue(),
-            "scheduler_options": {"dashboard_address": ":0"}, **section}
+    spec = {
+        "kind": "slurm",
+        "cores": 1,
+        "memory": "2GB",
+        "walltime": "00:10:00",
+        "log_directory": str(tmp_path / "slurm-logs"),
+        "job_script_prologue": _prologue(),
+        "scheduler_options": {"dashboard_address": ":0"},
+        **section,
+    }
     return text + yaml.safe_dump({"cluster": spec}, default_flow_style=None, width=1000)
 
 
 def _gridnoise(*args: str, cwd: Path, **kwargs) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "gridnoise", *args], cwd=cwd,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+    return subprocess.Popen(
+        [sys.executable, "-m", "gridnoise", *args],
+        cwd=cwd,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kwargs,
+    )
 
 
 def _run(text: str, store: Path, *extra: str, timeout: float = 300) -> str:
@@ -141,8 +159,9 @@ def reference(tmp_path_factory):
 
 def _jobs() -> dict[str, str]:
     """``{job id: state}`` of the batch jobs queued or running."""
-    out = subprocess.run(["squeue", "-h", "-o", "%i %T"], capture_output=True, text=True,
-                         check=True).stdout
+    out = subprocess.run(
+        ["squeue", "-h", "-o", "%i %T"], capture_output=True, text=True, check=True
+    ).stdout
     return dict(line.split() for line in out.splitlines() if line.strip())
 
 
@@ -213,8 +232,7 @@ def _interrupt_midway(text: str, store: Path, *extra: str) -> None:
     """Start a sweep, stop it with SIGTERM (a batch system's notice) once it has results."""
     cfg = store.with_suffix(".yaml")
     cfg.write_text(text)
-    proc = _gridnoise("run", str(cfg), "-o", str(store), "--no-progress", *extra,
-                      cwd=store.parent)
+    proc = _gridnoise("run", str(cfg), "-o", str(store), "--no-progress", *extra, cwd=store.parent)
     try:
         _wait(lambda: _done(store) >= 1, 180, "the first results", proc)
     finally:
@@ -251,17 +269,24 @@ def test_adapt_grows_batch_jobs_with_the_queue_and_shrinks_them_when_empty(
     from sweep import make_jobqueue_cluster, run_sweep
 
     cfg_path = tmp_path / "adapt.yaml"
-    cfg_path.write_text(_with_cluster(SMALL, tmp_path, adapt={"minimum_jobs": 0,
-                                                               "maximum_jobs": 2}))
+    cfg_path.write_text(
+        _with_cluster(SMALL, tmp_path, adapt={"minimum_jobs": 0, "maximum_jobs": 2})
+    )
     cfg, _text, ctx, space, template, job_fn = prepare_sweep(cfg_path)
     counts = []
     with make_jobqueue_cluster(cfg.cluster) as cluster, Client(cluster) as client:
         assert not _jobs()  # nothing queued: no batch job
         for store in (tmp_path / "a.zarr", tmp_path / "b.zarr"):
-            result = run_sweep(space, job_fn, store, template, client=client,
-                               attrs=store_attrs(cfg, ctx),  # as `gridnoise run` gives them
-                               depends_on=store_depends_on(cfg, template),
-                               progress=lambda *_: counts.append(len(_jobs())))
+            result = run_sweep(
+                space,
+                job_fn,
+                store,
+                template,
+                client=client,
+                attrs=store_attrs(cfg, ctx),  # as `gridnoise run` gives them
+                depends_on=store_depends_on(cfg, template),
+                progress=lambda *_: counts.append(len(_jobs())),
+            )
             assert result.ok and result.computed == 32
             assert max(counts) == 2  # grew to maximum_jobs with 32 jobs queued
             counts.clear()

@@ -220,8 +220,13 @@ def test_a_variable_breaking_its_declared_dependencies_fails_jobs(address, tmp_p
 def _run_constant(path, address, **kwargs):
     job = functools.partial(example_job, constant=True, **kwargs.pop("job_kwargs", {}))
     return _run(
-        path, address, job_fn=job, template=example_template(constant=True),
-        depends_on={**EXAMPLE_DEPENDS_ON, "weight": ()}, jobs_per_chunk=5, **kwargs,
+        path,
+        address,
+        job_fn=job,
+        template=example_template(constant=True),
+        depends_on={**EXAMPLE_DEPENDS_ON, "weight": ()},
+        jobs_per_chunk=5,
+        **kwargs,
     )
 
 

@@ -49,8 +49,11 @@ def test_the_panel_bound_holds_on_case118(monkeypatch, operating_point, d):
 def test_weak_uniform_damping_stops_at_once_with_the_reason(operating_point, d):
     L = operating_point("case118").laplacian
     start = time.perf_counter()
-    with pytest.raises(QuadratureCostError, match=r"more than the 200000 allowed; the slowest "
-                       r"oscillating mode decays at .* 1/s \(quality factor up to"):
+    with pytest.raises(
+        QuadratureCostError,
+        match=r"more than the 200000 allowed; the slowest "
+        r"oscillating mode decays at .* 1/s \(quality factor up to",
+    ):
         stationary_cumulants(L, 1.0, d, [0, 3], 0.2, levy_rates(0.2), tol=1e-6)
     assert time.perf_counter() - start < 20.0
 
@@ -76,11 +79,26 @@ def test_the_bound_is_zero_without_oscillations():
 def test_the_quickstart_with_tiny_damping_is_refused_before_anything_is_written(tmp_path):
     text = (REPO / "configs" / "quickstart.yaml").read_text()
     cfg = tmp_path / "q.yaml"
-    cfg.write_text(text.replace("{profile: homogeneous, m: 1.0, d: 0.5}",
-                                "{profile: homogeneous, m: 1.0, d: 1.0e-12}"))
-    out = subprocess.run([sys.executable, "-m", "gridnoise", "run", str(cfg), "-o",
-                          str(tmp_path / "q.zarr"), "--no-progress"],
-                         capture_output=True, text=True, timeout=300)
+    cfg.write_text(
+        text.replace(
+            "{profile: homogeneous, m: 1.0, d: 0.5}", "{profile: homogeneous, m: 1.0, d: 1.0e-12}"
+        )
+    )
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "gridnoise",
+            "run",
+            str(cfg),
+            "-o",
+            str(tmp_path / "q.zarr"),
+            "--no-progress",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 2
     (line,) = out.stderr.strip().splitlines()
     assert line.startswith("gridnoise: error: inertia.0: damping d = 1e-12 pu s with m = 1 ")

@@ -34,7 +34,10 @@ def mixed_profile(n=N, seed=21):
 
 PROFILES = {
     "mixed m = 0 / m > 0, inhomogeneous d": mixed_profile,
-    "m = 0, inhomogeneous d": lambda n=N: (np.zeros(n), np.random.default_rng(5).uniform(0.3, 2, n)),
+    "m = 0, inhomogeneous d": lambda n=N: (
+        np.zeros(n),
+        np.random.default_rng(5).uniform(0.3, 2, n),
+    ),
     "uniform m/d": lambda n=N: (0.6 * (d := np.random.default_rng(6).uniform(0.3, 2, n)), d),
     "homogeneous m, d": lambda n=N: (np.full(n, 0.5), np.full(n, 0.4)),
 }
@@ -124,7 +127,9 @@ def test_functional_cumulants_equal_state_space_impulse_responses(profile, tau0,
     got = theory(kind, L, m, d, tau0, lines)
     A, B = augmented(L, m, d, SOURCES, tau0)
     C = outputs(L, A, kind, lines)
-    ref = expm_cumulants(A, B, C, {p: np.full(len(SOURCES), c) for p, c in levy_rates(tau0).items()})
+    ref = expm_cumulants(
+        A, B, C, {p: np.full(len(SOURCES), c) for p, c in levy_rates(tau0).items()}
+    )
     for p in (2, 3, 4):
         np.testing.assert_allclose(got[p], ref[p], rtol=1e-6, atol=1e-9 * np.abs(ref[p]).max())
     var = lyapunov_variance(A, B, C, levy_rates(tau0)[2])
@@ -148,7 +153,9 @@ def test_frequency_derivative_variance_is_finite_except_at_first_order_sources(p
 
 
 @pytest.mark.parametrize("reference", ["inertia"])
-@pytest.mark.parametrize("profile", ["mixed m = 0 / m > 0, inhomogeneous d", "m = 0, inhomogeneous d"])
+@pytest.mark.parametrize(
+    "profile", ["mixed m = 0 / m > 0, inhomogeneous d", "m = 0, inhomogeneous d"]
+)
 def test_centre_of_inertia_angles_equal_state_space(profile, reference):
     """angle_reference='inertia': angles minus sum(m theta)/sum(m) (d where sum m = 0)."""
     L = random_laplacian(21, N)
@@ -179,8 +186,9 @@ def test_second_order_frequency_modes_are_exact_at_coinciding_poles(case):
     rates = levy_rates(tau0)
     got = th.frequency_cumulants(L, m, d, SOURCES, tau0, rates, tol=1e-10)
     A, B = augmented(L, m, d, SOURCES, tau0)
-    ref = expm_cumulants(A, B, outputs(L, A, "frequency"),
-                         {p: np.full(len(SOURCES), c) for p, c in rates.items()})
+    ref = expm_cumulants(
+        A, B, outputs(L, A, "frequency"), {p: np.full(len(SOURCES), c) for p, c in rates.items()}
+    )
     for p in (2, 3, 4):
         np.testing.assert_allclose(got[p], ref[p], rtol=1e-6, atol=1e-9 * np.abs(ref[p]).max())
     dv = th.frequency_derivative_variance(L, m, d, SOURCES, tau0, rates, tol=1e-10)
@@ -249,7 +257,9 @@ def test_exceedance_formulae():
     x = np.linspace(-12, 12, 40_001)
     he = np.polynomial.hermite_e.hermeval
     dens = stats.norm.pdf(x) * (
-        1 + g1 / 6 * he(x, [0, 0, 0, 1]) + g2 / 24 * he(x, [0, 0, 0, 0, 1])
+        1
+        + g1 / 6 * he(x, [0, 0, 0, 1])
+        + g2 / 24 * he(x, [0, 0, 0, 0, 1])
         + g1**2 / 72 * he(x, [0, 0, 0, 0, 0, 0, 1])
     )
     tail = np.trapezoid(np.where(np.abs(x) > z, dens, 0.0), x)
@@ -267,7 +277,8 @@ def test_edgeworth_tail_beats_the_gaussian_one_for_a_skewed_distribution(shape):
 
     z = np.array([1.5, 2.0, 2.5, 3.0])
     exact = stats.gamma.sf(shape + z * np.sqrt(shape), shape) + stats.gamma.cdf(
-        shape - z * np.sqrt(shape), shape)
+        shape - z * np.sqrt(shape), shape
+    )
     gauss = th.gaussian_exceedance(1.0, z) / exact - 1.0
     edge = th.edgeworth_exceedance(1.0, 2.0 / np.sqrt(shape), 6.0 / shape, z) / exact - 1.0
     assert np.all(np.abs(edge) < 0.25 * np.abs(gauss)), (gauss, edge)

@@ -15,13 +15,16 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _mypy(*args: str) -> subprocess.CompletedProcess:
     """mypy run from the repository root (its pyproject.toml; this checkout's packages)."""
-    return subprocess.run([sys.executable, "-m", "mypy", *args], cwd=ROOT,
-                          capture_output=True, text=True, timeout=900)
+    return subprocess.run(
+        [sys.executable, "-m", "mypy", *args], cwd=ROOT, capture_output=True, text=True, timeout=900
+    )
 
 
 def test_the_checked_api_covers_sweep_and_every_public_package_of_gridnoise():
     files = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mypy"]["files"]
-    inits = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "gridnoise").glob("*/__init__.py"))
+    inits = sorted(
+        p.relative_to(ROOT).as_posix() for p in (ROOT / "gridnoise").glob("*/__init__.py")
+    )
     assert "sweep" in files and "gridnoise/__init__.py" in files and "gridnoise/config.py" in files
     assert [p for p in inits if p not in files] == []
 

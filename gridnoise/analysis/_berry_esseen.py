@@ -270,10 +270,14 @@ def berry_esseen(
                 x = _values_or_nan(ds, stat, src)
                 if mask is not None:
                     x = x.where(mask)
-                per_stat.append(xr.merge([
-                    _per_m(x, stat, average),
-                    _per_participation(x, stat, logp, onehot, edges, average),
-                ]))
+                per_stat.append(
+                    xr.merge(
+                        [
+                            _per_m(x, stat, average),
+                            _per_participation(x, stat, logp, onehot, edges, average),
+                        ]
+                    )
+                )
             per_source.append(xr.concat(per_stat, "statistic"))
         curves = (
             xr.concat(per_source, "source")

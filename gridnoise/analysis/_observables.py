@@ -35,8 +35,10 @@ def _variable(ds: xr.Dataset, observable: str, by: Ranking, theory: bool) -> xr.
     else:
         name = f"{'theory_' if theory else ''}{observable}_{by.value}"
     if name is None or name not in ds:
-        raise ValueError(f"the dataset has no {name or 'theory loading exceedance'}: "
-                         "was it written with observables: [angle, frequency, flow]?")
+        raise ValueError(
+            f"the dataset has no {name or 'theory loading exceedance'}: "
+            "was it written with observables: [angle, frequency, flow]?"
+        )
     value = ds[name]
     ok = job_ok(ds)
     if ok is not None and not theory:
@@ -44,8 +46,14 @@ def _variable(ds: xr.Dataset, observable: str, by: Ranking, theory: bool) -> xr.
     return np.abs(value) if by is Ranking.skewness else value
 
 
-def most_non_gaussian(ds: xr.Dataset, observable: str = "flow", by: str = "skewness",
-                      top: int = 10, *, theory: bool = False) -> xr.Dataset:
+def most_non_gaussian(
+    ds: xr.Dataset,
+    observable: str = "flow",
+    by: str = "skewness",
+    top: int = 10,
+    *,
+    theory: bool = False,
+) -> xr.Dataset:
     """The ``top`` nodes or lines with the largest |skewness|, kurtosis or exceedance.
 
     Parameters
@@ -80,10 +88,12 @@ def most_non_gaussian(ds: xr.Dataset, observable: str = "flow", by: str = "skewn
     s = np.nan_to_num(score.values, nan=-np.inf)
     order = np.argsort(-s, kind="stable")[: int(top)]
     order = order[np.isfinite(s[order])]
-    out = xr.Dataset({
-        "score": ("rank", score.values[order], {"long_name": f"{by.value} averaged over jobs"}),
-        "worst": ("rank", worst.values[order], {"long_name": f"largest {by.value} over jobs"}),
-    })
+    out = xr.Dataset(
+        {
+            "score": ("rank", score.values[order], {"long_name": f"{by.value} averaged over jobs"}),
+            "worst": ("rank", worst.values[order], {"long_name": f"largest {by.value} over jobs"}),
+        }
+    )
     if element == "line":
         out["line"] = ("rank", order.astype(np.int64))
         for c in ("from_bus", "to_bus"):
@@ -91,8 +101,9 @@ def most_non_gaussian(ds: xr.Dataset, observable: str = "flow", by: str = "skewn
                 out[c] = ("rank", np.asarray(ds[c].values)[order])
     else:
         out["node"] = ("rank", np.asarray(ds["node"].values)[order])
-    out.attrs.update(observable=observable, ranked_by=by.value,
-                     source="theory" if theory else "simulated")
+    out.attrs.update(
+        observable=observable, ranked_by=by.value, source="theory" if theory else "simulated"
+    )
     return out
 
 
@@ -116,14 +127,22 @@ def flow_distance_decay(ds: xr.Dataset, statistics=("skewness", "kurtosis")) -> 
         standard error over them, ``count`` the lines behind it.
     """
     if "flow_variance" not in ds or "distance" not in ds:
-        raise ValueError("the dataset has no flow_* or distance: was it written with "
-                         "observables: [angle, frequency, flow]?")
+        raise ValueError(
+            "the dataset has no flow_* or distance: was it written with "
+            "observables: [angle, frequency, flow]?"
+        )
     position = {int(b): k for k, b in enumerate(np.asarray(ds["node"].values))}
-    ends = np.array([[position[int(a)], position[int(b)]]
-                     for a, b in zip(ds["from_bus"].values, ds["to_bus"].values, strict=True)])
+    ends = np.array(
+        [
+            [position[int(a)], position[int(b)]]
+            for a, b in zip(ds["from_bus"].values, ds["to_bus"].values, strict=True)
+        ]
+    )
     hops = ds["distance"].where(ds["distance"] >= 0).compute()
-    line_hops = np.fmin(hops.isel(node=xr.DataArray(ends[:, 0], dims="line")),
-                        hops.isel(node=xr.DataArray(ends[:, 1], dims="line")))
+    line_hops = np.fmin(
+        hops.isel(node=xr.DataArray(ends[:, 0], dims="line")),
+        hops.isel(node=xr.DataArray(ends[:, 1], dims="line")),
+    )
     ok = job_ok(ds)
     out = {}
     finite = line_hops.values[np.isfinite(line_hops.values)]

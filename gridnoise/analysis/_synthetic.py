@@ -261,7 +261,12 @@ def synthetic_dataset(
     ds = ds.assign_coords(inertia_profile=("inertia", profiles))
     ds = ds.set_coords(["is_source", "distance", "resistance_distance"])  # as in a store
     if not simulation:  # a theory-only store has no simulation variables
-        ds = ds.drop_vars(["mean", "noise_skewness", "noise_kurtosis",
-                           *(f"{v}{e}" for v in ("variance", "skewness", "kurtosis")
-                             for e in ("", "_stderr"))])
+        ds = ds.drop_vars(
+            [
+                "mean",
+                "noise_skewness",
+                "noise_kurtosis",
+                *(f"{v}{e}" for v in ("variance", "skewness", "kurtosis") for e in ("", "_stderr")),
+            ]
+        )
     return ds

@@ -85,9 +85,18 @@ def step_count(span: float, dt: float, name: str) -> int:
     return k
 
 
-def step_response(system, bus: int, delta_p: float, *, at: float, duration: float,
-                  window: float, dt: float, scheme: str = "rk4",
-                  arrival_fraction: float = 0.1) -> StepResponse:
+def step_response(
+    system,
+    bus: int,
+    delta_p: float,
+    *,
+    at: float,
+    duration: float,
+    window: float,
+    dt: float,
+    scheme: str = "rk4",
+    arrival_fraction: float = 0.1,
+) -> StepResponse:
     """Integrate the nonlinear swing equations through a step loss of power at one bus.
 
     Parameters
@@ -153,9 +162,18 @@ def _integrate(system, bus: int, delta_p: float, n_at: int, n_end: int, dt: floa
         return acc, state.omega[:, inertial, 0], state.delta[:, fo, 0]
 
     zero = np.zeros((n, 1))
-    sol = integrate(system, zero, zero, dt=dt, n_steps=n_end, scheme=scheme, sources=[bus],
-                    forcing=PiecewiseForcing.step(n_at, [[0.0]], [[-delta_p]]),
-                    saveat=SaveAt(steps=range(n_at, n_end + 1), fn=parts), dynamics="nonlinear")
+    sol = integrate(
+        system,
+        zero,
+        zero,
+        dt=dt,
+        n_steps=n_end,
+        scheme=scheme,
+        sources=[bus],
+        forcing=PiecewiseForcing.step(n_at, [[0.0]], [[-delta_p]]),
+        saveat=SaveAt(steps=range(n_at, n_end + 1), fn=parts),
+        dynamics="nonlinear",
+    )
     acc, omega, delta = sol.ys
     rocof = np.zeros((n_end - n_at, n), dtype=np.float32)
     speed = np.zeros(n)

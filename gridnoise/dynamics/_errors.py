@@ -46,18 +46,27 @@ class SimulationError(RuntimeError):
         self.parameters = dict(parameters)
 
     def __reduce__(self):  # keyword-only arguments: pickle (dask) needs the recipe
-        return (_rebuild, (str(self), self.reason, self.time, self.dt, self.safe_dt,
-                           self.parameters))
+        return (
+            _rebuild,
+            (str(self), self.reason, self.time, self.dt, self.safe_dt, self.parameters),
+        )
 
     def with_sources(self, labels) -> SimulationError:
         """The same failure with the sources named by ``labels`` (e.g. the case's bus
         numbers, one per source) instead of node indices, in the message too."""
         params = dict(self.parameters, sources=[int(v) for v in labels])
         message = str(self).replace(str(self.parameters), str(params))
-        return SimulationError(message, reason=self.reason, time=self.time, dt=self.dt,
-                               safe_dt=self.safe_dt, parameters=params)
+        return SimulationError(
+            message,
+            reason=self.reason,
+            time=self.time,
+            dt=self.dt,
+            safe_dt=self.safe_dt,
+            parameters=params,
+        )
 
 
 def _rebuild(message, reason, time, dt, safe_dt, parameters) -> SimulationError:
-    return SimulationError(message, reason=reason, time=time, dt=dt, safe_dt=safe_dt,
-                           parameters=parameters)
+    return SimulationError(
+        message, reason=reason, time=time, dt=dt, safe_dt=safe_dt, parameters=parameters
+    )

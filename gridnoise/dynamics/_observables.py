@@ -278,7 +278,13 @@ class ObservableStats:
         forced = np.zeros(n, dtype=np.bool_)
         forced[inv[np.asarray(sources)]] = True
         forced &= ~order2
-        nodes = (p_base, 1.0 / np.array(ks.damping), order2, forced, np.array([frequency_threshold]))
+        nodes = (
+            p_base,
+            1.0 / np.array(ks.damping),
+            order2,
+            forced,
+            np.array([frequency_threshold]),
+        )
         lines = (orient, f0, np.zeros(e) if linear else f0.copy(), limit)
         self.freq_mom = np.zeros((5, n, r) if self.frequency else (5, 0, 0))
         self.flow_mom = np.zeros((5, e, r) if self.flow else (5, 0, 0))
@@ -292,8 +298,16 @@ class ObservableStats:
             np.zeros(ze, np.float32),
         )
         flags = np.array([self.frequency, self.flow], dtype=np.int64)
-        self.obs = (flags, nodes, lines, self.freq_mom, self.flow_mom, self.counts, np.zeros(r),
-                    np.zeros(0))
+        self.obs = (
+            flags,
+            nodes,
+            lines,
+            self.freq_mom,
+            self.flow_mom,
+            self.counts,
+            np.zeros(r),
+            np.zeros(0),
+        )
         self.batch = batch
         self._first = True
         self.stats = {}

@@ -183,7 +183,9 @@ class PiecewiseForcing:
         """``before`` (M, R) until step ``at``, ``after`` from it on (pu)."""
         if at == 0:
             return cls(np.array([0]), np.asarray(after, dtype=np.float64)[None])
-        return cls(np.array([0, at]), np.stack([np.asarray(before, float), np.asarray(after, float)]))
+        return cls(
+            np.array([0, at]), np.stack([np.asarray(before, float), np.asarray(after, float)])
+        )
 
     @classmethod
     def per_step(cls, forcing) -> PiecewiseForcing:
@@ -311,7 +313,9 @@ def _forcing(forcing, n_steps: int, m: int, r: int) -> PiecewiseForcing:
             raise ValueError(f"forcing must have shape {(n_steps, m, r)}, got {forcing.shape}")
         forcing = PiecewiseForcing.per_step(forcing)
     if forcing.levels.shape[1:] != (m, r):
-        raise ValueError(f"forcing levels must be (M={m}, R={r}) each, got {forcing.levels.shape[1:]}")
+        raise ValueError(
+            f"forcing levels must be (M={m}, R={r}) each, got {forcing.levels.shape[1:]}"
+        )
     return forcing
 
 
@@ -338,17 +342,40 @@ def _observe(kernel: _Kernel, src, forcing: PiecewiseForcing, saved: list, subs)
     bufs = np.zeros((per_chunk, 3, n, r))
     held = np.zeros((HOLD_STEPS, forcing.levels.shape[1], r))
     sampling = tuple(np.array([np.iinfo(np.int64).max // 2, 1, 0, 0], dtype=np.int64))
-    tail = (kernel.graph, kernel.nodes, kernel.inv[src], held, sampling, kernel.buf,
-            kernel.moments, np.int64(job.chunk), kernel.work, *kernel.extra, kernel.obs)
+    tail = (
+        kernel.graph,
+        kernel.nodes,
+        kernel.inv[src],
+        held,
+        sampling,
+        kernel.buf,
+        kernel.moments,
+        np.int64(job.chunk),
+        kernel.work,
+        *kernel.extra,
+        kernel.obs,
+    )
     force = kernel.work[4] if job.scheme is Scheme.RK4 else kernel.work[6]
     # a chunk ends with the event of its last saved step (the last chunk at the end)
     last = np.searchsorted(stops, every[per_chunk - 1 :: per_chunk]) + 1
     bounds = np.unique(np.r_[0, last, len(stops)])
     out: list[list] = [[] for _ in subs]
     for e0, e1 in zip(bounds[:-1], bounds[1:], strict=True):
-        failed = _drive(kernel.d, kernel.w, job.dt, stops[e0] - gaps[e0], gaps[e0:e1],
-                        forcing.levels, level[e0:e1], at[e0:e1], local[e0:e1], kernel.order,
-                        force, bufs, tail)
+        failed = _drive(
+            kernel.d,
+            kernel.w,
+            job.dt,
+            stops[e0] - gaps[e0],
+            gaps[e0:e1],
+            forcing.levels,
+            level[e0:e1],
+            at[e0:e1],
+            local[e0:e1],
+            kernel.order,
+            force,
+            bufs,
+            tail,
+        )
         if failed >= 0:
             raise _failure(job, failed)
         k = stops[e0:e1][slot[e0:e1] >= 0]
@@ -363,8 +390,13 @@ def _apply(k, dt, bufs, saved, subs, out) -> None:
         if len(rows) == 0:
             continue
         view = rows if len(rows) < len(k) else slice(None)
-        state = ObservedState(step=k[view], t=k[view] * dt, delta=bufs[view, 0],
-                              omega=bufs[view, 1], imbalance=bufs[view, 2])
+        state = ObservedState(
+            step=k[view],
+            t=k[view] * dt,
+            delta=bufs[view, 0],
+            omega=bufs[view, 1],
+            imbalance=bufs[view, 2],
+        )
         acc.append(sub.apply(state))
 
 

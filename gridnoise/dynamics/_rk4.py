@@ -117,7 +117,22 @@ def _stage_middle(c, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv
 
 @nb.njit(cache=True)
 def _stage_last(
-    h6, d, w, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1, mbar, mean,
+    h6,
+    d,
+    w,
+    ws,
+    acc_d,
+    acc_w,
+    force,
+    p_base,
+    damp,
+    minv,
+    dinv,
+    order2,
+    u0,
+    u1,
+    mbar,
+    mean,
     weights,
 ):
     """Last stage: complete the step, optionally with the network mean of the new state.
@@ -224,7 +239,9 @@ def rk4_block(
         reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):
             if not reuse:
-                bad = line_forces(d, u0, u1, heads, tails, weight, delta0, linear, force, True, k == 0)
+                bad = line_forces(
+                    d, u0, u1, heads, tails, weight, delta0, linear, force, True, k == 0
+                )
             if bad:
                 return step0 + k
             reuse = False

@@ -66,7 +66,9 @@ def _children(seed: np.random.SeedSequence, m: int) -> list[np.random.SeedSequen
     on from the last call).
     """
     return [
-        np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, q), pool_size=seed.pool_size)
+        np.random.SeedSequence(
+            seed.entropy, spawn_key=(*seed.spawn_key, q), pool_size=seed.pool_size
+        )
         for q in range(m)
     ]
 

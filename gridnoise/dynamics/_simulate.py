@@ -582,11 +582,7 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
         step += size
     out_hist = None if hist is None else hist.result()
     out_series = None if series is None else np.concatenate(series, axis=0)
-    extra = (
-        {}
-        if kernel.observed is None
-        else kernel.observed.result(job.dt * job.sample_every)
-    )
+    extra = {} if kernel.observed is None else kernel.observed.result(job.dt * job.sample_every)
     return stats, kernel.inv, noise_acc, out_hist, out_series, extra
 
 

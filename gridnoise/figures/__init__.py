@@ -79,23 +79,42 @@ def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, Callable[[], Figure]]]
     out: list[tuple[str, str, Callable[[], Figure]]] = []
     if _wants_node_panels(ds):
         for inertia in ds.inertia.values:
-            out.append((f"node_panels_{slug(inertia)}.png", f"node panels ({inertia})",
-                        partial(node_panels, ds, inertia)))
+            out.append(
+                (
+                    f"node_panels_{slug(inertia)}.png",
+                    f"node panels ({inertia})",
+                    partial(node_panels, ds, inertia),
+                )
+            )
     if "histogram" in ds and "observer" in ds.dims:
         for inertia in ds.inertia.values:
             for m in ds.n_sources.values:
-                out.append((f"angle_distributions_{slug(inertia)}_M{int(m)}.png",
-                            f"angle distributions ({inertia}, M = {int(m)})",
-                            partial(distribution_figure, ds, inertia, m)))
+                out.append(
+                    (
+                        f"angle_distributions_{slug(inertia)}_M{int(m)}.png",
+                        f"angle distributions ({inertia}, M = {int(m)})",
+                        partial(distribution_figure, ds, inertia, m),
+                    )
+                )
     if "green_g2" in ds:
         out.append(("green_ratios.png", "Green's function ratios", partial(green_ratio_figure, ds)))
     if "noise_series" in ds:
         out.append(("noise_series.png", "noise series", partial(noise_series_figure, ds)))
     for inertia in ds.inertia.values:  # issue 12: frequency and flow observables
         if "flow_skewness" in ds and has_map(ds):
-            out.append((f"flow_map_{slug(inertia)}.png", f"flow skewness and kurtosis map "
-                        f"({inertia})", partial(flow_map_figure, ds, inertia)))
+            out.append(
+                (
+                    f"flow_map_{slug(inertia)}.png",
+                    f"flow skewness and kurtosis map ({inertia})",
+                    partial(flow_map_figure, ds, inertia),
+                )
+            )
         if "frequency_exceedance" in ds or "theory_frequency_exceedance" in ds:
-            out.append((f"frequency_exceedance_{slug(inertia)}.png", f"frequency exceedance "
-                        f"({inertia})", partial(frequency_exceedance_figure, ds, inertia)))
+            out.append(
+                (
+                    f"frequency_exceedance_{slug(inertia)}.png",
+                    f"frequency exceedance ({inertia})",
+                    partial(frequency_exceedance_figure, ds, inertia),
+                )
+            )
     return out

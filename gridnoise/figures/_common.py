@@ -11,8 +11,19 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 
 from gridnoise.contract import JOB_DIMS, MAP_VARIABLES
 
-__all__ = ["JOB_DIMS", "STATISTIC_NAMES", "fmt", "slug", "first_job", "has_map", "map_of",
-           "draw_map", "log_axes", "tau_colours", "table"]
+__all__ = [
+    "JOB_DIMS",
+    "STATISTIC_NAMES",
+    "fmt",
+    "slug",
+    "first_job",
+    "has_map",
+    "map_of",
+    "draw_map",
+    "log_axes",
+    "tau_colours",
+    "table",
+]
 
 #: How axis labels name the statistics of the dataset contract.
 STATISTIC_NAMES = {"skewness": "skewness", "kurtosis": "excess kurtosis", "variance": "variance"}
@@ -56,8 +67,17 @@ def map_of(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
     return xy, np.stack([xy[i], xy[j]], axis=1)
 
 
-def draw_map(ax, ds: xr.Dataset, values=None, *, cmap="viridis", norm=None, size=4.0,
-             highlight=None, highlight_label=None):
+def draw_map(
+    ax,
+    ds: xr.Dataset,
+    values=None,
+    *,
+    cmap="viridis",
+    norm=None,
+    size=4.0,
+    highlight=None,
+    highlight_label=None,
+):
     """Branches in grey, buses coloured by ``values`` (N,); returns the scatter artist.
 
     ``highlight`` (node positions) are circled in pink, like the paper's marked source.
@@ -68,12 +88,28 @@ def draw_map(ax, ds: xr.Dataset, values=None, *, cmap="viridis", norm=None, size
         sc = ax.scatter(xy[:, 0], xy[:, 1], s=size * 0.5, c="0.4", lw=0, zorder=2)
     else:
         order = np.argsort(np.nan_to_num(np.asarray(values, float), nan=-np.inf))
-        sc = ax.scatter(xy[order, 0], xy[order, 1], s=size, c=np.asarray(values)[order],
-                        cmap=cmap, norm=norm, lw=0, zorder=2)
+        sc = ax.scatter(
+            xy[order, 0],
+            xy[order, 1],
+            s=size,
+            c=np.asarray(values)[order],
+            cmap=cmap,
+            norm=norm,
+            lw=0,
+            zorder=2,
+        )
     if highlight is not None:
         h = np.atleast_1d(highlight)
-        ax.scatter(xy[h, 0], xy[h, 1], s=60, facecolors="none", edgecolors="deeppink",
-                   linewidths=1.5, zorder=3, label=highlight_label)
+        ax.scatter(
+            xy[h, 0],
+            xy[h, 1],
+            s=60,
+            facecolors="none",
+            edgecolors="deeppink",
+            linewidths=1.5,
+            zorder=3,
+            label=highlight_label,
+        )
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xticks([])
     ax.set_yticks([])

@@ -55,24 +55,48 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
     heights = ([2.2] if mapped else []) + [1.0] * len(taus)
     fig = Figure(figsize=(2.6 * ncol, 2.5 * sum(heights) + 0.3), layout="constrained")
     grid = fig.add_gridspec(nrow, ncol, height_ratios=heights)
-    names = [v for v in ("histogram", "histogram_edges", "mean", "variance", "skewness",
-                         "kurtosis", "theory_skewness", "theory_kurtosis") if v in ds]
+    names = [
+        v
+        for v in (
+            "histogram",
+            "histogram_edges",
+            "mean",
+            "variance",
+            "skewness",
+            "kurtosis",
+            "theory_skewness",
+            "theory_kurtosis",
+        )
+        if v in ds
+    ]
     sub = ds[names].sel(inertia=inertia, n_sources=m).isel(placement=0).compute()
     layout = ds[["is_source", "distance"]].sel(n_sources=m).isel(placement=0).compute()
     sources = np.flatnonzero(layout.is_source.values)
     if mapped:
-        ax = fig.add_subplot(grid[0, 1:ncol - 1])
+        ax = fig.add_subplot(grid[0, 1 : ncol - 1])
         few = len(sources) <= 20
-        draw_map(ax, ds, highlight=sources if few else None, highlight_label="source" if few else None)
+        draw_map(
+            ax, ds, highlight=sources if few else None, highlight_label="source" if few else None
+        )
         xy = np.column_stack([first_job(ds.bus_x).values, first_job(ds.bus_y).values])
         if not few:
             ax.scatter(*xy[sources].T, s=8, color="deeppink", zorder=3, lw=0, label="sources")
         for k, p in enumerate(pos):
-            ax.scatter(*xy[p], s=40, color=f"C{k}", zorder=4, edgecolors="k", linewidths=0.5,
-                       label=f"bus {obs[k]}")
+            ax.scatter(
+                *xy[p],
+                s=40,
+                color=f"C{k}",
+                zorder=4,
+                edgecolors="k",
+                linewidths=0.5,
+                label=f"bus {obs[k]}",
+            )
         ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.02, 0.5))
-        ax.set_title(f"{len(sources)} source{'s' if len(sources) != 1 else ''} (pink) and the "
-                     "observation buses", fontsize=9)
+        ax.set_title(
+            f"{len(sources)} source{'s' if len(sources) != 1 else ''} (pink) and the "
+            "observation buses",
+            fontsize=9,
+        )
     x = np.linspace(-5, 5, 201)
     for r, tau in enumerate(taus):
         s = sub.sel(tau0=tau)
@@ -80,32 +104,49 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
         mirror = fig.add_subplot(grid[row, ncol - 1])
         for k, (b, p) in enumerate(zip(obs, pos, strict=True)):
             ax = fig.add_subplot(grid[row, k])
-            c, dens = normalized_density(s.histogram.values[k], s.histogram_edges.values[k],
-                                         float(s["mean"].values[p]), float(s.variance.values[p]))
+            c, dens = normalized_density(
+                s.histogram.values[k],
+                s.histogram_edges.values[k],
+                float(s["mean"].values[p]),
+                float(s.variance.values[p]),
+            )
             ax.plot(x, _gaussian(x), "k--", lw=0.8, label="Gaussian")
             ax.step(c, dens, where="mid", color=f"C{k}", lw=1.2)
             hops = int(layout.distance.values[p])
             role = "source" if hops == 0 else f"{hops} hop{'' if hops == 1 else 's'} to a source"
-            ax.set_title(f"bus {b} ({role})\nskew {fmt(s.skewness.values[p], 2)} "
-                         f"(theory {fmt(s.theory_skewness.values[p], 2)}), "
-                         f"kurt {fmt(s.kurtosis.values[p], 2)}", fontsize=7)
+            ax.set_title(
+                f"bus {b} ({role})\nskew {fmt(s.skewness.values[p], 2)} "
+                f"(theory {fmt(s.theory_skewness.values[p], 2)}), "
+                f"kurt {fmt(s.kurtosis.values[p], 2)}",
+                fontsize=7,
+            )
             ax.set_xlim(-5, 5)
             ax.set_xlabel("δθ̄ = δθ/√⟨δθ²⟩ (1)")
             if k == 0:
                 ax.set_ylabel(f"τ0 = {fmt(tau)} s\ndensity (1)")
             sign = np.sign(s.theory_skewness.values[p]) or 1.0
             ok = dens > 0
-            mirror.plot(sign * c[ok], dens[ok], "-", color=f"C{k}", lw=1.0,
-                        label=f"bus {b}{' (mirrored)' if sign < 0 else ''}")
+            mirror.plot(
+                sign * c[ok],
+                dens[ok],
+                "-",
+                color=f"C{k}",
+                lw=1.0,
+                label=f"bus {b}{' (mirrored)' if sign < 0 else ''}",
+            )
         mirror.plot(x, _gaussian(x), "k--", lw=0.8, label="Gaussian")
         mirror.set_yscale("log")
         mirror.set_ylim(1e-4, 1.0)
         mirror.set_xlim(-5, 5)
         mirror.set_xlabel("sign(theory skewness) · δθ̄ (1)")
-        mirror.set_title("all, mirrored by the sign of the\ntheory skewness (log density)", fontsize=7)
+        mirror.set_title(
+            "all, mirrored by the sign of the\ntheory skewness (log density)", fontsize=7
+        )
         mirror.legend(fontsize=5)
-    fig.suptitle(f"Normalized angle distributions, M = {m}, inertia: {inertia} "
-                 f"({ds.attrs.get('grid', '')})", fontsize=10)
+    fig.suptitle(
+        f"Normalized angle distributions, M = {m}, inertia: {inertia} ({ds.attrs.get('grid', '')})",
+        fontsize=10,
+    )
     return fig
 
 
@@ -140,7 +181,10 @@ def suggest_observers(grid, op, source_bus: int, n_far: int = 3) -> dict[str, li
             far.append(int(cand[np.argmin(np.abs(hops[cand] - q * hops[strong].max()))]))
     chosen = [s] + near + far
     bus = grid.bus_numbers
-    return {"source": [int(bus[s])], "near": [int(bus[i]) for i in near],
-            "far": [int(bus[i]) for i in far],
-            "hops": {int(bus[i]): int(hops[i]) for i in chosen},
-            "g1_sign": {int(bus[i]): int(np.sign(g1[i])) for i in chosen}}
+    return {
+        "source": [int(bus[s])],
+        "near": [int(bus[i]) for i in near],
+        "far": [int(bus[i]) for i in far],
+        "hops": {int(bus[i]): int(hops[i]) for i in chosen},
+        "g1_sign": {int(bus[i]): int(np.sign(g1[i])) for i in chosen},
+    }

@@ -63,8 +63,10 @@ def _first_order_damping(ds: xr.Dataset, inertia) -> float | None:
 
 def _per_hop(hops, values):
     levels = np.unique(hops)
-    med = [np.nanmedian(values[hops == h]) if np.isfinite(values[hops == h]).any() else np.nan
-           for h in levels]
+    med = [
+        np.nanmedian(values[hops == h]) if np.isfinite(values[hops == h]).any() else np.nan
+        for h in levels
+    ]
     return levels, np.asarray(med)
 
 
@@ -81,36 +83,67 @@ def green_ratio_figure(ds: xr.Dataset) -> Figure:
     tau = float(ds.tau0.min())
     fig = Figure(figsize=(10.0, 4.6), layout="constrained")
     axes = fig.subplots(1, 2)
-    spec = (("ratio3", "skewness", "|G3 / G2^(3/2)| (pu^(1/2))"),
-            ("ratio4", "kurtosis", "|G4 / G2²| (pu)"))
+    spec = (
+        ("ratio3", "skewness", "|G3 / G2^(3/2)| (pu^(1/2))"),
+        ("ratio4", "kurtosis", "|G4 / G2²| (pu)"),
+    )
     pref = short_tau_prefactors(a3, a4, tau, d) if d is not None else None
     jitter = 0.1 * np.random.default_rng(0).standard_normal(hops.size)
     for k, (ax, (name, stat, label)) in enumerate(zip(axes, spec, strict=True)):
         v = ratios[name].values.ravel()
         pos = v > 0
-        ax.plot((hops + jitter)[pos], v[pos], ".", ms=2.5, alpha=0.35, color="k",
-                label="nodes, G ratio > 0")
-        ax.plot((hops + jitter)[~pos], -v[~pos], "o", ms=2.5, mfc="none", mew=0.4, alpha=0.5,
-                color="tab:red", label="nodes, G ratio < 0 (|·| shown)")
+        ax.plot(
+            (hops + jitter)[pos],
+            v[pos],
+            ".",
+            ms=2.5,
+            alpha=0.35,
+            color="k",
+            label="nodes, G ratio > 0",
+        )
+        ax.plot(
+            (hops + jitter)[~pos],
+            -v[~pos],
+            "o",
+            ms=2.5,
+            mfc="none",
+            mew=0.4,
+            alpha=0.5,
+            color="tab:red",
+            label="nodes, G ratio < 0 (|·| shown)",
+        )
         lv, med = _per_hop(hops, np.abs(v))
         ax.plot(lv, med, "-", color="tab:blue", lw=1.5, label="median per hop")
         th = f"theory_{stat}"
         if pref is not None and th in ds and pref[k] != 0:
-            exact = (ds[th].sel(n_sources=m, tau0=tau, inertia=inertia).values.ravel() / pref[k])
+            exact = ds[th].sel(n_sources=m, tau0=tau, inertia=inertia).values.ravel() / pref[k]
             lv, med = _per_hop(hops, np.abs(exact))
-            ax.plot(lv, med, "--", color="tab:orange", lw=1.5,
-                    label=f"exact theory at τ0 = {fmt(tau)} s / prefactor (median)")
+            ax.plot(
+                lv,
+                med,
+                "--",
+                color="tab:orange",
+                lw=1.5,
+                label=f"exact theory at τ0 = {fmt(tau)} s / prefactor (median)",
+            )
         ax.set_yscale("log")
         ax.set_xlabel("hops to the source")
         ax.set_ylabel(label)
         ax.legend(fontsize=6)
     axes[0].set_title("skewness → (3/2^(3/2)) a3 (τ0/d)^(1/2) · G3/G2^(3/2)", fontsize=9)
     axes[1].set_title("excess kurtosis → a4 (τ0/d) · G4/G2²", fontsize=9)
-    note = (f"m = 0, Lévy-driven OU feed-in, τ0 → 0: κ_p → p a_p σ^p τ0^(p−1) d^(1−p) G_p.\n"
-            f"This store: a3 = {fmt(a3)}, a4 = {fmt(a4)}")
+    note = (
+        f"m = 0, Lévy-driven OU feed-in, τ0 → 0: κ_p → p a_p σ^p τ0^(p−1) d^(1−p) G_p.\n"
+        f"This store: a3 = {fmt(a3)}, a4 = {fmt(a4)}"
+    )
     if d is not None:
-        note += (f", d = {fmt(d)} pu s, τ0 = {fmt(tau)} s:\nskewness = {fmt(pref[0])} × G3/G2^(3/2), "
-                 f"excess kurtosis = {fmt(pref[1])} × G4/G2²")
-    fig.suptitle(f"Green's function ratios on {ds.attrs.get('grid', '')} "
-                 f"({ds.sizes.get('placement', 1)} single-source placements)\n{note}", fontsize=9)
+        note += (
+            f", d = {fmt(d)} pu s, τ0 = {fmt(tau)} s:\nskewness = {fmt(pref[0])} × G3/G2^(3/2), "
+            f"excess kurtosis = {fmt(pref[1])} × G4/G2²"
+        )
+    fig.suptitle(
+        f"Green's function ratios on {ds.attrs.get('grid', '')} "
+        f"({ds.sizes.get('placement', 1)} single-source placements)\n{note}",
+        fontsize=9,
+    )
     return fig

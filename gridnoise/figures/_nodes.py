@@ -39,8 +39,19 @@ def node_panels(ds: xr.Dataset, inertia) -> Figure:
     fig = Figure(figsize=(4.2 * len(ms), 2.9 * len(rows)), layout="constrained")
     axes = fig.subplots(len(rows), len(ms), squeeze=False)
     sim = "skewness" in ds and bool(ds.skewness.notnull().any())
-    names = [v for v in ("skewness", "kurtosis", "skewness_stderr", "kurtosis_stderr",
-                         "theory_skewness", "theory_kurtosis", "is_source") if v in ds]
+    names = [
+        v
+        for v in (
+            "skewness",
+            "kurtosis",
+            "skewness_stderr",
+            "kurtosis_stderr",
+            "theory_skewness",
+            "theory_kurtosis",
+            "is_source",
+        )
+        if v in ds
+    ]
     sub = ds[names].sel(inertia=inertia).isel(placement=0).compute()
     index = np.arange(ds.sizes["node"])
     for c, m in enumerate(ms):
@@ -48,8 +59,9 @@ def node_panels(ds: xr.Dataset, inertia) -> Figure:
         for r, row in enumerate(rows):
             ax = axes[r, c]
             if row == "map":
-                draw_map(ax, ds, highlight=np.flatnonzero(s.is_source.values),
-                         highlight_label="sources")
+                draw_map(
+                    ax, ds, highlight=np.flatnonzero(s.is_source.values), highlight_label="sources"
+                )
                 ax.set_title(f"M = {m} source{'' if m == 1 else 's'}")
                 continue
             for tau in taus:
@@ -62,16 +74,34 @@ def node_panels(ds: xr.Dataset, inertia) -> Figure:
                     err = t.get(f"{row}_stderr")
                     if err is not None and np.isfinite(err.values).any():
                         worst = np.argsort(np.nan_to_num(err.values, nan=-1.0))[-ERROR_BAR_NODES:]
-                        ax.errorbar(index[worst], y[worst], yerr=err.values[worst], fmt="none",
-                                    ecolor="k", elinewidth=0.8, capsize=2)
-                ax.plot(index, t[f"theory_{row}"].values, "o", ms=1.8, mfc="none", mew=0.4,
-                        color=col, alpha=0.8, label=f"theory, {label}" if not sim else "theory")
+                        ax.errorbar(
+                            index[worst],
+                            y[worst],
+                            yerr=err.values[worst],
+                            fmt="none",
+                            ecolor="k",
+                            elinewidth=0.8,
+                            capsize=2,
+                        )
+                ax.plot(
+                    index,
+                    t[f"theory_{row}"].values,
+                    "o",
+                    ms=1.8,
+                    mfc="none",
+                    mew=0.4,
+                    color=col,
+                    alpha=0.8,
+                    label=f"theory, {label}" if not sim else "theory",
+                )
             ax.axhline(0.0, color="0.6", lw=0.5)
             ax.set_xlabel("node (case order)")
             ax.set_ylabel(_LABEL[row])
             if not mapped and r == 0:
                 ax.set_title(f"M = {m} source{'' if m == 1 else 's'}")
             ax.legend(fontsize=5.5, loc="best")
-    fig.suptitle(f"Angle skewness and kurtosis per node ({ds.attrs.get('grid', '')}; inertia: "
-                 f"{inertia}; black bars: the {ERROR_BAR_NODES} largest standard errors)")
+    fig.suptitle(
+        f"Angle skewness and kurtosis per node ({ds.attrs.get('grid', '')}; inertia: "
+        f"{inertia}; black bars: the {ERROR_BAR_NODES} largest standard errors)"
+    )
     return fig

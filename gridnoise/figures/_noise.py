@@ -16,8 +16,9 @@ def noise_series_figure(ds: xr.Dataset) -> Figure:
     taus = sorted((float(t) for t in ds.tau0.values), reverse=True)
     colours = tau_colours(taus)
     pick = {"inertia": 0, "n_sources": 0, "placement": 0}
-    sub = ds[["noise_series", "noise_dt"] + [v for v in ("noise_skewness", "noise_kurtosis")
-                                             if v in ds]]
+    sub = ds[
+        ["noise_series", "noise_dt"] + [v for v in ("noise_skewness", "noise_kurtosis") if v in ds]
+    ]
     sub = sub.isel({k: v for k, v in pick.items() if k in sub.dims}).compute()
     fig = Figure(figsize=(8.0, 2.2 * len(taus) + 0.4), layout="constrained")
     axes = fig.subplots(len(taus), 1, squeeze=False)[:, 0]
@@ -30,8 +31,7 @@ def noise_series_figure(ds: xr.Dataset) -> Figure:
         ax.axhline(0.0, color="0.6", lw=0.5)
         meas = ""
         if "noise_skewness" in s and np.isfinite(float(s.noise_skewness)):
-            meas = (f"; whole run: a3 = {fmt(s.noise_skewness, 2)}, "
-                    f"a4 = {fmt(s.noise_kurtosis, 2)}")
+            meas = f"; whole run: a3 = {fmt(s.noise_skewness, 2)}, a4 = {fmt(s.noise_kurtosis, 2)}"
         ax.set_title(f"τ0 = {fmt(tau)} s{meas}", fontsize=8)
         ax.set_ylabel("δP (pu)")
     axes[-1].set_xlabel("time (s)")

@@ -23,10 +23,19 @@ def _segments(ds: xr.Dataset) -> np.ndarray:
     xy, _branches = map_of(ds)
     x, y = xy[:, 0], xy[:, 1]
     position = {int(b): k for k, b in enumerate(np.asarray(ds["node"].values))}
-    ends = np.array([[position[int(a)], position[int(b)]]
-                     for a, b in zip(ds["from_bus"].values, ds["to_bus"].values, strict=True)])
-    return np.stack([np.stack([x[ends[:, 0]], y[ends[:, 0]]], -1),
-                     np.stack([x[ends[:, 1]], y[ends[:, 1]]], -1)], axis=1)
+    ends = np.array(
+        [
+            [position[int(a)], position[int(b)]]
+            for a, b in zip(ds["from_bus"].values, ds["to_bus"].values, strict=True)
+        ]
+    )
+    return np.stack(
+        [
+            np.stack([x[ends[:, 0]], y[ends[:, 0]]], -1),
+            np.stack([x[ends[:, 1]], y[ends[:, 1]]], -1),
+        ],
+        axis=1,
+    )
 
 
 def flow_map_figure(ds: xr.Dataset, inertia, tau0=None, n_sources=None) -> Figure:
@@ -53,14 +62,22 @@ def flow_map_figure(ds: xr.Dataset, inertia, tau0=None, n_sources=None) -> Figur
         values = ds[f"flow_{stat}"].sel(job).isel(placement=0).values
         finite = values[np.isfinite(values)]
         span = float(np.max(np.abs(finite))) if finite.size else 1.0
-        lines = LineCollection(seg, array=values, cmap=cmap, linewidths=1.2,
-                               norm=TwoSlopeNorm(0.0, -span or -1.0, span or 1.0))
+        lines = LineCollection(
+            seg,
+            array=values,
+            cmap=cmap,
+            linewidths=1.2,
+            norm=TwoSlopeNorm(0.0, -span or -1.0, span or 1.0),
+        )
         ax.add_collection(lines)
         ax.autoscale()
         ax.set_aspect("equal")
         ax.set_axis_off()
-        src = first_job(ds.is_source.sel(n_sources=n_sources)).values.astype(bool) \
-            if "is_source" in ds else None
+        src = (
+            first_job(ds.is_source.sel(n_sources=n_sources)).values.astype(bool)
+            if "is_source" in ds
+            else None
+        )
         if src is not None:
             xy, _branches = map_of(ds)
             ax.plot(xy[src, 0], xy[src, 1], "k*", ms=9, label="source")
@@ -95,9 +112,15 @@ def frequency_exceedance_figure(ds: xr.Dataset, inertia) -> Figure:
             ok = one.done if "done" in one else True
             sim = one.frequency_exceedance.where(ok)
             err = one.frequency_exceedance_stderr.where(ok)
-            ax.errorbar(taus, sim.mean(["node", "placement"]).values,
-                        yerr=err.mean(["node", "placement"]).values, fmt="o", color=colour,
-                        capsize=3, label=f"M = {int(m)} simulated")
+            ax.errorbar(
+                taus,
+                sim.mean(["node", "placement"]).values,
+                yerr=err.mean(["node", "placement"]).values,
+                fmt="o",
+                color=colour,
+                capsize=3,
+                label=f"M = {int(m)} simulated",
+            )
     ax.set_xscale("log")
     ax.set_xlabel("τ0 (s)")
     unit = f"{threshold:g} Hz" if threshold is not None else "the threshold"

@@ -33,15 +33,24 @@ def rocof_maps(ds: xr.Dataset, inertia) -> Figure:
     sc = None
     for ax, w, values in zip(axes, windows, rocof, strict=True):
         shown = np.where(values > 0, values, np.nan)
-        sc = draw_map(ax, ds, np.clip(shown, norm.vmin, None), cmap="inferno", norm=norm,
-                      highlight=bus, highlight_label="disturbed bus")
+        sc = draw_map(
+            ax,
+            ds,
+            np.clip(shown, norm.vmin, None),
+            cmap="inferno",
+            norm=norm,
+            highlight=bus,
+            highlight_label="disturbed bus",
+        )
         ax.set_title(f"{fmt(w)}–{fmt(w + width)} s")
     if sc is not None:
         fig.colorbar(sc, ax=list(axes), shrink=0.85, label="max |RoCoF| = max |d²θ/dt²| (rad/s²)")
     axes[0].legend(fontsize=6, loc="lower left")
-    fig.suptitle(f"{fmt(ds.attrs['delta_p_mw'])} MW lost at bus {ds.attrs['disturbance_bus']} "
-                 f"(t = {fmt(ds.attrs.get('disturbance_at', 0.0))} s) on {ds.attrs.get('grid', '')}; "
-                 f"inertia: {inertia}")
+    fig.suptitle(
+        f"{fmt(ds.attrs['delta_p_mw'])} MW lost at bus {ds.attrs['disturbance_bus']} "
+        f"(t = {fmt(ds.attrs.get('disturbance_at', 0.0))} s) on {ds.attrs.get('grid', '')}; "
+        f"inertia: {inertia}"
+    )
     return fig
 
 
@@ -55,8 +64,9 @@ def arrival_figure(ds: xr.Dataset) -> Figure:
         t = ds.arrival_time.sel(inertia=inertia).values
         ax.plot(hops + jitter, t, ".", ms=3, alpha=0.4, color=f"C{k}")
         levels = np.unique(hops)
-        mean = [np.nanmean(t[hops == h]) if np.isfinite(t[hops == h]).any() else np.nan
-                for h in levels]
+        mean = [
+            np.nanmean(t[hops == h]) if np.isfinite(t[hops == h]).any() else np.nan for h in levels
+        ]
         ax.plot(levels, mean, "-o", ms=3, color=f"C{k}", label=f"{inertia} (mean per hop)")
     ax.set_xlabel("hops from the disturbed bus")
     ax.set_ylabel("arrival time after the step (s)")
@@ -80,19 +90,39 @@ def _summary(ds: xr.Dataset) -> list[str]:
         t = sub.arrival_time.values
         fit = ols(hops[hops > 0], t[hops > 0])
         speed = 1.0 / fit["slope"] if np.isfinite(fit["slope"]) and fit["slope"] > 0 else np.nan
-        rows.append([str(inertia), fmt(sub.rocof_at_step.values[bus]),
-                     fmt(_nanmax(sub.max_rocof.values)),
-                     fmt(_nanmax(sub.max_frequency_deviation.values)),
-                     fmt(_nanmax(t)), f"{np.isfinite(t).sum()} of {t.size}", fmt(speed)])
-    head = ["inertia", "RoCoF at the bus at t = at⁺ (rad/s²)", "largest RoCoF magnitude (rad/s²)",
-            "largest frequency deviation (Hz)", "latest arrival (s)", "nodes reached",
-            "front speed (hops/s)"]
+        rows.append(
+            [
+                str(inertia),
+                fmt(sub.rocof_at_step.values[bus]),
+                fmt(_nanmax(sub.max_rocof.values)),
+                fmt(_nanmax(sub.max_frequency_deviation.values)),
+                fmt(_nanmax(t)),
+                f"{np.isfinite(t).sum()} of {t.size}",
+                fmt(speed),
+            ]
+        )
+    head = [
+        "inertia",
+        "RoCoF at the bus at t = at⁺ (rad/s²)",
+        "largest RoCoF magnitude (rad/s²)",
+        "largest frequency deviation (Hz)",
+        "latest arrival (s)",
+        "nodes reached",
+        "front speed (hops/s)",
+    ]
     dp = float(ds.attrs["delta_p_pu"])
-    return ["## Disturbance", "",
+    return (
+        [
+            "## Disturbance",
+            "",
             f"{fmt(ds.attrs['delta_p_mw'])} MW = {fmt(dp)} pu (base {fmt(ds.attrs['base_mva'])} MVA) "
             f"lost at bus {ds.attrs['disturbance_bus']} at t = {fmt(ds.attrs.get('disturbance_at', 0))} s. "
-            "Newton's law at the first instant: RoCoF = −ΔP/m at an inertial disturbed bus.", ""] \
-        + table(head, rows) + [""]
+            "Newton's law at the first instant: RoCoF = −ΔP/m at an inertial disturbed bus.",
+            "",
+        ]
+        + table(head, rows)
+        + [""]
+    )
 
 
 def disturbance_figures(ds: xr.Dataset) -> tuple[dict, list[str]]:

@@ -57,31 +57,85 @@ _MATPOWER_CITE = (
 CATALOG: dict[str, CaseInfo] = {
     c.name: c
     for c in [
-        CaseInfo("gb", "GBnetwork", 2224, 3207, 2224, 378,
-                 "GB transmission network model (Bialek group, Durham University), via pandapower",
-                 "free for research use, cite the source",
-                 "W. Bukhsh, K. McKinnon, 'Network data of real transmission networks' "
-                 "(2013); pandapower.networks.GBnetwork"),
-        CaseInfo("pegase1354", "case1354pegase", 1354, 1991, 1354, 260,
-                 "PEGASE project, European high-voltage grid part (MATPOWER case1354pegase)",
-                 "CC-BY-4.0", _PEGASE_CITE),
-        CaseInfo("pegase2869", "case2869pegase", 2869, 4582, 2869, 510,
-                 "PEGASE project, European high-voltage grid part (MATPOWER case2869pegase)",
-                 "CC-BY-4.0", _PEGASE_CITE),
-        CaseInfo("pegase9241", "case9241pegase", 9241, 16049, 9216, 1445,
-                 "PEGASE project, European high-voltage grid (MATPOWER case9241pegase); "
-                 "stand-in for the paper's PanTaGruEl model",
-                 "CC-BY-4.0", _PEGASE_CITE),
-        CaseInfo("case118", "case118", 118, 186, 118, 54,
-                 "IEEE 118-bus test case (MATPOWER case118)", "public domain (IEEE test case)",
-                 _MATPOWER_CITE),
-        CaseInfo("case300", "case300", 300, 411, 299, 69,
-                 "IEEE 300-bus test case (MATPOWER case300)", "public domain (IEEE test case)",
-                 _MATPOWER_CITE),
-        CaseInfo("iceland", "iceland", 189, 206, 187, 35,
-                 "Icelandic transmission grid (Bialek group), via pandapower",
-                 "free for research use, cite the source",
-                 "pandapower.networks.iceland; Bialek group, Durham University"),
+        CaseInfo(
+            "gb",
+            "GBnetwork",
+            2224,
+            3207,
+            2224,
+            378,
+            "GB transmission network model (Bialek group, Durham University), via pandapower",
+            "free for research use, cite the source",
+            "W. Bukhsh, K. McKinnon, 'Network data of real transmission networks' "
+            "(2013); pandapower.networks.GBnetwork",
+        ),
+        CaseInfo(
+            "pegase1354",
+            "case1354pegase",
+            1354,
+            1991,
+            1354,
+            260,
+            "PEGASE project, European high-voltage grid part (MATPOWER case1354pegase)",
+            "CC-BY-4.0",
+            _PEGASE_CITE,
+        ),
+        CaseInfo(
+            "pegase2869",
+            "case2869pegase",
+            2869,
+            4582,
+            2869,
+            510,
+            "PEGASE project, European high-voltage grid part (MATPOWER case2869pegase)",
+            "CC-BY-4.0",
+            _PEGASE_CITE,
+        ),
+        CaseInfo(
+            "pegase9241",
+            "case9241pegase",
+            9241,
+            16049,
+            9216,
+            1445,
+            "PEGASE project, European high-voltage grid (MATPOWER case9241pegase); "
+            "stand-in for the paper's PanTaGruEl model",
+            "CC-BY-4.0",
+            _PEGASE_CITE,
+        ),
+        CaseInfo(
+            "case118",
+            "case118",
+            118,
+            186,
+            118,
+            54,
+            "IEEE 118-bus test case (MATPOWER case118)",
+            "public domain (IEEE test case)",
+            _MATPOWER_CITE,
+        ),
+        CaseInfo(
+            "case300",
+            "case300",
+            300,
+            411,
+            299,
+            69,
+            "IEEE 300-bus test case (MATPOWER case300)",
+            "public domain (IEEE test case)",
+            _MATPOWER_CITE,
+        ),
+        CaseInfo(
+            "iceland",
+            "iceland",
+            189,
+            206,
+            187,
+            35,
+            "Icelandic transmission grid (Bialek group), via pandapower",
+            "free for research use, cite the source",
+            "pandapower.networks.iceland; Bialek group, Durham University",
+        ),
     ]
 }
 
@@ -100,6 +154,5 @@ def case_info(name: str) -> CaseInfo:
         return CATALOG[name.lower()]
     except KeyError:
         raise GridError(
-            f"unknown grid {name!r}; available: {', '.join(CATALOG)} "
-            "(or a MATPOWER .m file path)"
+            f"unknown grid {name!r}; available: {', '.join(CATALOG)} (or a MATPOWER .m file path)"
         ) from None

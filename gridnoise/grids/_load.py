@@ -32,13 +32,18 @@ def load_raw(spec: str | Path) -> tuple[Grid, dict]:
         return grid_from_net(net, path.stem, meta, dispatch)
     info = case_info(spec_s)
     net = net_from_case(info.loader)
-    meta = dict(source=info.source, licence=info.licence, citation=info.citation,
-                pandapower_loader=info.loader)
+    meta = dict(
+        source=info.source,
+        licence=info.licence,
+        citation=info.citation,
+        pandapower_loader=info.loader,
+    )
     return grid_from_net(net, info.name, meta)
 
 
-def load_grid(spec: str | Path, *, kron: KronMode | str = KronMode.NEGATIVE,
-              merge_below: float | None = None) -> Grid:
+def load_grid(
+    spec: str | Path, *, kron: KronMode | str = KronMode.NEGATIVE, merge_below: float | None = None
+) -> Grid:
     """Load and prepare a grid for the swing equations.
 
     Parameters
@@ -74,6 +79,11 @@ def load_grid(spec: str | Path, *, kron: KronMode | str = KronMode.NEGATIVE,
     t0 = time.perf_counter()
     grid, branches = load_raw(spec)
     grid = prepare(grid, branches, prep)
-    log.info("loaded %s: %d buses, %d branches in %.2f s", grid.name, grid.n_buses,
-             grid.n_branches, time.perf_counter() - t0)
+    log.info(
+        "loaded %s: %d buses, %d branches in %.2f s",
+        grid.name,
+        grid.n_buses,
+        grid.n_branches,
+        time.perf_counter() - t0,
+    )
     return grid

@@ -103,19 +103,27 @@ class Grid:
         ]:
             arr = _frozen(getattr(self, name), dtype)
             if arr.shape != (n,):
-                raise GridError(f"grid {self.name!r}: {name} has shape {arr.shape}, expected ({n},)")
+                raise GridError(
+                    f"grid {self.name!r}: {name} has shape {arr.shape}, expected ({n},)"
+                )
             obj(self, name, arr)
         obj(self, "coordinates", _frozen(self.coordinates, float))
         if len(self.susceptance) != len(self.edges):
-            raise GridError(f"grid {self.name!r}: {len(self.edges)} edges but "
-                            f"{len(self.susceptance)} susceptances")
+            raise GridError(
+                f"grid {self.name!r}: {len(self.edges)} edges but "
+                f"{len(self.susceptance)} susceptances"
+            )
         e = len(self.edges)
-        for name, dtype, default in [("rating_mva", float, np.nan),
-                                     ("reversed_edges", bool, False)]:
+        for name, dtype, default in [
+            ("rating_mva", float, np.nan),
+            ("reversed_edges", bool, False),
+        ]:
             value = getattr(self, name)
             arr = _frozen(np.full(e, default, dtype) if value is None else value, dtype)
             if arr.shape != (e,):
-                raise GridError(f"grid {self.name!r}: {name} has shape {arr.shape}, expected ({e},)")
+                raise GridError(
+                    f"grid {self.name!r}: {name} has shape {arr.shape}, expected ({e},)"
+                )
             obj(self, name, arr)
         if len(self.edges) and (self.edges.min() < 0 or self.edges.max() >= n):
             raise GridError(f"grid {self.name!r}: an edge names a bus index outside 0..{n - 1}")

@@ -13,8 +13,15 @@ import numpy as np
 
 from ._model import Grid, GridError
 
-__all__ = ["net_from_case", "net_from_matpower_file", "grid_from_net", "aggregate_edges",
-           "aggregate_branches", "branch_ratings", "FileDispatch"]
+__all__ = [
+    "net_from_case",
+    "net_from_matpower_file",
+    "grid_from_net",
+    "aggregate_edges",
+    "aggregate_branches",
+    "branch_ratings",
+    "FileDispatch",
+]
 
 log = logging.getLogger(__name__)
 
@@ -84,19 +91,27 @@ def _file_dispatch(frames, path: Path) -> FileDispatch:
     g_bus = np.asarray(gen["GEN_BUS"], dtype=np.int64)[on]
     unknown = sorted({int(b) for b in g_bus} - set(position))
     if unknown:
-        raise GridError(f"case file {str(path)!r}: mpc.gen names bus {unknown[0]}, "
-                        "which mpc.bus does not list")
+        raise GridError(
+            f"case file {str(path)!r}: mpc.gen names bus {unknown[0]}, which mpc.bus does not list"
+        )
     pos = np.array([position[int(b)] for b in g_bus], dtype=np.int64)
     pg = np.bincount(pos, weights=np.asarray(gen["PG"], dtype=float)[on], minlength=len(bus_i))
     demand = np.asarray(frames.bus["PD"], dtype=float) + np.asarray(frames.bus["GS"], dtype=float)
     br = frames.branch
     live = np.asarray(br["BR_STATUS"], dtype=float) > 0
-    ends = np.array([[position.get(int(b), -1) for b in np.asarray(br[c])[live]]
-                     for c in ("F_BUS", "T_BUS")], dtype=np.int64).T.reshape(-1, 2)
+    ends = np.array(
+        [[position.get(int(b), -1) for b in np.asarray(br[c])[live]] for c in ("F_BUS", "T_BUS")],
+        dtype=np.int64,
+    ).T.reshape(-1, 2)
     rate = np.asarray(br["RATE_A"], dtype=float)[live] if "RATE_A" in br else np.zeros(len(ends))
     rate = np.where(np.isfinite(rate) & (rate > 0), rate, np.nan)
-    return FileDispatch(generation_mw=pg, demand_mw=demand, n_generators=int(on.sum()),
-                        branch_ends=ends, branch_rate_a=rate)
+    return FileDispatch(
+        generation_mw=pg,
+        demand_mw=demand,
+        n_generators=int(on.sum()),
+        branch_ends=ends,
+        branch_rate_a=rate,
+    )
 
 
 def net_from_matpower_file(path: Path):
@@ -129,13 +144,17 @@ def net_from_matpower_file(path: Path):
 
     empty = _empty_tables(path)
     if empty:
-        raise GridError(f"case file {str(path)!r}: mpc.{empty[0]} is empty (a grid needs buses, "
-                        "branches and at least one generator)")
+        raise GridError(
+            f"case file {str(path)!r}: mpc.{empty[0]} is empty (a grid needs buses, "
+            "branches and at least one generator)"
+        )
     try:
         frames = CaseFrames(str(path))
     except Exception:  # the reader fails in many ways on non-MATPOWER text
-        raise GridError(f"case file {str(path)!r} is not a readable MATPOWER case "
-                        "(expected 'function mpc = ...' with mpc.bus, mpc.gen, mpc.branch)") from None
+        raise GridError(
+            f"case file {str(path)!r} is not a readable MATPOWER case "
+            "(expected 'function mpc = ...' with mpc.bus, mpc.gen, mpc.branch)"
+        ) from None
     missing = [k for k in ("bus", "gen", "branch") if getattr(frames, k, None) is None]
     if missing:
         raise GridError(f"case file {str(path)!r} lacks mpc.{', mpc.'.join(missing)}")
@@ -146,11 +165,13 @@ def net_from_matpower_file(path: Path):
             logging.getLogger("pandapower").setLevel(logging.ERROR)
             net = from_mpc(str(path))
     except Exception as exc:  # any parser failure is a user's data problem here
-        raise GridError(f"case file {str(path)!r} is not a readable MATPOWER case: "
-                        f"{type(exc).__name__}: {exc}") from None
+        raise GridError(
+            f"case file {str(path)!r} is not a readable MATPOWER case: {type(exc).__name__}: {exc}"
+        ) from None
     if len(net.bus) != len(frames.bus):
-        raise GridError(f"case file {str(path)!r}: pandapower read {len(net.bus)} of "
-                        f"{len(frames.bus)} buses")
+        raise GridError(
+            f"case file {str(path)!r}: pandapower read {len(net.bus)} of {len(frames.bus)} buses"
+        )
     net.bus["name"] = np.asarray(frames.bus.index, dtype=np.int64)  # the file's own bus_i
     return net, _file_dispatch(frames, path)
 
@@ -161,8 +182,7 @@ def _empty_tables(path: Path) -> list[str]:
         text = path.read_text(errors="replace")
     except OSError:
         return []
-    return [k for k in ("bus", "gen", "branch")
-            if re.search(rf"mpc\.{k}\s*=\s*\[\s*\]", text)]
+    return [k for k in ("bus", "gen", "branch") if re.search(rf"mpc\.{k}\s*=\s*\[\s*\]", text)]
 
 
 def _check_file_islands(path: Path, frames) -> None:
@@ -181,20 +201,24 @@ def _check_file_islands(path: Path, frames) -> None:
     try:
         ends = [[pos[int(b)] for b in np.asarray(br[c])[live]] for c in ("F_BUS", "T_BUS")]
     except KeyError as exc:
-        raise GridError(f"case file {str(path)!r}: a branch names bus {exc.args[0]}, "
-                        "which is not in mpc.bus") from None
+        raise GridError(
+            f"case file {str(path)!r}: a branch names bus {exc.args[0]}, which is not in mpc.bus"
+        ) from None
     edges = np.stack([np.asarray(e, dtype=np.int64) for e in ends], axis=1).reshape(-1, 2)
     _, labels = connected_components(len(numbers), edges)
     sizes = np.bincount(labels)
     if len(sizes) > 1:
         small = np.argsort(-sizes, kind="stable")[1:]
         parts = [numbers[labels == c] for c in small[:3]]
-        listed = "; ".join(", ".join(str(b) for b in part[:8]) + (" ..." if len(part) > 8 else "")
-                           for part in parts) + ("; ..." if len(small) > 3 else "")
+        listed = "; ".join(
+            ", ".join(str(b) for b in part[:8]) + (" ..." if len(part) > 8 else "")
+            for part in parts
+        ) + ("; ..." if len(small) > 3 else "")
         raise GridError(
             f"case file {str(path)!r}: the in-service branches form {len(sizes)} islands; the "
             f"main one has {sizes.max()} buses, not connected to it: {listed} (connect them or "
-            "remove them from the file)")
+            "remove them from the file)"
+        )
 
 
 def aggregate_edges(f: np.ndarray, t: np.ndarray, b: np.ndarray):
@@ -236,8 +260,9 @@ def aggregate_branches(f: np.ndarray, t: np.ndarray, b: np.ndarray, rating=None)
     flipped, rating = (f > t)[keep], rating[keep]
     if len(lo) == 0:
         return np.zeros((0, 2), dtype=np.int64), np.zeros(0), np.zeros(0), np.zeros(0, bool)
-    pairs, first, inverse = np.unique(np.stack([lo, hi], axis=1), axis=0, return_index=True,
-                                      return_inverse=True)
+    pairs, first, inverse = np.unique(
+        np.stack([lo, hi], axis=1), axis=0, return_index=True, return_inverse=True
+    )
     inverse = inverse.ravel()
     summed = np.bincount(inverse, weights=b, minlength=len(pairs))
     rated = np.bincount(inverse, weights=rating, minlength=len(pairs))  # NaN propagates
@@ -322,7 +347,11 @@ def _placeholder_rows(net, n_rows: int) -> np.ndarray:
     flags = []
     for table in sorted(tables, key=lambda k: tables[k][0]):
         frame = net[table]
-        on = frame["in_service"].to_numpy(dtype=bool) if "in_service" in frame else np.ones(len(frame), bool)
+        on = (
+            frame["in_service"].to_numpy(dtype=bool)
+            if "in_service" in frame
+            else np.ones(len(frame), bool)
+        )
         placeholder = table in _PLACEHOLDER_TABLES and "max_loading_percent" not in frame
         flags.append(np.full(int(on.sum()), placeholder))
     flag = np.concatenate(flags) if flags else np.zeros(0, bool)
@@ -341,10 +370,13 @@ def _file_orientation(edges, rating, flipped, dispatch: FileDispatch, f, t, rate
     """
     ends = dispatch.branch_ends
     pairs, _, file_rating, turned = aggregate_branches(
-        ends[:, 0], ends[:, 1], np.ones(len(ends)), dispatch.branch_rate_a)
+        ends[:, 0], ends[:, 1], np.ones(len(ends)), dispatch.branch_rate_a
+    )
     if not np.array_equal(pairs, edges):
-        log.warning("the file's branch table does not match pandapower's branches; ratings "
-                    "and orientations as pandapower converted them")
+        log.warning(
+            "the file's branch table does not match pandapower's branches; ratings "
+            "and orientations as pandapower converted them"
+        )
         return rating, flipped, f, t, rate
     if np.any(f == t):  # self-loops are not in ``pairs``: keep pandapower's per-branch data
         return file_rating, turned, f, t, rate
@@ -355,8 +387,9 @@ def _file_orientation(edges, rating, flipped, dispatch: FileDispatch, f, t, rate
     return file_rating, turned, f, t, file_rating[row] / count[row]
 
 
-def grid_from_net(net, name: str, metadata: dict,
-                  dispatch: FileDispatch | None = None) -> tuple[Grid, dict]:
+def grid_from_net(
+    net, name: str, metadata: dict, dispatch: FileDispatch | None = None
+) -> tuple[Grid, dict]:
     """The raw grid of a pandapower net: MATPOWER's DC model (``makeBdc``) data.
 
     Branch susceptance ``b = 1/(x·tap)`` (tap 0 means 1), parallel branches summed,
@@ -388,8 +421,10 @@ def grid_from_net(net, name: str, metadata: dict,
     lookup = net._pd2ppc_lookups["bus"]
     ppc_of_bus = lookup[net.bus.index.values]
     if not np.array_equal(np.sort(ppc_of_bus), np.arange(len(net.bus))) or len(bus) != len(net.bus):
-        raise GridError(f"grid {name!r}: pandapower's internal model does not map one-to-one "
-                        "onto the case's buses (auxiliary buses); not supported")
+        raise GridError(
+            f"grid {name!r}: pandapower's internal model does not map one-to-one "
+            "onto the case's buses (auxiliary buses); not supported"
+        )
     pos_of_ppc = np.empty(len(ppc_of_bus), dtype=np.int64)
     pos_of_ppc[ppc_of_bus] = np.arange(len(ppc_of_bus))
     n = len(bus)
@@ -399,8 +434,10 @@ def grid_from_net(net, name: str, metadata: dict,
     rate = branch_ratings(net, branch)[live]
     x = br[:, _BR_X]
     if not np.all(np.isfinite(x)):
-        raise GridError(f"grid {name!r}: {(~np.isfinite(x)).sum()} in-service branches have a "
-                        "non-finite reactance (NaN or inf)")
+        raise GridError(
+            f"grid {name!r}: {(~np.isfinite(x)).sum()} in-service branches have a "
+            "non-finite reactance (NaN or inf)"
+        )
     if np.any(x == 0):
         raise GridError(f"grid {name!r}: {(x == 0).sum()} in-service branches have zero reactance")
     tap = np.where(br[:, _TAP] == 0, 1.0, br[:, _TAP])
@@ -409,7 +446,9 @@ def grid_from_net(net, name: str, metadata: dict,
     t = pos_of_ppc[br[:, _T_BUS].astype(np.int64)]
     shift = np.deg2rad(br[:, _SHIFT])
     pfinj = -b * shift
-    pbusinj = np.bincount(f, weights=pfinj, minlength=n) - np.bincount(t, weights=pfinj, minlength=n)
+    pbusinj = np.bincount(f, weights=pfinj, minlength=n) - np.bincount(
+        t, weights=pfinj, minlength=n
+    )
 
     g_on = gen[gen[:, _GEN_STATUS] > 0]
     g_bus = pos_of_ppc[g_on[:, _GEN_BUS].astype(np.int64)]
@@ -440,17 +479,22 @@ def grid_from_net(net, name: str, metadata: dict,
     isolated = np.flatnonzero(bus[:, 1] == 4)
     edges, bsum, rating, flipped = aggregate_branches(f, t, b, rate)
     if dispatch is not None and dispatch.branch_ends is not None:
-        rating, flipped, f, t, rate = _file_orientation(edges, rating, flipped, dispatch, f, t, rate)
+        rating, flipped, f, t, rate = _file_orientation(
+            edges, rating, flipped, dispatch, f, t, rate
+        )
     meta = dict(metadata)
     meta.update(
         slack_index=slack,
         mismatch_pu=float(power.sum()),
         total_load_pu=float(pd.sum() / base),
-        generation_mw=float(pg.sum()), demand_mw=float((pd + gs).sum()),
-        dispatch_source=("the file's gen table: PG of every in-service generator, slack included"
-                         if dispatch is not None else
-                         "pandapower's case: the slack (ext_grid) has no set-point, its share "
-                         "comes from the balancing"),
+        generation_mw=float(pg.sum()),
+        demand_mw=float((pd + gs).sum()),
+        dispatch_source=(
+            "the file's gen table: PG of every in-service generator, slack included"
+            if dispatch is not None
+            else "pandapower's case: the slack (ext_grid) has no set-point, its share "
+            "comes from the balancing"
+        ),
         n_negative_reactance=int((x < 0).sum()),
         n_phase_shifters=int((shift != 0).sum()),
         isolated_buses=[int(i) for i in pos_of_ppc[isolated.astype(np.int64)]],
@@ -460,8 +504,19 @@ def grid_from_net(net, name: str, metadata: dict,
     numbers = _bus_numbers(net)
     coords = _coordinates(net)
     return Grid(
-        name=name, bus_numbers=numbers, edges=edges, susceptance=bsum, power=power,
-        is_generator=is_gen, gen_rating_mva=gen_rating, is_inverter=is_inv, load_mw=load,
-        base_mva=base, frequency_hz=float(net.f_hz), coordinates=coords, metadata=meta,
-        rating_mva=rating, reversed_edges=flipped,
+        name=name,
+        bus_numbers=numbers,
+        edges=edges,
+        susceptance=bsum,
+        power=power,
+        is_generator=is_gen,
+        gen_rating_mva=gen_rating,
+        is_inverter=is_inv,
+        load_mw=load,
+        base_mva=base,
+        frequency_hz=float(net.f_hz),
+        coordinates=coords,
+        metadata=meta,
+        rating_mva=rating,
+        reversed_edges=flipped,
     ), dict(f=f, t=t, x=x, b=b, rate=rate)

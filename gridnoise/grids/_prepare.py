@@ -14,8 +14,16 @@ from gridnoise.options import KronMode
 from ._model import Grid, GridError
 from ._pandapower import aggregate_branches
 
-__all__ = ["KronMode", "Preparation", "prepare", "check_islands", "check_definite",
-           "merge_buses", "kron_reduce_grid", "balance"]
+__all__ = [
+    "KronMode",
+    "Preparation",
+    "prepare",
+    "check_islands",
+    "check_definite",
+    "merge_buses",
+    "kron_reduce_grid",
+    "balance",
+]
 
 log = logging.getLogger(__name__)
 
@@ -44,14 +52,24 @@ class Preparation:
         try:
             object.__setattr__(self, "kron", KronMode(self.kron))
         except ValueError:
-            raise GridError(f"kron: {self.kron!r} is not one of "
-                            f"{', '.join(m.value for m in KronMode)}") from None
+            raise GridError(
+                f"kron: {self.kron!r} is not one of {', '.join(m.value for m in KronMode)}"
+            ) from None
         if self.merge_below is not None and not self.merge_below > 0:
-            raise GridError(f"merge_below: must be a positive reactance (pu), got {self.merge_below}")
+            raise GridError(
+                f"merge_below: must be a positive reactance (pu), got {self.merge_below}"
+            )
 
 
-def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray,
-            rating: np.ndarray, flipped: np.ndarray, **meta) -> Grid:
+def _subset(
+    grid: Grid,
+    keep: np.ndarray,
+    edges: np.ndarray,
+    b: np.ndarray,
+    rating: np.ndarray,
+    flipped: np.ndarray,
+    **meta,
+) -> Grid:
     """Grid restricted to the buses ``keep`` (sorted indices) with new edges (old indices).
 
     ``edges`` run ``i -> j`` unless ``flipped``; ``rating`` in MVA (NaN for none).
@@ -62,10 +80,15 @@ def _subset(grid: Grid, keep: np.ndarray, edges: np.ndarray, b: np.ndarray,
     ok = (e >= 0).all(axis=1)
     e, b, rating, flipped = aggregate_branches(e[ok, 0], e[ok, 1], b[ok], rating[ok])
     return grid.replace(
-        bus_numbers=grid.bus_numbers[keep], edges=e, susceptance=b,
-        rating_mva=rating, reversed_edges=flipped,
-        power=meta.pop("power", grid.power[keep]), is_generator=grid.is_generator[keep],
-        gen_rating_mva=grid.gen_rating_mva[keep], is_inverter=grid.is_inverter[keep],
+        bus_numbers=grid.bus_numbers[keep],
+        edges=e,
+        susceptance=b,
+        rating_mva=rating,
+        reversed_edges=flipped,
+        power=meta.pop("power", grid.power[keep]),
+        is_generator=grid.is_generator[keep],
+        gen_rating_mva=grid.gen_rating_mva[keep],
+        is_inverter=grid.is_inverter[keep],
         load_mw=grid.load_mw[keep],
         coordinates=None if grid.coordinates is None else grid.coordinates[keep],
         metadata=meta,
@@ -84,8 +107,15 @@ def check_islands(grid: Grid) -> Grid:
     keep = np.flatnonzero(labels == main)
     dropped = grid.bus_numbers[labels != main]
     log.info("%s: dropping %d buses outside the main island", grid.name, len(dropped))
-    return _subset(grid, keep, grid.edges, grid.susceptance, grid.rating_mva,
-                   grid.reversed_edges, dropped_island_buses=[int(x) for x in dropped])
+    return _subset(
+        grid,
+        keep,
+        grid.edges,
+        grid.susceptance,
+        grid.rating_mva,
+        grid.reversed_edges,
+        dropped_island_buses=[int(x) for x in dropped],
+    )
 
 
 def balance(grid: Grid) -> Grid:
@@ -104,9 +134,14 @@ def balance(grid: Grid) -> Grid:
     power = grid.power - mismatch * share
     power -= power.mean() if abs(power.sum()) > 1e-12 else 0.0
     frac = abs(mismatch) / max(grid.metadata.get("total_load_pu", 0.0), 1e-300)
-    return grid.replace(power=power, metadata=dict(
-        balancing="mismatch spread over synchronous generators in proportion to their rating",
-        balanced_mismatch_pu=mismatch, balanced_mismatch_fraction_of_load=frac))
+    return grid.replace(
+        power=power,
+        metadata=dict(
+            balancing="mismatch spread over synchronous generators in proportion to their rating",
+            balanced_mismatch_pu=mismatch,
+            balanced_mismatch_fraction_of_load=frac,
+        ),
+    )
 
 
 def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dict]:
@@ -141,17 +176,30 @@ def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dic
     nb = branches["b"][~small]
     rate = branches.get("rate", np.full(len(x), np.nan))[~small]
     edges, b, rating, flipped = aggregate_branches(nf, nt, nb, rate)
-    merged = {int(grid.bus_numbers[r]): [int(v) for v in grid.bus_numbers[labels == labels[r]]]
-              for r in reps if (labels == labels[r]).sum() > 1}
+    merged = {
+        int(grid.bus_numbers[r]): [int(v) for v in grid.bus_numbers[labels == labels[r]]]
+        for r in reps
+        if (labels == labels[r]).sum() > 1
+    }
     out = grid.replace(
-        bus_numbers=grid.bus_numbers[reps], edges=edges, susceptance=b, power=add(grid.power),
-        rating_mva=rating, reversed_edges=flipped,
-        is_generator=add(grid.is_generator.astype(float)) > 0, gen_rating_mva=add(grid.gen_rating_mva),
-        is_inverter=(add(grid.is_inverter.astype(float)) > 0) & ~(add(grid.is_generator.astype(float)) > 0),
+        bus_numbers=grid.bus_numbers[reps],
+        edges=edges,
+        susceptance=b,
+        power=add(grid.power),
+        rating_mva=rating,
+        reversed_edges=flipped,
+        is_generator=add(grid.is_generator.astype(float)) > 0,
+        gen_rating_mva=add(grid.gen_rating_mva),
+        is_inverter=(add(grid.is_inverter.astype(float)) > 0)
+        & ~(add(grid.is_generator.astype(float)) > 0),
         load_mw=add(grid.load_mw),
         coordinates=None if grid.coordinates is None else grid.coordinates[reps],
-        metadata=dict(merge_below=threshold, merged_branches=int(small.sum()),
-                      merged_buses=merged, slack_index=int(group_of[labels[grid.metadata.get("slack_index", 0)]])),
+        metadata=dict(
+            merge_below=threshold,
+            merged_branches=int(small.sum()),
+            merged_buses=merged,
+            slack_index=int(group_of[labels[grid.metadata.get("slack_index", 0)]]),
+        ),
     )
     nbr = dict(branches, f=nf, t=nt, x=nx, b=nb, rate=rate)
     return out, nbr
@@ -186,10 +234,21 @@ def kron_reduce_grid(grid: Grid, eliminate: np.ndarray, reason: str) -> Grid:
     rating, flipped = _surviving_branches(grid, back, b)
     meta = dict(grid.metadata)
     steps = list(meta.get("kron_reductions", []))
-    steps.append(dict(reason=reason, eliminated_buses=[int(v) for v in grid.bus_numbers[eliminate]]))
+    steps.append(
+        dict(reason=reason, eliminated_buses=[int(v) for v in grid.bus_numbers[eliminate]])
+    )
     lost = int(np.isfinite(grid.rating_mva).sum() - np.isfinite(rating).sum())
-    return _subset(grid, keep, back, b, rating, flipped, power=power, kron_reductions=steps,
-                   kron_unrated_branches=int(meta.get("kron_unrated_branches", 0)) + lost)
+    return _subset(
+        grid,
+        keep,
+        back,
+        b,
+        rating,
+        flipped,
+        power=power,
+        kron_reductions=steps,
+        kron_unrated_branches=int(meta.get("kron_unrated_branches", 0)) + lost,
+    )
 
 
 def _surviving_branches(grid: Grid, edges: np.ndarray, b: np.ndarray):
@@ -227,7 +286,8 @@ def check_definite(grid: Grid) -> None:
     if n_neg:
         raise GridError(
             f"grid {grid.name!r}: the susceptance Laplacian has {n_neg} negative eigenvalue(s) "
-            "(negative-reactance branches); try kron: zero_injection or generators")
+            "(negative-reactance branches); try kron: zero_injection or generators"
+        )
 
 
 def prepare(grid: Grid, branches: dict, prep: Preparation = Preparation()) -> Grid:
@@ -245,16 +305,22 @@ def prepare(grid: Grid, branches: dict, prep: Preparation = Preparation()) -> Gr
     if prep.merge_below is not None:
         grid, branches = merge_buses(grid, branches, prep.merge_below)
         if grid.n_buses < 2:
-            raise GridError(f"grid {grid.name!r}: merge_below: merging the branches with |x| < "
-                            f"{prep.merge_below:g} pu leaves {grid.n_buses} bus; lower it")
+            raise GridError(
+                f"grid {grid.name!r}: merge_below: merging the branches with |x| < "
+                f"{prep.merge_below:g} pu leaves {grid.n_buses} bus; lower it"
+            )
     by_number = dict(
-        f_bus=grid.bus_numbers[branches["f"]], t_bus=grid.bus_numbers[branches["t"]],
+        f_bus=grid.bus_numbers[branches["f"]],
+        t_bus=grid.bus_numbers[branches["t"]],
         x=branches["x"],
     )
     grid = balance(check_islands(grid))
     if prep.kron is KronMode.NEGATIVE:
-        grid = kron_reduce_grid(grid, _negative_end_buses(grid, by_number),
-                                "zero-injection ends of negative-reactance branches")
+        grid = kron_reduce_grid(
+            grid,
+            _negative_end_buses(grid, by_number),
+            "zero-injection ends of negative-reactance branches",
+        )
     elif prep.kron is KronMode.ZERO_INJECTION:
         zero = np.flatnonzero((np.abs(grid.power) < _ZERO) & ~grid.is_generator)
         grid = kron_reduce_grid(grid, zero, "all zero-injection buses")

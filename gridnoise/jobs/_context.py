@@ -18,8 +18,17 @@ from gridnoise.contract import AXES, INERTIA
 from gridnoise.grids import Grid, load_grid
 from gridnoise.operating_point import OperatingPoint, solve_operating_point
 
-__all__ = ["EXECUTION_KEYS", "JobContext", "build_context", "check_stable_step", "context",
-           "inertia_axis", "job_config", "job_config_text", "systems"]
+__all__ = [
+    "EXECUTION_KEYS",
+    "JobContext",
+    "build_context",
+    "check_stable_step",
+    "context",
+    "inertia_axis",
+    "job_config",
+    "job_config_text",
+    "systems",
+]
 
 #: Top-level config keys that only say where and how jobs run (``cluster``, ``limits``) or how
 #: reports look (``report``): jobs never see them, and a store's fingerprint ignores them, so a
@@ -120,8 +129,9 @@ def build_context(cfg: SweepConfig) -> JobContext:
     """The job context of a parsed job config (:func:`job_config`): grid, operating point."""
     g = cfg.grid
     grid = load_grid(g.spec, kron=g.kron, merge_below=g.merge_below)
-    return JobContext(cfg=cfg, grid=grid, op=solve_operating_point(grid),
-                      candidates=_candidates(cfg, grid))
+    return JobContext(
+        cfg=cfg, grid=grid, op=solve_operating_point(grid), candidates=_candidates(cfg, grid)
+    )
 
 
 @functools.lru_cache(maxsize=4)
@@ -140,8 +150,13 @@ def inertia_axis(cfg: SweepConfig):
     from sweep import Axis
 
     units, long_name = AXES[INERTIA]
-    return Axis(INERTIA, [i.name for i in cfg.inertia], units=units, long_name=long_name,
-                coords={"inertia_profile": [i.profile for i in cfg.inertia]})
+    return Axis(
+        INERTIA,
+        [i.name for i in cfg.inertia],
+        units=units,
+        long_name=long_name,
+        coords={"inertia_profile": [i.profile for i in cfg.inertia]},
+    )
 
 
 def systems(cfg: SweepConfig, ctx: JobContext) -> dict:
@@ -177,4 +192,5 @@ def check_stable_step(key: str, system, scheme, dt: float, label: str, grid_name
         raise ConfigError(
             f"{key}: {dt:g} s exceeds the largest stable {exc.scheme.value} step "
             f"{exc.limit:.3g} s for inertia {label!r} on {grid_name} "
-            "(lower dt, or use scheme: auto / stiff)") from None
+            "(lower dt, or use scheme: auto / stiff)"
+        ) from None

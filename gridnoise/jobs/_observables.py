@@ -39,6 +39,7 @@ __all__ = [
     "template_variables",
 ]
 
+
 def requested(cfg) -> tuple[str, ...]:
     """The observables besides ``angle`` that a config asks for (``frequency``, ``flow``)."""
     return tuple(str(o) for o in cfg.observables if str(o) != "angle")
@@ -62,8 +63,10 @@ def template_variables(cfg, ctx) -> dict:
         return {}
     grid = ctx.grid
     sizes = {NODE: grid.n_buses, LINE: grid.n_branches}
-    fields = {"frequency_threshold": cfg.thresholds.frequency,
-              "loading_threshold": cfg.thresholds.loading}
+    fields = {
+        "frequency_threshold": cfg.thresholds.frequency,
+        "loading_threshold": cfg.thresholds.loading,
+    }
     data = {}
     for name in names:
         for key in _names(cfg, name):
@@ -71,9 +74,11 @@ def template_variables(cfg, ctx) -> dict:
             data[key] = (v.dims, np.full(sizes[v.dims[0]], np.nan), v.attrs(**fields))
     if "flow" in names:
         lines = grid.lines
-        values = {"from_bus": grid.bus_numbers[lines[:, 0]].astype(np.int64),
-                  "to_bus": grid.bus_numbers[lines[:, 1]].astype(np.int64),
-                  "rating": np.array(grid.rating_mva, dtype=np.float64)}
+        values = {
+            "from_bus": grid.bus_numbers[lines[:, 0]].astype(np.int64),
+            "to_bus": grid.bus_numbers[lines[:, 1]].astype(np.int64),
+            "rating": np.array(grid.rating_mva, dtype=np.float64),
+        }
         for key in LINE_COORDS:
             data[key] = (VARIABLES[key].dims, values[key], VARIABLES[key].attrs())
     return data
@@ -90,8 +95,10 @@ def store_attrs(cfg, attrs: dict) -> dict:
         out["loading_threshold"] = float(cfg.thresholds.loading)  # fraction of the rating
         out["frequency_convention"] = "absolute frequency deviation theta'/2pi in Hz"
     if cfg.angle_reference != "mean":
-        out["conventions"] = ("angles relative to the centre of inertia (weights m; d where "
-                              "sum m = 0); kurtosis is the excess one")
+        out["conventions"] = (
+            "angles relative to the centre of inertia (weights m; d where "
+            "sum m = 0); kurtosis is the excess one"
+        )
     return out
 
 

@@ -23,8 +23,14 @@ from gridnoise.jobs._context import (
 )
 from gridnoise.jobs._kind import kind_for
 
-__all__ = ["PreparedSweep", "fingerprint", "prepare_sweep", "result_keys", "store_attributes",
-           "versions"]
+__all__ = [
+    "PreparedSweep",
+    "fingerprint",
+    "prepare_sweep",
+    "result_keys",
+    "store_attributes",
+    "versions",
+]
 
 
 class PreparedSweep(NamedTuple):
@@ -98,8 +104,17 @@ def versions() -> dict[str, str]:
     from importlib.metadata import PackageNotFoundError, version
 
     out = {"python": platform.python_version()}
-    for pkg in ("gridnoise", "numpy", "scipy", "numba", "xarray", "zarr", "dask",
-                "distributed", "pandapower"):
+    for pkg in (
+        "gridnoise",
+        "numpy",
+        "scipy",
+        "numba",
+        "xarray",
+        "zarr",
+        "dask",
+        "distributed",
+        "pandapower",
+    ):
         try:
             out[pkg] = version(pkg)
         except PackageNotFoundError:
@@ -112,9 +127,13 @@ def store_attributes(sweep: PreparedSweep, overrides: Sequence[str] = ()) -> dic
     cfg, ctx = sweep.cfg, sweep.ctx
     meta = ctx.grid.metadata
     return {
-        "config": sweep.text, "overrides": json.dumps(list(overrides)), "seed": cfg.seed,
-        "grid": ctx.grid.name, "grid_source": meta.get("source", ""),
-        "grid_licence": meta.get("licence", ""), "grid_citation": meta.get("citation", ""),
+        "config": sweep.text,
+        "overrides": json.dumps(list(overrides)),
+        "seed": cfg.seed,
+        "grid": ctx.grid.name,
+        "grid_source": meta.get("source", ""),
+        "grid_licence": meta.get("licence", ""),
+        "grid_citation": meta.get("citation", ""),
         **kind_for(cfg).store_attrs(cfg, ctx),
         "versions": json.dumps(versions(), sort_keys=True),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),

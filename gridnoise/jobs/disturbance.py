@@ -25,8 +25,16 @@ from gridnoise.contract import (
 )
 from gridnoise.jobs._context import JobContext, check_stable_step, context, inertia_axis, systems
 
-__all__ = ["LAYOUT_VARIABLES", "build_space", "validate_for_grid", "job_template",
-           "store_depends_on", "store_attrs", "run_job", "run"]
+__all__ = [
+    "LAYOUT_VARIABLES",
+    "build_space",
+    "validate_for_grid",
+    "job_template",
+    "store_depends_on",
+    "store_attrs",
+    "run_job",
+    "run",
+]
 
 log = logging.getLogger(__name__)
 
@@ -62,12 +70,12 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     by_label = systems(cfg, ctx)
     dist, grid = cfg.disturbance, ctx.grid
     if dist.bus not in set(grid.bus_numbers.tolist()):
-        raise ConfigError(f"disturbance.bus: bus {dist.bus} is not in grid {grid.name!r} "
-                          "(after preparation)")
+        raise ConfigError(
+            f"disturbance.bus: bus {dist.bus} is not in grid {grid.name!r} (after preparation)"
+        )
     for entry in cfg.inertia:
         scheme, dt = _resolve(cfg, ctx, entry.name)
-        check_stable_step("disturbance.dt", by_label[entry.name], scheme, dt, entry.name,
-                          grid.name)
+        check_stable_step("disturbance.dt", by_label[entry.name], scheme, dt, entry.name, grid.name)
         for key in ("at", "window", "duration"):
             try:
                 _steps(getattr(dist, key), dt, key)
@@ -85,9 +93,14 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
     bus = int(grid.index_of([dist.bus])[0])
     shapes = {"max_rocof": (w, n)}
     fields = {"arrival_time": {"arrival_fraction": dist.arrival_fraction}}
-    data = {name: (VARIABLES[name].dims, np.full(shapes.get(name, n), np.nan),
-                   VARIABLES[name].attrs(**fields.get(name, {})))
-            for name in DISTURBANCE_VARIABLES}
+    data = {
+        name: (
+            VARIABLES[name].dims,
+            np.full(shapes.get(name, n), np.nan),
+            VARIABLES[name].attrs(**fields.get(name, {})),
+        )
+        for name in DISTURBANCE_VARIABLES
+    }
     hops = nearest_source_distance(n, grid.edges, np.array([bus])).astype(np.int64)
     data["distance"] = (DISTURBANCE_DISTANCE.dims, hops, DISTURBANCE_DISTANCE.attrs())
     data.update(map_variables(grid))
@@ -108,14 +121,19 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
     """Dataset attributes of a disturbance store."""
     dist, grid = cfg.disturbance, ctx.grid
     return {
-        "job": "disturbance", "disturbance_bus": dist.bus, "delta_p_mw": dist.delta_p,
-        "delta_p_pu": dist.delta_p / grid.base_mva, "base_mva": grid.base_mva,
-        "disturbance_at": dist.at, "window": dist.window, "duration": dist.duration,
+        "job": "disturbance",
+        "disturbance_bus": dist.bus,
+        "delta_p_mw": dist.delta_p,
+        "delta_p_pu": dist.delta_p / grid.base_mva,
+        "base_mva": grid.base_mva,
+        "disturbance_at": dist.at,
+        "window": dist.window,
+        "duration": dist.duration,
         "arrival_fraction": dist.arrival_fraction,
         "title": f"gridnoise disturbance {cfg.name!r} on {grid.name}: "
-                 f"{dist.delta_p:g} MW lost at bus {dist.bus}",
+        f"{dist.delta_p:g} MW lost at bus {dist.bus}",
         "conventions": "RoCoF = d2theta/dt2 in the frame rotating at the rated frequency "
-                       "(absolute, not relative to the network mean); times after the step",
+        "(absolute, not relative to the network mean); times after the step",
     }
 
 
@@ -128,15 +146,27 @@ def run_job(params: dict, seed, *, config_text: str) -> xr.Dataset:
     dist = cfg.disturbance
     label = params["inertia"]
     scheme, dt = _resolve(cfg, ctx, label)
-    res = step_response(ctx.system(label), int(grid.index_of([dist.bus])[0]),
-                        dist.delta_p / grid.base_mva, at=dist.at, duration=dist.duration,
-                        window=dist.window, dt=dt, scheme=scheme.value,
-                        arrival_fraction=dist.arrival_fraction)
+    res = step_response(
+        ctx.system(label),
+        int(grid.index_of([dist.bus])[0]),
+        dist.delta_p / grid.base_mva,
+        at=dist.at,
+        duration=dist.duration,
+        window=dist.window,
+        dt=dt,
+        scheme=scheme.value,
+        arrival_fraction=dist.arrival_fraction,
+    )
     out = job_template(cfg, ctx)
     for name in DISTURBANCE_VARIABLES:
         out[name][:] = getattr(res, name)
-    log.info("disturbance %s: dt %g s (%s), peak RoCoF %.3g rad/s2", label, dt, scheme.value,
-             float(np.nanmax(res.max_rocof)))
+    log.info(
+        "disturbance %s: dt %g s (%s), peak RoCoF %.3g rad/s2",
+        label,
+        dt,
+        scheme.value,
+        float(np.nanmax(res.max_rocof)),
+    )
     return out
 
 

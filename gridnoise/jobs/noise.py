@@ -40,9 +40,25 @@ from gridnoise.contract import (
 from gridnoise.jobs import _observables as observables
 from gridnoise.jobs._context import JobContext, check_stable_step, context, inertia_axis, systems
 
-__all__ = ["NoisePoint", "build_space", "validate_for_grid", "job_template", "store_depends_on",
-           "store_attrs", "run_job", "run", "draw_sources", "noise_for", "SIMULATED", "THEORY",
-           "GREEN", "PLACEMENT_COORDS", "INT_FILL", "MAX_COARSENING", "THEORY_TOL"]
+__all__ = [
+    "NoisePoint",
+    "build_space",
+    "validate_for_grid",
+    "job_template",
+    "store_depends_on",
+    "store_attrs",
+    "run_job",
+    "run",
+    "draw_sources",
+    "noise_for",
+    "SIMULATED",
+    "THEORY",
+    "GREEN",
+    "PLACEMENT_COORDS",
+    "INT_FILL",
+    "MAX_COARSENING",
+    "THEORY_TOL",
+]
 
 log = logging.getLogger(__name__)
 
@@ -111,8 +127,10 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
 
     src, tau0 = cfg.sources, list(cfg.noise.tau0)
     points = [NoisePoint(float(t), k) for k, t in enumerate(tau0)]
-    axes = [inertia_axis(cfg), Axis(TAU0, points, labels=tau0, units=AXES[TAU0][0],
-                                    long_name=AXES[TAU0][1])]
+    axes = [
+        inertia_axis(cfg),
+        Axis(TAU0, points, labels=tau0, units=AXES[TAU0][0], long_name=AXES[TAU0][1]),
+    ]
     m_units, m_name = AXES[N_SOURCES]
     if src.nodes is not None:
         sets: dict[int, list[tuple]] = {}
@@ -121,15 +139,32 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
         sizes = sorted(sets)
         draw = functools.partial(_explicit_sources, sets=sets)
         units, name = EXPLICIT_PLACEMENT
-        axes += [Axis(N_SOURCES, sizes, units=m_units, long_name=m_name),
-                 RandomAxis(PLACEMENT, len(sets[sizes[0]]), draw, depends_on=(N_SOURCES,),
-                            units=units, long_name=name)]
+        axes += [
+            Axis(N_SOURCES, sizes, units=m_units, long_name=m_name),
+            RandomAxis(
+                PLACEMENT,
+                len(sets[sizes[0]]),
+                draw,
+                depends_on=(N_SOURCES,),
+                units=units,
+                long_name=name,
+            ),
+        ]
     else:
         draw = functools.partial(draw_sources, candidates=tuple(int(c) for c in ctx.candidates))
         units, name = AXES[PLACEMENT]
-        axes += [Axis(N_SOURCES, list(src.n_sources), units=m_units, long_name=m_name),
-                 RandomAxis(PLACEMENT, src.placements, draw, depends_on=(N_SOURCES,),
-                            nested=src.nested, units=units, long_name=name)]
+        axes += [
+            Axis(N_SOURCES, list(src.n_sources), units=m_units, long_name=m_name),
+            RandomAxis(
+                PLACEMENT,
+                src.placements,
+                draw,
+                depends_on=(N_SOURCES,),
+                nested=src.nested,
+                units=units,
+                long_name=name,
+            ),
+        ]
     return ParameterSpace(axes, seed=cfg.seed)
 
 
@@ -156,20 +191,25 @@ def _check_sources(cfg: SweepConfig, ctx: JobContext) -> None:
     if src.nodes is None:
         too_many = [m for m in src.n_sources if m > len(ctx.candidates)]
         if too_many:
-            raise ConfigError(f"sources.n_sources: {too_many[0]} exceeds the {len(ctx.candidates)} "
-                              f"candidate buses (candidates: {src.candidates.value})")
+            raise ConfigError(
+                f"sources.n_sources: {too_many[0]} exceeds the {len(ctx.candidates)} "
+                f"candidate buses (candidates: {src.candidates.value})"
+            )
         return
     for s in src.nodes:
         missing = [b for b in s if b not in set(grid.bus_numbers.tolist())]
         if missing:
-            raise ConfigError(f"sources.nodes: bus {missing[0]} is not in grid {grid.name!r} "
-                              "(after preparation)")
+            raise ConfigError(
+                f"sources.nodes: bus {missing[0]} is not in grid {grid.name!r} (after preparation)"
+            )
     counts: dict[int, int] = {}
     for s in src.nodes:
         counts[len(s)] = counts.get(len(s), 0) + 1
     if len(set(counts.values())) > 1:
-        raise ConfigError("sources.nodes: give the same number of sets for every set size "
-                          f"(they form the placement axis); got {counts}")
+        raise ConfigError(
+            "sources.nodes: give the same number of sets for every set size "
+            f"(they form the placement axis); got {counts}"
+        )
 
 
 def _check_simulation(cfg: SweepConfig, ctx: JobContext, by_label: dict) -> None:
@@ -194,15 +234,21 @@ def _check_simulation(cfg: SweepConfig, ctx: JobContext, by_label: dict) -> None
                 f"{coarse / MAX_COARSENING:.3g} s of the dynamics for inertia {entry.name!r}: "
                 f"fewer than five steps per slowest relaxation time, or above 0.2 s "
                 f"({scheme.value} stays stable, the statistics do not; omit dt for the "
-                "accuracy rule per job)")
+                "accuracy rule per job)"
+            )
         fine = accuracy_timestep(system, min(cfg.noise.tau0))
         if dt > 1.5 * fine:
             coarse_for.append((dt, fine, entry.name))
     for dt, fine, name in coarse_for:  # once every check passed: a refusal stays one line
-        log.warning("simulation.dt = %g s is coarser than the accuracy step %.3g s for "
-                    "inertia %r at tau0 = %g s: expect percent-level errors in the "
-                    "variance (omit dt to use the accuracy rule per job)",
-                    dt, fine, name, min(cfg.noise.tau0))
+        log.warning(
+            "simulation.dt = %g s is coarser than the accuracy step %.3g s for "
+            "inertia %r at tau0 = %g s: expect percent-level errors in the "
+            "variance (omit dt to use the accuracy rule per job)",
+            dt,
+            fine,
+            name,
+            min(cfg.noise.tau0),
+        )
     _warn_unresolved_oscillations(cfg, by_label)
 
 
@@ -222,10 +268,16 @@ def _warn_unresolved_oscillations(cfg: SweepConfig, by_label: dict) -> None:
             worst = (step, shortest_oscillation(system), entry.name, scheme)
     if worst is not None:
         step, period, name, scheme = worst
-        log.warning("simulation.dt = %g s under-resolves the local oscillation period %.3g s "
-                    "(inertia %r, %s) that carries the frequency and flow variance: use "
-                    "simulation.dt <= %.3g s, or omit it for the rule per job",
-                    sim.dt, period, name, scheme.value, step)
+        log.warning(
+            "simulation.dt = %g s under-resolves the local oscillation period %.3g s "
+            "(inertia %r, %s) that carries the frequency and flow variance: use "
+            "simulation.dt <= %.3g s, or omit it for the rule per job",
+            sim.dt,
+            period,
+            name,
+            scheme.value,
+            step,
+        )
 
 
 def _uniform(m: np.ndarray, d: np.ndarray) -> bool:
@@ -254,7 +306,8 @@ def _check_theory_cost(cfg: SweepConfig, ctx: JobContext) -> None:
                 f"for the exact theory on {ctx.grid.name}: its oscillations live ~"
                 f"{2 * m[0] / d[0] * np.log(1 / THEORY_TOL):.2g} s, which needs up to "
                 f"{bound:.2g} quadrature panels (at most {MAX_PANELS}); use d >= {d_min:.2g} "
-                "pu s at this m")
+                "pu s at this m"
+            )
 
 
 # --- the result template -------------------------------------------------------------------
@@ -283,8 +336,11 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
     if cfg.simulate:
         data.update(_simulation_variables(cfg))
         if cfg.simulation.observe:
-            coords["observer"] = ("observer", np.asarray(cfg.simulation.observe, np.int64),
-                                  COORDINATES["observer"].attrs())
+            coords["observer"] = (
+                "observer",
+                np.asarray(cfg.simulation.observe, np.int64),
+                COORDINATES["observer"].attrs(),
+            )
     if cfg.theory.green_functions:
         data.update({g: _variable(g, np.full(n, np.nan)) for g in GREEN})
     if cfg.report.map:
@@ -302,8 +358,10 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
 def _simulation_variables(cfg: SweepConfig) -> dict:
     """The simulation's scalar and optional variables (histogram, recorded noise)."""
     sim = cfg.simulation
-    data = {"noise_skewness": _variable("noise_skewness", np.nan),
-            "noise_kurtosis": _variable("noise_kurtosis", np.nan)}
+    data = {
+        "noise_skewness": _variable("noise_skewness", np.nan),
+        "noise_kurtosis": _variable("noise_kurtosis", np.nan),
+    }
     if sim.observe:
         k, b = len(sim.observe), sim.histogram_bins
         data["histogram"] = _variable("histogram", np.full((k, b + 2), INT_FILL, np.int64))
@@ -325,14 +383,22 @@ def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]
 
 def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
     """Dataset attributes that describe the job type (the noise model)."""
-    attrs = {"job": "noise", "noise_model": cfg.noise.model, "noise_sigma": cfg.noise.sigma,
-             "coordinates": " ".join(PLACEMENT_COORDS),  # read by xarray: these are coordinates
-             "title": f"gridnoise sweep {cfg.name!r} on {ctx.grid.name}",
-             "conventions": "angles relative to the plain network mean; kurtosis is the excess one"}
-    if cfg.noise.model == "levy" and not isinstance(cfg.noise.skewness, list) \
-            and not isinstance(cfg.noise.kurtosis, list):
-        attrs.update(noise_skewness_target=cfg.noise.skewness,
-                     noise_kurtosis_target=cfg.noise.kurtosis)
+    attrs = {
+        "job": "noise",
+        "noise_model": cfg.noise.model,
+        "noise_sigma": cfg.noise.sigma,
+        "coordinates": " ".join(PLACEMENT_COORDS),  # read by xarray: these are coordinates
+        "title": f"gridnoise sweep {cfg.name!r} on {ctx.grid.name}",
+        "conventions": "angles relative to the plain network mean; kurtosis is the excess one",
+    }
+    if (
+        cfg.noise.model == "levy"
+        and not isinstance(cfg.noise.skewness, list)
+        and not isinstance(cfg.noise.kurtosis, list)
+    ):
+        attrs.update(
+            noise_skewness_target=cfg.noise.skewness, noise_kurtosis_target=cfg.noise.kurtosis
+        )
     attrs.update(observables.store_attrs(cfg, attrs))  # line coordinates, thresholds
     return attrs
 
@@ -390,8 +456,16 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
             dt = res.dt
             _store_simulation(out, res)
     _store_theory(out, ctx, label, sources, noise, dt if dt is not None else 1e-3)
-    observables.fill(out, cfg, ctx, label=label, sources=sources, noise=noise,
-                     dt=dt if dt is not None else 1e-3, res=res)
+    observables.fill(
+        out,
+        cfg,
+        ctx,
+        label=label,
+        sources=sources,
+        noise=noise,
+        dt=dt if dt is not None else 1e-3,
+        res=res,
+    )
     if "noise_series" in out and res is not None:
         out["noise_series"][:] = _noise_sample(noise, cfg.simulation.record_noise, dt, seed)
         out["noise_dt"][()] = dt
@@ -438,7 +512,11 @@ def _store_theory(out: xr.Dataset, ctx: JobContext, label: str, sources, noise, 
     from gridnoise.theory import standardize
 
     var, skew, kurt = standardize(_theory(ctx, label, sources, noise, dt))
-    out["theory_variance"][:], out["theory_skewness"][:], out["theory_kurtosis"][:] = var, skew, kurt
+    out["theory_variance"][:], out["theory_skewness"][:], out["theory_kurtosis"][:] = (
+        var,
+        skew,
+        kurt,
+    )
 
 
 def _store_green(out: xr.Dataset, ctx: JobContext, sources: np.ndarray) -> None:
@@ -475,9 +553,18 @@ def _theory(ctx: JobContext, label: str, sources: np.ndarray, noise, dt) -> dict
     mm, dd = (m[0], d[0]) if _uniform(m, d) else (m, d)
     kw = dict(ctx.theory_cache(label), tol=THEORY_TOL, **observables.angle_theory(ctx.cfg))
     if hasattr(noise, "rates"):
-        return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0, noise.rates, **kw)
-    return stationary_cumulants(ctx.op.laplacian, mm, dd, sources, noise.tau0,
-                                source_cumulants=noise.stationary_cumulants(dt), **kw)
+        return stationary_cumulants(
+            ctx.op.laplacian, mm, dd, sources, noise.tau0, noise.rates, **kw
+        )
+    return stationary_cumulants(
+        ctx.op.laplacian,
+        mm,
+        dd,
+        sources,
+        noise.tau0,
+        source_cumulants=noise.stationary_cumulants(dt),
+        **kw,
+    )
 
 
 def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.ndarray:
@@ -501,9 +588,17 @@ def _simulate(ctx, cfg, label, noise, sources, seed):
     sim = cfg.simulation
     observe = ctx.grid.index_of(sim.observe) if sim.observe else None
     return simulate(
-        ctx.system(label), noise, sources, dt=sim.dt, duration=sim.duration,
-        burn_in=sim.burn_in, realisations=sim.realisations,
-        seed=noise_seed(seed), dynamics=sim.dynamics, scheme=sim.scheme, observe=observe,
+        ctx.system(label),
+        noise,
+        sources,
+        dt=sim.dt,
+        duration=sim.duration,
+        burn_in=sim.burn_in,
+        realisations=sim.realisations,
+        seed=noise_seed(seed),
+        dynamics=sim.dynamics,
+        scheme=sim.scheme,
+        observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
         **observables.simulate_arguments(cfg, ctx, label),
     )

@@ -126,4 +126,3 @@ def _index_mask(n: int, keep, what: str) -> np.ndarray:
     mask = np.zeros(n, dtype=bool)
     mask[idx] = True
     return mask
-

@@ -85,4 +85,3 @@ def _int_distances(dist: np.ndarray) -> np.ndarray:
     finite = np.isfinite(dist)
     out[finite] = np.rint(dist[finite]).astype(np.int64)
     return out
-

@@ -190,4 +190,3 @@ def _check_eliminated_groups(A, e, L_ee, L_ek, L_ke) -> None:
             f"{' ...' if isolated.sum() > 10 else ''}) are connected to no kept bus; "
             "L_ee is singular. Keep at least one bus of each island."
         )
-

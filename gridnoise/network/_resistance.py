@@ -13,7 +13,15 @@ import scipy.sparse as sp
 
 from ._checks import SOLVE_BLOCK, _as_connected_laplacian, _as_indices, _factorize
 
-__all__ = ["LaplacianSolver", "green_from_metrics", "kirchhoff_index", "laplacian_pseudoinverse", "pseudoinverse_diagonal", "resistance_centrality", "resistance_distance"]
+__all__ = [
+    "LaplacianSolver",
+    "green_from_metrics",
+    "kirchhoff_index",
+    "laplacian_pseudoinverse",
+    "pseudoinverse_diagonal",
+    "resistance_centrality",
+    "resistance_distance",
+]
 
 
 #: Largest N for which :func:`laplacian_pseudoinverse` builds the dense N x N ``L^+``.
@@ -240,4 +248,3 @@ def _pinv_diagonal(A: sp.csr_matrix, lu) -> np.ndarray:
     g_one = np.zeros(n)
     g_one[1:] = lu.solve(np.ones(n - 1))
     return g_diag - 2.0 * g_one / n + g_one.sum() / n**2
-

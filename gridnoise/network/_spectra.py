@@ -168,4 +168,3 @@ def _algebraic_connectivity(A: sp.csr_matrix) -> float:
     apply = _pseudoinverse_operator(A)
     op = spla.LinearOperator(A.shape, matvec=apply, dtype=float)
     return 1.0 / spla.eigsh(op, k=1, which="LA", return_eigenvectors=False)[0]
-

@@ -16,7 +16,12 @@ from ._lognormal import LognormalNoise, xi_cumulants
 from ._seeds import noise_seed
 
 __all__ = [
-    "LevyNoise", "LognormalNoise", "NoiseKind", "NoiseProcess", "make_noise", "noise_seed",
+    "LevyNoise",
+    "LognormalNoise",
+    "NoiseKind",
+    "NoiseProcess",
+    "make_noise",
+    "noise_seed",
     "xi_cumulants",
 ]
 

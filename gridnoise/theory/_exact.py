@@ -258,7 +258,9 @@ def damped_green_function(L, d, sources, *, solve=None) -> np.ndarray:
     return x.T
 
 
-def quadrature_panels_bound(L, m: float, d: float, tol: float = DEFAULT_TOL, p_max: int = 4) -> float:
+def quadrature_panels_bound(
+    L, m: float, d: float, tol: float = DEFAULT_TOL, p_max: int = 4
+) -> float:
     """Upper bound on the Gauss-Legendre panels of :func:`stationary_cumulants` (uniform m, d).
 
     With uniform ``m > 0`` and ``d`` every underdamped mode decays at ``gamma = d / 2m``

@@ -73,8 +73,12 @@ from ._response import (
     state_space_modes,
 )
 
-__all__ = ["flow_coefficients", "flow_cumulants", "frequency_cumulants",
-           "frequency_derivative_variance"]
+__all__ = [
+    "flow_coefficients",
+    "flow_cumulants",
+    "frequency_cumulants",
+    "frequency_derivative_variance",
+]
 
 _TWO_PI = 2.0 * math.pi
 
