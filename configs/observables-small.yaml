@@ -1,8 +1,8 @@
 # Frequency and line-flow statistics on pegase1354 (issue 12): a small sweep that writes
 # every observable variable (frequency_*, flow_*, exceedances, upcrossings, their theory).
-# Runtime: 1257 s wall (5.6 CPU minutes) on this project's 2 cores while other work kept the
-# load at ~12-14 (an earlier run: 704 s); most of it is the exact frequency theory's dense
-# state-space eigendecomposition (2708 states on pegase1354, once per worker process).
+# Runtime: 98.7 s for the 4 jobs (105.6 s wall with start-up, 155 CPU s) on this project's
+# 2 cores, quiet machine, warm numba cache; the exact frequency theory takes the modal route
+# for these uniform m, d (an earlier, pre-modal run took 704 s).
 #
 #   gridnoise run configs/observables-small.yaml    # writes observables-small.zarr
 #   gridnoise report observables-small.zarr -o observables-report

@@ -84,7 +84,7 @@ def flow_map_figure(ds: xr.Dataset, inertia, tau0=None, n_sources=None) -> Figur
             ax.legend(loc="lower right", fontsize=8)
         label = "skewness" if stat == "skewness" else "excess kurtosis"
         fig.colorbar(lines, ax=ax, shrink=0.8, label=f"flow {label}")
-        ax.set_title(f"flow {label}, {inertia}, τ0 = {tau0:g} s, M = {n_sources}")
+        ax.set_title(f"flow {label}\n{inertia}, τ₀ = {tau0:g} s, M = {n_sources}")
     return fig
 
 
@@ -125,6 +125,6 @@ def frequency_exceedance_figure(ds: xr.Dataset, inertia) -> Figure:
     ax.set_xlabel("τ0 (s)")
     unit = f"{threshold:g} Hz" if threshold is not None else "the threshold"
     ax.set_ylabel(f"fraction of time with |δf| > {unit}")
-    ax.set_title(f"frequency exceedance ({inertia}; mean over nodes)")
+    ax.set_title(f"frequency exceedance, mean over nodes\n{inertia}")
     ax.legend(fontsize=8)
     return fig
