@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -37,6 +37,10 @@ from gridnoise.dynamics._disturbance import _integrate
 from gridnoise.grids import load_grid
 from gridnoise.inertia import inertia_profile
 from gridnoise.operating_point import solve_operating_point
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
+
+from _machine import cpu  # noqa: E402
 
 CASE, BUS, DELTA_P_MW, DT = "pegase2869", 1889, 900.0, 0.002
 PROFILES = [("homogeneous", {"m": 1.0, "d": 0.5}), ("realistic", {})]
@@ -90,19 +94,6 @@ def per_step_loop(system, bus, delta_p, n_at, n_end, dt, scheme):
     if len(rocof) > 1:
         rocof[0, fo] = rocof[1, fo]
     return rocof, speed, initial
-
-
-def cpu() -> str:
-    """Model name of the CPU and the cores this process may use."""
-    model = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {len(os.sched_getaffinity(0))} cores usable"
 
 
 def median_wall(fn, repeats: int) -> tuple[float, object]:

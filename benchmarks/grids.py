@@ -17,8 +17,13 @@ import statistics
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
+
+from _machine import cpu  # noqa: E402
 
 _LOAD = (
     "import time; t=time.perf_counter();"
@@ -42,7 +47,8 @@ def main() -> None:
     p.add_argument("--placement-grid", default="pegase9241")
     p.add_argument("--sources", type=int, default=16)
     a = p.parse_args()
-    cli = [sys.executable, "-m", "gridnoise.cli", "grids"]
+    print(f"CPU: {cpu()}")
+    cli = [sys.executable, "-m", "gridnoise", "grids"]
     t_cli = statistics.median(_time(cli) for _ in range(a.repeats))
     print(f"gridnoise grids: median {t_cli:.2f} s wall (target < 3 s)")
     for name in a.grids:

@@ -27,7 +27,9 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import sys
 import time
+from pathlib import Path
 
 import numba as nb
 import numpy as np
@@ -42,6 +44,10 @@ from gridnoise.grids import load_grid
 from gridnoise.inertia import inertia_profile
 from gridnoise.noise import LevyNoise
 from gridnoise.operating_point import solve_operating_point
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
+
+from _machine import cpu  # noqa: E402
 
 R = 64
 DT = 0.01
@@ -395,6 +401,7 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     bounds = machine_bounds(args.repeats)
     print("[machine, one core]")
+    print(f"  CPU: {cpu()}")
     print(
         f"  fast sine (numba polynomial): {bounds['sine_fast'] / 1e9:.2f} G/s; "
         f"libm sin: {bounds['sine_libm'] / 1e9:.2f} G/s"

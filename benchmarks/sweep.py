@@ -31,6 +31,10 @@ from sweep import Axis, JobLimits, ParameterSpace, read_runs, run_sweep  # noqa:
 from sweep._integrity import verify_store  # noqa: E402
 from sweep.testing import busy_job, trivial_job, trivial_template  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
+
+from _machine import cpu  # noqa: E402
+
 
 def _space(n: int) -> ParameterSpace:
     rows = 50 if n % 50 == 0 else 1
@@ -91,6 +95,7 @@ def main() -> None:
     )
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
+    print(f"CPU: {cpu()}")
 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)

@@ -18,8 +18,6 @@ The LocalCluster is started by the sweep, inside the timing. Timings depend on h
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import shutil
 import sys
 import tempfile
@@ -31,6 +29,9 @@ import psutil
 import xarray as xr
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
+
+from _machine import cpu  # noqa: E402
 
 from sweep import Axis, ParameterSpace, read_runs, run_sweep  # noqa: E402
 
@@ -50,19 +51,6 @@ def job(params, seed) -> dict[str, np.ndarray | float]:
     """A trivial job: a few KB of random numbers from its own stream."""
     rng = np.random.default_rng(seed)
     return {"profile": rng.random(N_VALUES), "value": float(params["a"] + params["b"])}
-
-
-def cpu() -> str:
-    """Model name of the CPU and the cores this process may use."""
-    model = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {len(os.sched_getaffinity(0))} cores usable"
 
 
 class RssAtMarks:
