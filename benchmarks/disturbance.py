@@ -23,9 +23,9 @@ machine may be shared: the load average is printed beside.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -38,9 +38,10 @@ from gridnoise.grids import load_grid
 from gridnoise.inertia import inertia_profile
 from gridnoise.operating_point import solve_operating_point
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
-
-from _machine import cpu  # noqa: E402
+_spec = importlib.util.spec_from_file_location("_machine", Path(__file__).with_name("_machine.py"))
+_machine = importlib.util.module_from_spec(_spec)  # by path: tests load this file by path too,
+_spec.loader.exec_module(_machine)  # and benchmarks/ on sys.path would shadow the sweep package
+cpu = _machine.cpu
 
 CASE, BUS, DELTA_P_MW, DT = "pegase2869", 1889, 900.0, 0.002
 PROFILES = [("homogeneous", {"m": 1.0, "d": 0.5}), ("realistic", {})]

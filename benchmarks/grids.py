@@ -17,12 +17,8 @@ import statistics
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
-
 from _machine import cpu  # noqa: E402
 
 _LOAD = (

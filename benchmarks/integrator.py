@@ -27,13 +27,12 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import numba as nb
 import numpy as np
 import scipy.sparse as sp
+from _machine import cpu  # noqa: E402
 from scipy.integrate import solve_ivp
 from threadpoolctl import threadpool_limits
 
@@ -44,10 +43,6 @@ from gridnoise.grids import load_grid
 from gridnoise.inertia import inertia_profile
 from gridnoise.noise import LevyNoise
 from gridnoise.operating_point import solve_operating_point
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
-
-from _machine import cpu  # noqa: E402
 
 R = 64
 DT = 0.01

@@ -27,13 +27,11 @@ from distributed import Client, LocalCluster
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from _machine import cpu  # noqa: E402
+
 from sweep import Axis, JobLimits, ParameterSpace, read_runs, run_sweep  # noqa: E402
 from sweep._integrity import verify_store  # noqa: E402
 from sweep.testing import busy_job, trivial_job, trivial_template  # noqa: E402
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
-
-from _machine import cpu  # noqa: E402
 
 
 def _space(n: int) -> ParameterSpace:

@@ -29,7 +29,6 @@ import psutil
 import xarray as xr
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
 
 from _machine import cpu  # noqa: E402
 

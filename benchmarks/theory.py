@@ -21,19 +21,14 @@ Run: ``python benchmarks/theory.py`` (pegase2869 and pegase9241; ~5 min on 2 cor
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
+from _machine import cpu  # noqa: E402
 
 from gridnoise import theory
 from gridnoise.theory._green import DEFAULT_TOL as GREEN_TOL
 from gridnoise.theory._green import heat_kernel_rule
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))  # benchmarks/_machine.py
-
-from _machine import cpu  # noqa: E402
 
 BRUTE_SIZES = {2: (400, 800, 1600), 3: (80, 120, 160), 4: (30, 45, 60)}
 
