@@ -39,6 +39,13 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     )
 
 
+def _engine_errors() -> tuple[type[BaseException], ...]:
+    """The sweep engine's own failures (workers lost, ...): one line, not a traceback."""
+    from sweep import SweepError
+
+    return (SweepError,)
+
+
 def _cmd_grids(args: argparse.Namespace) -> int:
     from gridnoise.grids import CATALOG
 
@@ -433,6 +440,9 @@ def main(argv: list[str] | None = None) -> int:
     except _user_errors() as exc:
         print(f"gridnoise: error: {exc}", file=sys.stderr)
         return 2
+    except _engine_errors() as exc:  # not the user's mistake (exit 1), but no traceback
+        print(f"gridnoise: error: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("gridnoise: interrupted", file=sys.stderr)
         return 130

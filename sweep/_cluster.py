@@ -15,6 +15,8 @@ from typing import Any
 import dask
 from distributed import Client, LocalCluster
 
+from ._errors import SweepError
+
 __all__ = [
     "JOBQUEUE_KINDS",
     "Placement",
@@ -338,10 +340,15 @@ def _connect(workers, scheduler, cluster, client) -> Iterator[Client]:
             yield own
     else:
         n = default_workers() if workers is None else workers
-        with (
-            LocalCluster(
+        try:
+            local = LocalCluster(
                 n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
-            ) as local,
-            Client(local) as own,
-        ):
+            )
+        except RuntimeError as exc:  # "Nanny failed to start.": a worker died on start
+            cause = exc.__cause__ or exc
+            raise SweepError(
+                f"could not start {n} local dask worker(s): {type(cause).__name__}: {cause}"
+                " (the worker log above says why)"
+            ) from exc
+        with local, Client(local) as own:
             yield own

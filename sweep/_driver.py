@@ -47,6 +47,10 @@ dashboard_logger = logging.getLogger("sweep.dashboard")
 TARGET_TASK_SECONDS = 0.2
 MAX_BATCH = 256
 _MAX_ERRORS_KEPT = 20
+#: A local cluster without a worker for this long has lost them for good (its nannies
+#: restart a dead worker within seconds): the sweep stops instead of waiting forever.
+#: Batch and external clusters wait, since their workers may still be queued.
+LOCAL_WORKER_GRACE = 60.0
 
 
 @dataclass(frozen=True)
@@ -163,6 +167,7 @@ class _Dispatcher:
         self._recent: deque[float] = deque(maxlen=256)
         # batch jobs take a while to start: say so only after a minute without workers
         self._nthreads, self._nthreads_at, self._warned_at = 1, -np.inf, time.monotonic()
+        self._workers_seen_at = time.monotonic()
         self.computed = self.failed = 0
         self.errors: list[tuple[dict[str, Any], str]] = []
         self.job_seconds = array.array("d")
@@ -173,6 +178,14 @@ class _Dispatcher:
         now = time.monotonic()
         if now - self._nthreads_at > 5.0:
             total = sum(self.client.nthreads().values())
+            if total:
+                self._workers_seen_at = now
+            elif self._local and now - self._workers_seen_at > LOCAL_WORKER_GRACE:
+                raise SweepError(
+                    f"the local cluster has had no worker for {now - self._workers_seen_at:.0f} s:"
+                    " its workers died and could not be restarted (the worker log above says"
+                    " why); the store keeps every finished job, rerun to resume"
+                )
             if total == 0 and now - self._warned_at > 60.0:
                 logger.warning(
                     "no workers connected to %s; waiting for some", self.client.scheduler.address
@@ -180,6 +193,10 @@ class _Dispatcher:
                 self._warned_at = now
             self._nthreads, self._nthreads_at = max(total, 1), now
         return self._nthreads
+
+    @property
+    def _local(self) -> bool:
+        return self.placement is not None and self.placement.kind == "local"
 
     def _window(self) -> int:
         return self.max_in_flight or max(8, 4 * self._threads())
