@@ -5,7 +5,9 @@
   heat-kernel quadrature (never an O(N^p) sum);
 - :func:`stationary_cumulants` — exact cumulants of the linearised swing equations
   (paper ``eq:swinglin``) under Lévy-driven OU feed-in, any tau0, inertia, damping and
-  number of sources; :func:`standardize` turns them into variance, skewness, kurtosis;
+  number of sources, independent or sharing a common factor (``correlation``);
+  :func:`standardize` turns them into variance, skewness, kurtosis;
+  :func:`common_factor_limit` — where correlated sources saturate as M -> infinity;
 - :func:`frequency_cumulants`, :func:`frequency_derivative_variance`,
   :func:`flow_cumulants` — the same for frequencies (Hz, absolute) and line flows (pu);
   :func:`gaussian_exceedance`, :func:`edgeworth_exceedance`, :func:`rice_upcrossings` —
@@ -49,12 +51,14 @@ from ._published import (
 from ._quadrature import MAX_PANELS
 from ._reference import AngleReference, reference_weights
 from ._response import StateSpaceSystem, state_space_modes
+from ._saturation import common_factor_limit
 
 __all__ = [
     "AngleReference",
     "MAX_PANELS",
     "Modes",
     "StateSpaceSystem",
+    "common_factor_limit",
     "damped_green_function",
     "edgeworth_exceedance",
     "eq_grth",

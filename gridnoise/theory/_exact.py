@@ -23,6 +23,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ._cache import cached
+from ._correlation import check_correlation, correlated_problem
 from ._modes import Modes, as_laplacian, laplacian_modes
 from ._quadrature import (
     GL_NODES,
@@ -79,6 +80,7 @@ def stationary_cumulants(
     system: StateSpaceSystem | None = None,
     tol: float = DEFAULT_TOL,
     angle_reference: AngleReference | str = AngleReference.MEAN,
+    correlation: float = 0.0,
 ) -> dict[int, np.ndarray]:
     """Exact stationary cumulants ``kappa_p(delta theta_i)`` of the linearised swing equations.
 
@@ -96,8 +98,10 @@ def stationary_cumulants(
         Inertia ``m_i >= 0``, pu s^2 (``m_i = 0``: first-order node).
     d : float or array_like (N,)
         Damping ``d_i > 0``, pu s.
-    sources : int or array_like of int
+    sources : int, array_like of int, or ndarray (N, S) of float
         Source nodes (0-based); repeated entries are independent sources at one node.
+        Or injection patterns: column s is the feed-in (pu per pu of ``delta P_s``) that
+        source s puts at each node, e.g. a common factor at several buses at once.
     tau0 : float
         Correlation time of the feed-in noise, s; ``np.inf`` gives the quasi-static limit.
     rates : mapping {p: c_p}, optional
@@ -124,6 +128,11 @@ def stationary_cumulants(
         What the angles are relative to (:func:`reference_weights`): the plain network
         mean (default; results bit-identical to before the option existed) or the centre
         of inertia (weights ``m``, or ``d`` where ``sum m = 0``).
+    correlation : float
+        rho in [0, 1): the sources' feed-in ``delta P_s = sqrt(rho) C + sqrt(1 - rho)
+        I_s`` shares a common factor C (:mod:`gridnoise.theory._correlation`); ``rates``
+        or ``source_cumulants`` still describe each source's marginal ``delta P_s`` and
+        must be the same for every source. 0 (default): independent sources.
 
     Returns
     -------
@@ -160,14 +169,17 @@ def stationary_cumulants(
     array([0.0625, 0.0625])
     """
     A, m_arr, d_arr, src, orders, tau0 = parse_problem(L, m, d, sources, tau0, orders)
+    src, rates, source_cumulants = correlate(
+        src, A.shape[0], rates, source_cumulants, orders, correlation
+    )
     weights = reference_weights(m_arr, d_arr, angle_reference)
     if math.isinf(tau0):
-        kap = quasi_static_cumulants(source_cumulants, rates, orders, src.size)
+        kap = quasi_static_cumulants(source_cumulants, rates, orders, n_sources(src))
         g = damped_green_function(A, d_arr, src)
         if weights is not None:
             g = g - (g @ weights)[:, None]
         return {p: np.einsum("s,si->i", kap[p], g**p) for p in orders}
-    c = _rates(rates, source_cumulants, orders, src.size, tau0)
+    c = _rates(rates, source_cumulants, orders, n_sources(src), tau0)
     family = _family(A, m_arr, d_arr, src, tau0, modes, system)
     if weights is not None:
         family = dataclasses.replace(family, Y=family.Y - weights @ family.Y)
@@ -188,6 +200,21 @@ def parse_problem(L, m, d, sources, tau0, orders):
     if not tau0 > 0:
         raise ValueError(f"tau0 must be > 0 (np.inf allowed), got {tau0}")
     return A, m_arr, d_arr, src, orders, tau0
+
+
+def correlate(src, n, rates, source_cumulants, orders, correlation):
+    """The problem's ``(sources, rates, source_cumulants)`` with the common factor of
+    ``correlation`` as one more source (:func:`._correlation.correlated_problem`);
+    unchanged for ``correlation = 0``."""
+    rho = check_correlation(correlation)
+    if rho == 0.0:
+        return src, rates, source_cumulants
+    return correlated_problem(src, n, rates, source_cumulants, orders, rho)
+
+
+def n_sources(src) -> int:
+    """Number of sources of node indices (S,) or injection patterns (N, S)."""
+    return src.shape[1] if src.ndim == 2 else src.size
 
 
 def quasi_static_cumulants(source_cumulants, rates, orders, n_src):
@@ -229,8 +256,9 @@ def damped_green_function(L, d, sources, *, solve=None) -> np.ndarray:
         Laplacian, pu.
     d : float or array_like (N,)
         Damping, pu s.
-    sources : array_like of int
-        Source nodes.
+    sources : array_like of int, or ndarray (N, S) of float
+        Source nodes, or injection patterns (one column per source, as for
+        :func:`stationary_cumulants`).
     solve : callable, optional
         ``rhs (N, K) -> L^+ rhs`` from an existing factorisation (e.g.
         :meth:`gridnoise.network.LaplacianSolver.apply`), to reuse it across calls;
@@ -245,14 +273,17 @@ def damped_green_function(L, d, sources, *, solve=None) -> np.ndarray:
     n = A.shape[0]
     src = _as_sources(sources, n)
     d_arr = np.broadcast_to(np.asarray(d, dtype=float), (n,))
-    rhs = np.zeros((n, src.size))
-    rhs[src, np.arange(src.size)] = 1.0
-    rhs -= (d_arr / d_arr.sum())[:, None]
+    if src.ndim == 2:  # patterns: the drift takes the whole injection sum_j V_js
+        rhs = src - (d_arr / d_arr.sum())[:, None] * src.sum(axis=0)[None, :]
+    else:
+        rhs = np.zeros((n, src.size))
+        rhs[src, np.arange(src.size)] = 1.0
+        rhs -= (d_arr / d_arr.sum())[:, None]
     if solve is not None:
         return np.asarray(solve(rhs)).T
     csc = sp.csc_matrix(A)
     lu = spla.splu(csc[:-1, :-1].tocsc())  # grounded at the last node; rhs sums to zero
-    x = np.zeros((n, src.size))
+    x = np.zeros((n, rhs.shape[1]))
     x[:-1] = lu.solve(rhs[:-1])
     x -= x.mean(axis=0)
     return x.T
@@ -311,6 +342,12 @@ def _node_parameters(m, d, n):
 
 def _as_sources(sources, n):
     src = np.atleast_1d(np.asarray(sources))
+    if src.ndim == 2 and src.dtype.kind == "f":  # injection patterns (N, S)
+        if src.shape[0] != n or src.shape[1] == 0 or not np.all(np.isfinite(src)):
+            raise ValueError(
+                f"injection patterns must be a finite ({n}, S) array, S >= 1, got shape {src.shape}"
+            )
+        return src
     if (
         src.size == 0
         or src.dtype.kind not in "iu"

@@ -58,7 +58,9 @@ from ._exact import (
     _rates,
     _uniform,
     _weighted_modes,
+    correlate,
     damped_green_function,
+    n_sources,
     parse_problem,
     quasi_static_cumulants,
 )
@@ -96,6 +98,7 @@ def frequency_cumulants(
     modes: Modes | None = None,
     system: StateSpaceSystem | None = None,
     tol: float = DEFAULT_TOL,
+    correlation: float = 0.0,
 ) -> dict[int, np.ndarray]:
     """Exact stationary cumulants of the frequency deviation ``delta f_i = theta_i' / 2 pi``.
 
@@ -105,7 +108,7 @@ def frequency_cumulants(
 
     Parameters
     ----------
-    L, m, d, sources, tau0, rates, orders, source_cumulants, modes, system, tol
+    L, m, d, sources, tau0, rates, orders, source_cumulants, modes, system, tol, correlation
         As for :func:`~gridnoise.theory.stationary_cumulants` (``modes`` is used when every
         ``m_i = 0`` or ``m_i / d_i`` is uniform; ``system`` forces the state-space route).
 
@@ -118,7 +121,7 @@ def frequency_cumulants(
     -----
     ``tau0 = inf`` (fixed ``kappa_p(delta P)``): a constant feed-in makes the whole grid
     drift at ``theta' = delta P / sum d``, so ``kappa_p = sum_s kappa_p(s) / (2 pi sum
-    d)^p`` at every node.
+    d)^p`` at every node (an injection pattern counts with its total ``sum_j V_js``).
 
     Examples
     --------
@@ -130,11 +133,19 @@ def frequency_cumulants(
     True
     """
     A, m_arr, d_arr, src, orders, tau0 = parse_problem(L, m, d, sources, tau0, orders)
+    src, rates, source_cumulants = correlate(
+        src, A.shape[0], rates, source_cumulants, orders, correlation
+    )
     if math.isinf(tau0):
-        kap = quasi_static_cumulants(source_cumulants, rates, orders, src.size)
+        kap = quasi_static_cumulants(source_cumulants, rates, orders, n_sources(src))
         drift = 1.0 / (_TWO_PI * d_arr.sum())
+        if src.ndim == 2:  # patterns: each source's total injection drifts the grid
+            total = src.sum(axis=0)
+            return {
+                p: np.full(A.shape[0], float(np.sum(kap[p] * total**p)) * drift**p) for p in orders
+            }
         return {p: np.full(A.shape[0], float(np.sum(kap[p])) * drift**p) for p in orders}
-    c = _rates(rates, source_cumulants, orders, src.size, tau0)
+    c = _rates(rates, source_cumulants, orders, n_sources(src), tau0)
     family, direct = _derivative_family(A, m_arr, d_arr, src, tau0, modes, system, 1)
     acc = _integrate_powers(family, orders, tol, direct=direct, start=1.0)
     return {p: np.einsum("s,si->i", c[p], acc[p]) / _TWO_PI**p for p in orders}
@@ -152,6 +163,7 @@ def frequency_derivative_variance(
     modes: Modes | None = None,
     system: StateSpaceSystem | None = None,
     tol: float = DEFAULT_TOL,
+    correlation: float = 0.0,
 ) -> np.ndarray:
     """Stationary variance of ``d(delta f_i)/dt`` (Hz^2/s^2), for Rice's formula.
 
@@ -161,7 +173,7 @@ def frequency_derivative_variance(
 
     Parameters
     ----------
-    L, m, d, sources, tau0, rates, source_cumulants, modes, system, tol
+    L, m, d, sources, tau0, rates, source_cumulants, modes, system, tol, correlation
         As for :func:`frequency_cumulants` (only the second-order rates are used).
 
     Returns
@@ -171,11 +183,14 @@ def frequency_derivative_variance(
         ``tau0 = inf`` (a static feed-in).
     """
     A, m_arr, d_arr, src, _, tau0 = parse_problem(L, m, d, sources, tau0, (2,))
+    src, rates, source_cumulants = correlate(
+        src, A.shape[0], rates, source_cumulants, (2,), correlation
+    )
     direct1 = _instantaneous(m_arr, d_arr, src)
     if math.isinf(tau0):  # a static feed-in: nothing moves
-        quasi_static_cumulants(source_cumulants, rates, (2,), src.size)
+        quasi_static_cumulants(source_cumulants, rates, (2,), n_sources(src))
         return np.zeros(A.shape[0])
-    c = _rates(rates, source_cumulants, (2,), src.size, tau0)[2]
+    c = _rates(rates, source_cumulants, (2,), n_sources(src), tau0)[2]
     family, direct2 = _derivative_family(A, m_arr, d_arr, src, tau0, modes, system, 2)
     acc = _integrate_powers(family, (2,), tol, direct=direct2, start=1.0)
     var = np.einsum("s,si->i", c, acc[2]) / _TWO_PI**2
@@ -218,6 +233,7 @@ def flow_cumulants(
     modes: Modes | None = None,
     system: StateSpaceSystem | None = None,
     tol: float = DEFAULT_TOL,
+    correlation: float = 0.0,
 ) -> dict[int, np.ndarray]:
     """Exact stationary cumulants of the line-flow deviations ``delta F_ij`` (pu).
 
@@ -227,7 +243,7 @@ def flow_cumulants(
 
     Parameters
     ----------
-    L, m, d, sources, tau0, rates, orders, source_cumulants, modes, system, tol
+    L, m, d, sources, tau0, rates, orders, source_cumulants, modes, system, tol, correlation
         As for :func:`~gridnoise.theory.stationary_cumulants`.
     lines : array_like of int, shape (E, 2)
         ``(from, to)`` node indices (0-based) of each branch; the orientation sets the
@@ -247,12 +263,15 @@ def flow_cumulants(
     A, m_arr, d_arr, src, orders, tau0 = parse_problem(L, m, d, sources, tau0, orders)
     ends = _as_lines(lines, A.shape[0])
     coef = flow_coefficients(A, ends)
+    src, rates, source_cumulants = correlate(
+        src, A.shape[0], rates, source_cumulants, orders, correlation
+    )
     if math.isinf(tau0):
-        kap = quasi_static_cumulants(source_cumulants, rates, orders, src.size)
+        kap = quasi_static_cumulants(source_cumulants, rates, orders, n_sources(src))
         g = damped_green_function(A, d_arr, src)
         flow = coef[None, :] * (g[:, ends[:, 0]] - g[:, ends[:, 1]])
         return {p: np.einsum("s,se->e", kap[p], flow**p) for p in orders}
-    c = _rates(rates, source_cumulants, orders, src.size, tau0)
+    c = _rates(rates, source_cumulants, orders, n_sources(src), tau0)
     family = _family(A, m_arr, d_arr, src, tau0, modes, system)
     y = family.Y
     family = dataclasses.replace(family, Y=coef[:, None] * (y[ends[:, 0]] - y[ends[:, 1]]))
@@ -357,6 +376,8 @@ def _second_order_derivative(modes: Modes, scale, mu, tau0, src, k):
 
 def _instantaneous(m, d, src) -> np.ndarray:
     """``D1`` (N, S): the jump of ``theta_i'`` per unit feed-in at s (pu^-1 s^-1)."""
+    if src.ndim == 2:  # patterns: what each first-order node receives, / d_i
+        return np.where(m == 0, 1.0 / d, 0.0)[:, None] * src
     out = np.zeros((m.size, src.size))
     first = m[src] == 0
     out[src[first], np.flatnonzero(first)] = 1.0 / d[src[first]]
@@ -365,6 +386,13 @@ def _instantaneous(m, d, src) -> np.ndarray:
 
 def _instantaneous_derivative(A, m, d, src) -> np.ndarray:
     """``D2`` (N, S): the jump of ``theta_i''`` per unit feed-in at s (pu^-1 s^-2)."""
+    if src.ndim == 2:  # patterns: the same map, linear in the injection
+        first = m == 0
+        direct = np.where(first, 1.0 / d, 0.0)[:, None] * src  # D1
+        out = np.zeros_like(src)
+        out[first] = -(A @ direct)[first] / d[first, None]
+        out[~first] = src[~first] / m[~first, None]
+        return out
     n = m.size
     dense = A[:, src].toarray() if sp.issparse(A) else np.asarray(A)[:, src]
     out = np.zeros((n, src.size))

@@ -214,11 +214,18 @@ def second_order_modes(
 
 
 def _modal_weights(modes: Modes, scale: float, sources):
-    """``Y = P S^{-1/2} U`` (N, K) and ``X = U[s] / sqrt(d_s)`` (K, S) with ``d = scale * w``."""
+    """``Y = P S^{-1/2} U`` (N, K) and ``X = U[s] / sqrt(d_s)`` (K, S) with ``d = scale * w``.
+
+    ``sources``: node indices (S,), or injection patterns (N, S) (one column per source,
+    the feed-in it puts at each node: ``X = U^T S^{-1/2} V``).
+    """
     sq = np.sqrt(scale * modes.weights)
     Y = modes.eigenvectors / sq[:, None]
     Y = Y - Y.mean(axis=0)  # relative to the network mean (zero for uniform d)
-    X = (modes.eigenvectors[sources] / sq[sources, None]).T
+    if sources.ndim == 2:  # injection patterns (N, S): X = U^T S^{-1/2} V
+        X = (modes.eigenvectors / sq[:, None]).T @ sources
+    else:
+        X = (modes.eigenvectors[sources] / sq[sources, None]).T
     return Y, X
 
 
@@ -302,7 +309,10 @@ def state_space_modes(L, m: np.ndarray, d: np.ndarray) -> StateSpaceSystem:
 
 
 def state_space_family(system: StateSpaceSystem, tau0: float, sources) -> StateSpaceModes:
-    """Family for the general (inhomogeneous) case at correlation time ``tau0``."""
+    """Family for the general (inhomogeneous) case at correlation time ``tau0``.
+
+    ``sources``: node indices (S,) or injection patterns (N, S), as for :func:`_modal_weights`.
+    """
     r0 = 1.0 / tau0
     rho = system.rho
     sep = _separated(rho, -r0)
@@ -312,7 +322,7 @@ def state_space_family(system: StateSpaceSystem, tau0: float, sources) -> StateS
     return StateSpaceModes(
         r0=r0,
         Y=system.Y,
-        X=system.Vinv_input[:, sources],
+        X=system.Vinv_input @ sources if sources.ndim == 2 else system.Vinv_input[:, sources],
         decay=np.where(sep, decay, np.minimum(decay, r0)),
         fastest=decay,
         frequency=np.abs(rho.imag),
