@@ -272,8 +272,45 @@ class SourcesConfig(_Frozen):
     candidates: Candidates = Candidates.all
     nested: bool = False
     nodes: list[list[Integer]] | None = None
+    #: ρ of the common-factor model δP_s = √ρ C + √(1−ρ) I_s (issue #13); a list sweeps
+    #: it (axis ``correlation``). 0, the default, is independent sources (no axis).
+    correlation: float | list[float] = 0.0
 
     _as_list = field_validator("n_sources", mode="before")(_tau_list)
+
+    @field_validator("correlation")
+    @classmethod
+    def _correlation(cls, v):
+        values = v if isinstance(v, list) else [v]
+        if not values:
+            raise ValueError("give at least one correlation, e.g. [0, 0.3]")
+        if len(set(values)) != len(values):
+            raise ValueError("correlation values must be distinct")
+        bad = [r for r in values if not (np.isfinite(r) and 0.0 <= r < 1.0)]
+        if bad:
+            raise ValueError(
+                f"{bad[0]!r} is outside [0, 1) (the correlation coefficient rho of any two "
+                "sources' feed-in)"
+            )
+        return v
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        """Leave ``correlation`` out at its default: a store without it is today's."""
+        out = handler(self)
+        if out.get("correlation") == 0.0 and not isinstance(out.get("correlation"), list):
+            out.pop("correlation")
+        return out
+
+    @property
+    def correlations(self) -> list[float]:
+        """The correlation values, as a list (``[0.0]`` for independent sources)."""
+        return list(self.correlation) if isinstance(self.correlation, list) else [self.correlation]
+
+    @property
+    def correlation_axis(self) -> bool:
+        """Whether the sweep has the axis ``correlation`` (the key given, not plain 0)."""
+        return isinstance(self.correlation, list) or self.correlation != 0.0
 
     @model_validator(mode="after")
     def _one_way(self):
@@ -579,6 +616,7 @@ class SweepConfig(_Frozen):
             raise ValueError("simulation.burn_in must be shorter than simulation.duration")
         if sim is not False and isinstance(self.noise, LevyNoiseConfig):
             self._jumps_per_step(self.noise, sim)
+        _check_correlation(self.noise, self.sources)
         return self
 
     @staticmethod
@@ -597,6 +635,30 @@ class SweepConfig(_Frozen):
     @property
     def simulate(self) -> bool:
         return self.disturbance is None and self.simulation is not False
+
+
+def _check_correlation(noise, sources: SourcesConfig) -> None:
+    """Every ρ > 0 of ``sources.correlation`` with every τ0's (a3, a4): reachable components."""
+    rhos = [r for r in sources.correlations if r > 0.0]
+    if not rhos:
+        return
+    if not isinstance(noise, LevyNoiseConfig):
+        raise ValueError(
+            "sources.correlation: needs noise model levy (lognormal is the paper's "
+            "reproduction recursion for independent sources; its correlated form is not "
+            "implemented)"
+        )
+    from gridnoise.noise import CommonFactorNoise
+
+    for rho in rhos:
+        for k, tau0 in enumerate(noise.tau0):
+            try:
+                CommonFactorNoise.levy(rho, tau0=tau0, **noise.at_index(k))
+            except ValueError as exc:
+                raise ValueError(
+                    f"sources.correlation: {exc}; lower noise.skewness, or raise "
+                    "noise.kurtosis or lower the correlation"
+                ) from None
 
 
 def _format(exc: ValidationError) -> str:

@@ -41,6 +41,7 @@ __all__ = [
     "NODE",
     "NODE_ATTRS",
     "N_SOURCES",
+    "CORRELATION",
     "OBSERVABLE_SIMULATED",
     "OBSERVABLE_THEORY",
     "PLACEMENT",
@@ -56,6 +57,9 @@ __all__ = [
 
 # --- dimensions ---------------------------------------------------------------------------
 INERTIA, TAU0, N_SOURCES, PLACEMENT = "inertia", "tau0", "n_sources", "placement"
+#: The axis of ``sources.correlation`` (issue #13), after ``tau0``; only in stores whose
+#: config gives the key (not in :data:`JOB_DIMS`, the dims every noise store has).
+CORRELATION = "correlation"
 NODE, BRANCH = "node", "branch"
 #: The prepared branches of a store with line-flow statistics (``observables: [..., flow]``),
 #: in the grid's order, oriented from -> to as in the case.
@@ -71,6 +75,7 @@ LAYOUT_DIMS = (N_SOURCES, PLACEMENT, NODE)
 AXES = {
     INERTIA: ("1", "inertia profile (config entry or its label)"),
     TAU0: ("s", "noise correlation time tau0"),
+    CORRELATION: ("1", "correlation rho of the sources' feed-in (common factor)"),
     N_SOURCES: ("1", "number of noise sources M"),
     PLACEMENT: ("1", "random source placement index"),
 }

@@ -20,22 +20,37 @@ class NoiseStream:
     M, R): runs at dt and at dt/k with ``substeps`` k and 1 see the same δP path
     (common random numbers). A step's held value is the mean of its substeps' step
     averages, i.e. exactly the average of δP over the step.
+
+    With ``common`` (a :class:`gridnoise.noise.CommonFactorNoise`) the processes are the
+    independent parts I_s, drawn from the same children as independent sources, and one
+    more stream (child M) carries the common factor C; the held values are
+    ``common.mix(I, C)``.
     """
 
     def __init__(
-        self, processes, seed: np.random.SeedSequence, n_real: int, dt: float, substeps: int
+        self,
+        processes,
+        seed: np.random.SeedSequence,
+        n_real: int,
+        dt: float,
+        substeps: int,
+        common=None,
     ) -> None:
         m = len(processes)
+        self.common = common
+        if common is not None:
+            processes = [*processes, common.component]
         self.processes = processes
         self.fine_dt = dt / substeps
         self.substeps = substeps
-        children = _children(seed, m)
+        children = _children(seed, len(processes))
         self.rngs = [np.random.Generator(np.random.PCG64(c)) for c in children]
         self.states = [
             p.initial_state(n_real, g) for p, g in zip(processes, self.rngs, strict=True)
         ]
         self.chunk = int(np.clip(NOISE_CHUNK_BYTES // (8 * m * n_real), 16, 4096))
         self.buffer = np.empty((0, m, n_real))
+        self._drawn = len(processes)  # streams drawn per chunk (M, or M + 1 with C)
 
     def take(self, n_steps: int) -> np.ndarray:
         """Held δP (pu) of the next ``n_steps`` steps, shape (n_steps, M, R)."""
@@ -43,12 +58,14 @@ class NoiseStream:
         parts = [self.buffer]
         have = len(self.buffer)
         while have < need:
-            fresh = np.empty((self.chunk,) + self.buffer.shape[1:])
+            fresh = np.empty((self.chunk, self._drawn, self.buffer.shape[2]))
             for q, (proc, g) in enumerate(zip(self.processes, self.rngs, strict=True)):
                 avg, _end, self.states[q] = proc.sample_block(
                     self.states[q], self.chunk, self.fine_dt, g
                 )
                 fresh[:, q, :] = avg
+            if self.common is not None:
+                fresh = self.common.mix(fresh[:, :-1, :], fresh[:, -1, :])
             parts.append(fresh)
             have += self.chunk
         fine = np.concatenate(parts, axis=0)

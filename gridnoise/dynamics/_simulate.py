@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from gridnoise.noise import CommonFactorNoise
 from gridnoise.statistics import BatchStatistics, MomentAccumulator
 
 from . import _observables
@@ -97,6 +98,8 @@ class _Job:
     frequency_threshold: float = 0.2
     loading_limit: np.ndarray | None = None
     angle_weights: np.ndarray | None = None
+    #: :class:`gridnoise.noise.CommonFactorNoise` when the sources share a common factor.
+    common: object | None = None
 
 
 def simulate(
@@ -130,8 +133,10 @@ def simulate(
     ----------
     system : SwingSystem
         Grid, operating point, m and d (`eq:generators`).
-    noise : NoiseProcess or sequence of NoiseProcess
-        Feed-in noise δP: one process for all sources, or one per source.
+    noise : NoiseProcess, sequence of NoiseProcess, or CommonFactorNoise
+        Feed-in noise δP: one process for all sources, or one per source, or
+        correlated sources δP_s = √ρ C + √(1−ρ) I_s (:class:`gridnoise.noise.
+        CommonFactorNoise`; I_s from the streams independent sources use, C from child M).
     sources : array_like of int
         The M distinct source nodes; each gets its own noise stream.
     dt : float, optional
@@ -326,6 +331,9 @@ def _resolve(
         raise TypeError("system must be a SwingSystem")
     n = system.n_nodes
     sources = _node_indices(sources, n, "sources")
+    common = noise if isinstance(noise, CommonFactorNoise) else None
+    if common is not None:
+        noise = common.component
     processes = list(noise) if isinstance(noise, list | tuple) else [noise] * len(sources)
     if len(processes) != len(sources):
         raise ValueError(f"{len(processes)} noise processes for {len(sources)} sources")
@@ -402,6 +410,7 @@ def _resolve(
         frequency_threshold=float(frequency_threshold),
         loading_limit=loading_limit,
         angle_weights=angle_weights,
+        common=common,
     )
 
 
@@ -540,7 +549,9 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
     store = bool(histogram_bins or series_every)
     n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n * r), 4, 256)) if store else 0
     kernel = _Kernel(job, n_slots, batch)
-    noise_stream = NoiseStream(job.processes, job.seed, r, job.dt, job.noise_substeps)
+    noise_stream = NoiseStream(
+        job.processes, job.seed, r, job.dt, job.noise_substeps, common=job.common
+    )
     stats = BatchStatistics((n, r), batch, realisation_axis=1)
     noise_acc = MomentAccumulator.empty((m, r))
     observe = kernel.inv[job.observe]

@@ -153,6 +153,9 @@ def _theory(out, cfg, ctx, label, sources, noise, dt) -> None:
         kw = {"rates": noise.rates}
     else:
         kw = {"source_cumulants": noise.stationary_cumulants(dt)}
+    rho = getattr(noise, "correlation", 0.0)
+    if rho > 0.0:  # correlated sources (gridnoise.noise.CommonFactorNoise)
+        kw["correlation"] = rho
     names = requested(cfg)
     if "frequency" in names:
         var, skew, kurt = standardize(frequency_cumulants(lap, m, d, sources, noise.tau0, **kw))

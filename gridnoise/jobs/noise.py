@@ -1,6 +1,7 @@
 """The noise job kind: one parameter point × R realisations → one ``xarray.Dataset``.
 
-Parameter space: ``inertia`` × ``tau0`` × ``n_sources`` × ``placement``. A job simulates
+Parameter space: ``inertia`` × ``tau0`` (× ``correlation`` where ``sources.correlation``
+is given) × ``n_sources`` × ``placement``. A job simulates
 the swing equations under the config's feed-in noise (unless ``simulation: false``) and
 computes the exact theory, the placement's distances and Green's functions at every node.
 Its result holds the variables of :mod:`gridnoise.contract` that :func:`job_template`
@@ -20,6 +21,7 @@ from gridnoise.config import ConfigError, SweepConfig
 from gridnoise.contract import (
     AXES,
     COORDINATES,
+    CORRELATION,
     EXPLICIT_PLACEMENT,
     GREEN,
     INT_FILL,
@@ -122,7 +124,8 @@ def _explicit_sources(rng, k: int, params: dict, *, sets: dict) -> tuple:
 
 
 def build_space(cfg: SweepConfig, ctx: JobContext):
-    """The parameter space: axes ``inertia``, ``tau0``, ``n_sources``, ``placement``."""
+    """The parameter space: axes ``inertia``, ``tau0``, ``n_sources``, ``placement``, and
+    ``correlation`` after ``tau0`` where ``sources.correlation`` is given."""
     from sweep import Axis, ParameterSpace, RandomAxis
 
     src, tau0 = cfg.sources, list(cfg.noise.tau0)
@@ -131,6 +134,9 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
         inertia_axis(cfg),
         Axis(TAU0, points, labels=tau0, units=AXES[TAU0][0], long_name=AXES[TAU0][1]),
     ]
+    if src.correlation_axis:
+        units, name = AXES[CORRELATION]
+        axes.append(Axis(CORRELATION, src.correlations, units=units, long_name=name))
     m_units, m_name = AXES[N_SOURCES]
     if src.nodes is not None:
         sets: dict[int, list[tuple]] = {}
@@ -406,17 +412,28 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
 # --- the job ---------------------------------------------------------------------------------
 
 
-def noise_for(cfg: SweepConfig, tau0: NoisePoint | float):
+def noise_for(cfg: SweepConfig, tau0: NoisePoint | float, correlation: float = 0.0):
     """The config's noise process at one point of the axis ``tau0`` (or a ``tau0`` in s).
 
     A :class:`NoisePoint` picks the per-τ0 parameters by its position; a plain number
-    takes the config's nearest ``tau0`` entry's parameters.
+    takes the config's nearest ``tau0`` entry's parameters. ``correlation`` > 0 gives the
+    :class:`~gridnoise.noise.CommonFactorNoise` whose every source has those parameters.
     """
-    from gridnoise.noise import make_noise
+    from gridnoise.noise import CommonFactorNoise, make_noise
 
     if isinstance(tau0, NoisePoint):
-        return make_noise(cfg.noise.model, tau0=tau0.tau0, **cfg.noise.at_index(tau0.index))
-    return make_noise(cfg.noise.model, tau0=float(tau0), **cfg.noise.at(float(tau0)))
+        parameters = dict(tau0=tau0.tau0, **cfg.noise.at_index(tau0.index))
+    else:
+        parameters = dict(tau0=float(tau0), **cfg.noise.at(float(tau0)))
+    if correlation > 0.0:
+        return CommonFactorNoise.levy(float(correlation), **parameters)
+    return make_noise(cfg.noise.model, **parameters)
+
+
+def correlation_of(noise) -> dict:
+    """``{"correlation": rho}`` for the theory functions of correlated noise, else ``{}``."""
+    rho = getattr(noise, "correlation", 0.0)
+    return {"correlation": rho} if rho > 0.0 else {}
 
 
 def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> xr.Dataset:
@@ -426,7 +443,7 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     ----------
     params : dict
         ``inertia`` (label), ``tau0`` (a :class:`NoisePoint`, or s), ``n_sources``,
-        ``placement`` (source bus indices).
+        ``placement`` (source bus indices), and ``correlation`` where the sweep has it.
     seed : numpy.random.SeedSequence
         The job's seed (from the root seed and the job's position in the space).
     config_text : str
@@ -442,7 +459,7 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
     out = job_template(cfg, ctx)
     label = params["inertia"]
     sources = np.asarray(params[PLACEMENT], dtype=np.int64)
-    noise = noise_for(cfg, params[TAU0])
+    noise = noise_for(cfg, params[TAU0], params.get(CORRELATION, 0.0))
     _store_placement(out, ctx, label, sources)
     dt, res, failure = None, None, None
     if cfg.simulate:
@@ -552,6 +569,7 @@ def _theory(ctx: JobContext, label: str, sources: np.ndarray, noise, dt) -> dict
     m, d = ctx.profile(label)
     mm, dd = (m[0], d[0]) if _uniform(m, d) else (m, d)
     kw = dict(ctx.theory_cache(label), tol=THEORY_TOL, **observables.angle_theory(ctx.cfg))
+    kw.update(correlation_of(noise))
     if hasattr(noise, "rates"):
         return stationary_cumulants(
             ctx.op.laplacian, mm, dd, sources, noise.tau0, noise.rates, **kw
@@ -576,6 +594,8 @@ def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.
     from gridnoise.noise import noise_seed
 
     rng = np.random.default_rng(noise_seed(seed, key=_NOISE_RECORD_KEY))
+    if hasattr(noise, "sample_source"):  # correlated: one source's mixture
+        return noise.sample_source(k, dt, rng)
     state = noise.initial_state(1, rng)
     avg, _end, _state = noise.sample_block(state, k, dt, rng)
     return avg[:, 0]

@@ -3,6 +3,7 @@
 - :class:`LevyNoise` — OU driven by a Lévy process; σ, a3, a4 of δP independent of dt.
 - :class:`LognormalNoise` — the reference paper's discrete recursion (Supplement,
   `eq:noise`) with log-normal innovations; a3, a4 depend on dt.
+- :class:`CommonFactorNoise` — correlated sources δP_s = √ρ C + √(1−ρ) I_s (issue #13).
 
 Both follow the :class:`NoiseProcess` interface used by the integrator;
 :func:`noise_seed` is the root ``SeedSequence`` of a job's noise streams.
@@ -11,15 +12,18 @@ Both follow the :class:`NoiseProcess` interface used by the integrator;
 from enum import StrEnum
 
 from ._base import NoiseProcess
+from ._correlated import CommonFactorNoise, component_scale
 from ._levy import LevyNoise
 from ._lognormal import LognormalNoise, xi_cumulants
 from ._seeds import noise_seed
 
 __all__ = [
+    "CommonFactorNoise",
     "LevyNoise",
     "LognormalNoise",
     "NoiseKind",
     "NoiseProcess",
+    "component_scale",
     "make_noise",
     "noise_seed",
     "xi_cumulants",
