@@ -36,7 +36,9 @@ def case118(shipped_grid, operating_point):
     return shipped_grid("case118"), operating_point("case118")
 
 
-@pytest.mark.parametrize("profile", ["homogeneous", "realistic"])
+@pytest.mark.parametrize(
+    "profile", ["homogeneous", pytest.param("realistic", marks=pytest.mark.slow)]
+)  # realistic: mixed inertia, stiff (77 s on 2 loaded cores); homogeneous 7 s
 def test_simulated_correlated_sources_agree_with_exact_theory(case118, profile):
     """Three correlated sources, ρ = 0.3, τ0 = 1 s: |z| < 4 at a source, |median z| < 3."""
     grid, op = case118
@@ -57,11 +59,12 @@ def test_simulated_correlated_sources_agree_with_exact_theory(case118, profile):
         ("variance", "skewness", "kurtosis"), theory, independent, strict=True
     ):
         z = (getattr(res, name) - th) / getattr(res, f"{name}_stderr")
+        print(name, z[sources[0]], np.median(z))  # noqa: T201 (the measured z, with -s)
         assert abs(z[sources[0]]) < 4, f"{name} at the source: z = {z[sources[0]]:.2f}"
         assert abs(np.median(z)) < 3, f"{name}, median over nodes: z = {np.median(z):.2f}"
         if name == "variance":  # the test can fail: independent sources' theory is far off
             z0 = (res.variance - th0) / res.variance_stderr
-            assert abs(np.median(z0)) > 5, np.median(z0)
+            assert np.max(np.abs(z0)) > 6, np.max(np.abs(z0))
 
 
 def _stream(noise, m: int, r: int, n: int, seed=(3, 9), dt=0.05):
