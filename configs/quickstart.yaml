@@ -46,7 +46,7 @@ sources:                  # sweep axes `n_sources` and `placement`
   nested: true            # the sources of a smaller M are among those of a larger M
   # or explicit sets of bus numbers instead: nodes: [[12], [3, 40]]
   # correlation: [0, 0.3]   # rho in [0, 1): dP_s = sqrt(rho) C + sqrt(1-rho) I_s, a common
-  #   # factor C shared by all sources (each dP_s keeps sigma, a3, a4; levy only); a value
+  #   # factor C shared by all sources (each dP_s keeps sigma, a3, a4); a value
   #   # or a list (sweep axis `correlation`); omitted: independent sources, no axis
 
 simulation:               # `simulation: false` maps the space with the theory alone

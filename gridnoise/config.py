@@ -638,26 +638,17 @@ class SweepConfig(_Frozen):
 
 
 def _check_correlation(noise, sources: SourcesConfig) -> None:
-    """Every ρ > 0 of ``sources.correlation`` with every τ0's (a3, a4): reachable components."""
-    rhos = [r for r in sources.correlations if r > 0.0]
-    if not rhos:
-        return
-    if not isinstance(noise, LevyNoiseConfig):
-        raise ValueError(
-            "sources.correlation: needs noise model levy (lognormal is the paper's "
-            "reproduction recursion for independent sources; its correlated form is not "
-            "implemented)"
-        )
+    """Every ρ > 0 of ``sources.correlation`` with every τ0's noise: reachable components."""
     from gridnoise.noise import CommonFactorNoise
 
-    for rho in rhos:
+    for rho in (r for r in sources.correlations if r > 0.0):
         for k, tau0 in enumerate(noise.tau0):
             try:
-                CommonFactorNoise.levy(rho, tau0=tau0, **noise.at_index(k))
+                CommonFactorNoise.of(noise.model, rho, tau0=tau0, **noise.at_index(k))
             except ValueError as exc:
+                keys = "noise.skewness, noise.kurtosis" if noise.model == "levy" else "noise"
                 raise ValueError(
-                    f"sources.correlation: {exc}; lower noise.skewness, or raise "
-                    "noise.kurtosis or lower the correlation"
+                    f"sources.correlation: {exc}; lower the correlation or change {keys}"
                 ) from None
 
 

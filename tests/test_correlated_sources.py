@@ -122,6 +122,26 @@ def test_unreachable_components_are_refused_naming_the_correlation():
         CommonFactorNoise(LevyNoise(sigma=0.1, skewness=0.0, kurtosis=0.0, tau0=1.0), 1.0)
 
 
+@pytest.mark.parametrize("asymmetry", [0.0, -0.5])
+def test_correlated_lognormal_sources_keep_the_recursions_statistics(asymmetry):
+    """model: lognormal: components' innovations with kappa_p(xi)/(rho^{p/2}+(1-rho)^{p/2})
+    give each source the uncorrelated recursion's sigma, a3, a4 at any dt (and the config
+    takes it)."""
+    from gridnoise.noise import LognormalNoise
+
+    plain = LognormalNoise(sigma=0.05, log_std=0.5, asymmetry=asymmetry, tau0=0.5)
+    noise = CommonFactorNoise.lognormal(0.3, sigma=0.05, log_std=0.5, asymmetry=asymmetry, tau0=0.5)
+    for dt in (0.001, 0.05, 2.0):
+        want, got = plain.stationary_cumulants(dt), noise.stationary_cumulants(dt)
+        for p in (2, 3, 4):
+            assert got[p] == pytest.approx(want[p], rel=1e-8, abs=1e-12 * want[2] ** (p / 2))
+    text = _config(
+        "sources: {n_sources: [2], correlation: [0, 0.3]}",
+        f"noise: {{model: lognormal, sigma: 0.05, asymmetry: {asymmetry}, tau0: [0.5]}}",
+    )
+    assert parse_config(text).sources.correlations == [0.0, 0.3]
+
+
 def _config(sources: str, noise: str | None = None) -> str:
     text = GOOD.replace("sources: {n_sources: [1], placements: 1}", sources)
     if noise is not None:
@@ -149,19 +169,10 @@ BAD = [
         _config("sources: {n_sources: [2], correlation: [0.1, 0.1]}"),
         "sources.correlation: correlation values must be distinct",
     ),
-    (
-        _config(
-            "sources: {n_sources: [2], correlation: 0.2}",
-            "noise: {model: lognormal, sigma: 0.05, tau0: [0.5]}",
-        ),
-        "sources.correlation: needs noise model levy",
-    ),
 ]
 
 
-@pytest.mark.parametrize(
-    "text, message", BAD, ids=["unreachable", "one", "negative", "twice", "ln"]
-)
+@pytest.mark.parametrize("text, message", BAD, ids=["unreachable", "one", "negative", "twice"])
 def test_a_correlation_mistake_is_one_line_exit_2_and_writes_nothing(
     tmp_path, capsys, text, message
 ):

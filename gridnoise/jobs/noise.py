@@ -426,7 +426,7 @@ def noise_for(cfg: SweepConfig, tau0: NoisePoint | float, correlation: float = 0
     else:
         parameters = dict(tau0=float(tau0), **cfg.noise.at(float(tau0)))
     if correlation > 0.0:
-        return CommonFactorNoise.levy(float(correlation), **parameters)
+        return CommonFactorNoise.of(cfg.noise.model, float(correlation), **parameters)
     return make_noise(cfg.noise.model, **parameters)
 
 

@@ -11,11 +11,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from ._base import NoiseProcess, check_dt
 from ._levy import LevyNoise
+from ._lognormal import LognormalNoise, xi_cumulants
 
 __all__ = ["CommonFactorNoise", "component_scale"]
 
@@ -62,6 +64,14 @@ class CommonFactorNoise:
         object.__setattr__(self, "correlation", rho)
 
     @classmethod
+    def of(cls, kind: str, correlation: float, **parameters: float) -> CommonFactorNoise:
+        """:meth:`levy` or :meth:`lognormal` by the noise model's name (``make_noise``'s)."""
+        builders = {"levy": cls.levy, "lognormal": cls.lognormal}
+        if str(kind) not in builders:
+            raise ValueError(f"noise kind must be one of {', '.join(builders)}, got {kind!r}")
+        return builders[str(kind)](correlation, **parameters)
+
+    @classmethod
     def levy(
         cls,
         correlation: float,
@@ -95,6 +105,26 @@ class CommonFactorNoise:
                 f"components with ã3 = {a3:.4g}, ã4 = {a4:.4g}, which no Lévy-driven OU "
                 f"process reaches ({exc})"
             ) from None
+        return cls(component=component, correlation=rho)
+
+    @classmethod
+    def lognormal(
+        cls, correlation: float, *, sigma: float, log_std: float, asymmetry: float, tau0: float
+    ) -> CommonFactorNoise:
+        """The paper's recursion for C and every I_s, innovations ξ' with
+        ``κ_p(ξ') = κ_p(ξ) / (ρ^{p/2} + (1−ρ)^{p/2})``, ξ the configured (``log_std``,
+        ``asymmetry``) innovation: δP_s's innovation √ρ ξ'_C + √(1−ρ) ξ'_I then has ξ's
+        variance, κ3 and κ4, so δP_s has the σ, a3, a4 of the uncorrelated recursion at
+        every dt (its innovations are no longer log-normal, their cumulants p >= 5 differ).
+
+        Raises
+        ------
+        ValueError
+            If no log-normal innovation (0 < g <= 3, |b| <= 1) has those κ3, κ4.
+        """
+        rho = float(correlation)
+        g, b = _lognormal_component(float(log_std), float(asymmetry), rho)
+        component = LognormalNoise(sigma=sigma, log_std=g, asymmetry=b, tau0=tau0)
         return cls(component=component, correlation=rho)
 
     @property
@@ -147,3 +177,24 @@ class CommonFactorNoise:
 
     def _marginal(self, kappa: dict[int, float]) -> dict[int, float]:
         return {p: k * component_scale(p, self.correlation) for p, k in kappa.items()}
+
+
+@lru_cache(maxsize=64)
+def _lognormal_component(log_std: float, asymmetry: float, rho: float) -> tuple[float, float]:
+    """(g', b') of the components' innovations (:meth:`CommonFactorNoise.lognormal`)."""
+    k3, k4 = xi_cumulants(log_std, asymmetry)
+    k3, k4 = k3 / component_scale(3, rho), k4 / component_scale(4, rho)
+    # LognormalNoise.matching solves kappa_p(xi) = a_p q_p, q_p = (1 - e^{-p eps}) /
+    # (1 - e^{-2 eps})^{p/2} at dt/tau0 = eps: give it a_p = kappa_p / q_p (any eps)
+    eps = 1.0
+    q3 = -math.expm1(-3.0 * eps) / (-math.expm1(-2.0 * eps)) ** 1.5
+    q4 = -math.expm1(-4.0 * eps) / (-math.expm1(-2.0 * eps)) ** 2
+    try:
+        fit = LognormalNoise.matching(1.0, k3 / q3, k4 / q4, tau0=1.0, dt=eps)
+    except ValueError:
+        raise ValueError(
+            f"correlation {rho:g} with log_std {log_std!r}, asymmetry {asymmetry!r} needs "
+            f"component innovations with kappa3 = {k3:.4g}, kappa4 = {k4:.4g}, which no "
+            "log-normal innovation reaches"
+        ) from None
+    return fit.log_std, fit.asymmetry
