@@ -96,6 +96,7 @@ class Candidates(enum.StrEnum):
     all = "all"
     generators = "generators"
     loads = "loads"
+    renewables = "renewables"  # buses with renewable feed-in (``Grid.is_renewable``)
 
 
 class GridConfig(_Frozen):

@@ -66,6 +66,7 @@ def grid_summary(
         + ")",
         f"branches    {grid.n_branches} (parallel branches summed)",
         f"generators  {grid.n_generators} synchronous, {int(grid.is_inverter.sum())} inverter buses",
+        _candidate_line(grid),
         *_dispatch_lines(grid),
         f"negative eigenvalues of the susceptance Laplacian: raw "
         f"{count_negative_eigenvalues(raw.susceptance_laplacian())}, prepared "
@@ -81,6 +82,14 @@ def grid_summary(
         lines.append(f"time scale  {k}: {lo:.3g} .. {hi:.3g} s")
     lines.append(f"RK4 step    largest stable dt = {_rk4_limit(grid, op, m, d):.3g} s")
     return "\n".join(lines)
+
+
+def _candidate_line(grid) -> str:
+    """How many buses each ``sources: {candidates: ...}`` choice draws from."""
+    counts = {k: len(grid.candidate_buses(k)) for k in ("generators", "loads", "renewables")}
+    return (
+        "candidates  " + ", ".join(f"{k} {v}" for k, v in counts.items()) + " (sources.candidates)"
+    )
 
 
 def _dispatch_lines(grid, listed: int = 12) -> list[str]:

@@ -70,6 +70,12 @@ class Grid:
         Whether the case orients branch ``e`` from ``edges[e, 1]`` to ``edges[e, 0]`` (the
         first of merged parallel branches decides; Kron-made branches run ``i -> j``).
         See :attr:`lines`, :attr:`from_bus`, :attr:`to_bus`.
+    is_renewable : ndarray of bool, shape (N,)
+        Bus carries renewable feed-in: an in-service static generator (pandapower ``sgen``)
+        of a shipped case, or, in a MATPOWER file with ``mpc.genfuel``, an in-service
+        generator whose fuel is wind, solar, pv, wave or tidal (the fuel column then
+        decides, not ``sgen``). The candidates of ``sources: {candidates: renewables}``.
+        Default (synthetic grids): all False.
     """
 
     name: str
@@ -87,6 +93,7 @@ class Grid:
     metadata: dict[str, Any] = field(default_factory=dict)
     rating_mva: np.ndarray | None = None
     reversed_edges: np.ndarray | None = None
+    is_renewable: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.bus_numbers)
@@ -107,6 +114,13 @@ class Grid:
                     f"grid {self.name!r}: {name} has shape {arr.shape}, expected ({n},)"
                 )
             obj(self, name, arr)
+        flags = np.zeros(n, bool) if self.is_renewable is None else self.is_renewable
+        obj(self, "is_renewable", _frozen(flags, bool))
+        if self.is_renewable.shape != (n,):
+            raise GridError(
+                f"grid {self.name!r}: is_renewable has shape {self.is_renewable.shape}, "
+                f"expected ({n},)"
+            )
         obj(self, "coordinates", _frozen(self.coordinates, float))
         if len(self.susceptance) != len(self.edges):
             raise GridError(
@@ -163,6 +177,27 @@ class Grid:
     def n_generators(self) -> int:
         """Number of buses with synchronous generation."""
         return int(self.is_generator.sum())
+
+    def candidate_buses(self, kind: str = "all") -> np.ndarray:
+        """Indices of the buses ``sources: {candidates: kind}`` draws from, ascending.
+
+        ``all``; ``generators`` (synchronous or inverter-connected generation); ``loads``
+        (neither); ``renewables`` (:attr:`is_renewable`).
+
+        Raises
+        ------
+        GridError
+            For another ``kind``.
+        """
+        masks = {
+            "all": np.ones(self.n_buses, bool),
+            "generators": self.is_generator | self.is_inverter,
+            "loads": ~self.is_generator & ~self.is_inverter,
+            "renewables": self.is_renewable,
+        }
+        if kind not in masks:
+            raise GridError(f"candidates: {kind!r} is not one of {', '.join(masks)}")
+        return np.flatnonzero(masks[kind])
 
     def susceptance_laplacian(self):
         """The susceptance-weighted Laplacian (the DC power-flow matrix ``B``), CSR, pu."""

@@ -74,6 +74,9 @@ class FileDispatch:
         file's order and orientation (pandapower turns transformers high -> low voltage).
     branch_rate_a : ndarray, shape (B,), optional
         Their ``RATE_A`` (MVA), NaN for ``RATE_A = 0`` (MATPOWER's "unlimited").
+    renewable : ndarray of bool, shape (N,), optional
+        Buses with an in-service generator whose ``mpc.genfuel`` entry is a variable
+        renewable (:data:`RENEWABLE_FUELS`); None when the file has no ``mpc.genfuel``.
     """
 
     generation_mw: np.ndarray
@@ -81,6 +84,33 @@ class FileDispatch:
     n_generators: int
     branch_ends: np.ndarray | None = None
     branch_rate_a: np.ndarray | None = None
+    renewable: np.ndarray | None = None
+
+
+#: ``mpc.genfuel`` entries (or their words, e.g. ``wind_offshore``) that mark a generator as
+#: variable, inverter-connected renewable feed-in (MATPOWER's ``genfuels``: ``wind``,
+#: ``solar``; ``pv``, ``wave``, ``tidal`` as other cases spell them).
+RENEWABLE_FUELS = frozenset({"wind", "solar", "pv", "photovoltaic", "wave", "tidal"})
+
+
+def _genfuel(path: Path, n_gen: int) -> list[str] | None:
+    """The ``mpc.genfuel`` cell array of a file (one fuel per ``mpc.gen`` row), or None."""
+    text = re.sub(r"%[^\n]*", "", path.read_text(errors="replace"))  # MATLAB comments
+    match = re.search(r"mpc\.genfuel\s*=\s*\{(?P<cells>.*?)\}\s*;", text, re.DOTALL)
+    if match is None:
+        return None
+    fuels = re.findall(r"'([^']*)'|\"([^\"]*)\"", match.group("cells"))
+    fuels = [(a or b).strip().lower() for a, b in fuels]
+    if len(fuels) != n_gen:
+        raise GridError(
+            f"case file {str(path)!r}: mpc.genfuel has {len(fuels)} entries, mpc.gen "
+            f"{n_gen} rows (one fuel per generator)"
+        )
+    return fuels
+
+
+def _is_renewable_fuel(fuel: str) -> bool:
+    return any(word in RENEWABLE_FUELS for word in re.split(r"[^a-z0-9]+", fuel))
 
 
 def _file_dispatch(frames, path: Path) -> FileDispatch:
@@ -105,12 +135,18 @@ def _file_dispatch(frames, path: Path) -> FileDispatch:
     ).T.reshape(-1, 2)
     rate = np.asarray(br["RATE_A"], dtype=float)[live] if "RATE_A" in br else np.zeros(len(ends))
     rate = np.where(np.isfinite(rate) & (rate > 0), rate, np.nan)
+    fuels = _genfuel(path, len(gen))
+    renewable = None
+    if fuels is not None:
+        marked = np.array([_is_renewable_fuel(f) for f in fuels], dtype=bool)[on]
+        renewable = np.bincount(pos[marked], minlength=len(bus_i)) > 0
     return FileDispatch(
         generation_mw=pg,
         demand_mw=demand,
         n_generators=int(on.sum()),
         branch_ends=ends,
         branch_rate_a=rate,
+        renewable=renewable,
     )
 
 
@@ -396,6 +432,8 @@ def grid_from_net(
     out-of-service branches dropped; injections ``P = (PG − PD − GS)/baseMVA − Pbusinj`` with
     phase shifters as equivalent injections ``Pbusinj = Cftᵀ(−b·shift)`` exactly as MATPOWER's
     DC model does. Not yet balanced: ``metadata['mismatch_pu']`` records ``sum(P)``.
+    Renewable buses (``is_renewable``): every in-service ``sgen``, or where ``dispatch``
+    carries a file's ``mpc.genfuel``, the generators it marks renewable.
 
     ``PG − PD − GS`` comes from ``dispatch`` where given (a MATPOWER file: every generator's
     ``PG``, the slack's included), else from pandapower's model of the net, where the slack
@@ -468,7 +506,10 @@ def grid_from_net(
     if len(net.sgen):
         sg = net.sgen[net.sgen.in_service.astype(bool)]
         is_inv[pos_of_ppc[lookup[sg.bus.values]]] = True
+    is_renewable = is_inv.copy()  # every in-service sgen, also beside a synchronous machine
     is_inv &= ~is_gen
+    if dispatch is not None and dispatch.renewable is not None:
+        is_renewable = dispatch.renewable  # the file's fuel column decides (bus order)
     load = np.zeros(n)
     if len(net.load):
         ld = net.load[net.load.in_service.astype(bool)]
@@ -519,4 +560,5 @@ def grid_from_net(
         metadata=meta,
         rating_mva=rating,
         reversed_edges=flipped,
+        is_renewable=is_renewable,
     ), dict(f=f, t=t, x=x, b=b, rate=rate)

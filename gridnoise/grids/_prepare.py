@@ -89,6 +89,7 @@ def _subset(
         is_generator=grid.is_generator[keep],
         gen_rating_mva=grid.gen_rating_mva[keep],
         is_inverter=grid.is_inverter[keep],
+        is_renewable=grid.is_renewable[keep],
         load_mw=grid.load_mw[keep],
         coordinates=None if grid.coordinates is None else grid.coordinates[keep],
         metadata=meta,
@@ -192,6 +193,7 @@ def merge_buses(grid: Grid, branches: dict, threshold: float) -> tuple[Grid, dic
         gen_rating_mva=add(grid.gen_rating_mva),
         is_inverter=(add(grid.is_inverter.astype(float)) > 0)
         & ~(add(grid.is_generator.astype(float)) > 0),
+        is_renewable=add(grid.is_renewable.astype(float)) > 0,
         load_mw=add(grid.load_mw),
         coordinates=None if grid.coordinates is None else grid.coordinates[reps],
         metadata=dict(
@@ -212,7 +214,9 @@ def kron_reduce_grid(grid: Grid, eliminate: np.ndarray, reason: str) -> Grid:
     ``P_k ← P_k − L_ke L_ee⁻¹ P_e`` (zero where the eliminated buses carry no injection).
     A branch the reduction creates, or whose susceptance it changes, is an equivalent of
     several paths, not a line: its rating is NaN (``metadata['kron_unrated_branches']``
-    counts the rated branches so lost); the others keep rating and orientation.
+    counts the rated branches so lost); the others keep rating and orientation. The
+    surviving buses keep their flags (``is_renewable`` included);
+    ``metadata['kron_eliminated_renewable_buses']`` lists the renewable buses eliminated.
     """
     from gridnoise.network import edge_list, kron_reduce
 
@@ -238,6 +242,14 @@ def kron_reduce_grid(grid: Grid, eliminate: np.ndarray, reason: str) -> Grid:
         dict(reason=reason, eliminated_buses=[int(v) for v in grid.bus_numbers[eliminate]])
     )
     lost = int(np.isfinite(grid.rating_mva).sum() - np.isfinite(rating).sum())
+    renewable = [int(v) for v in grid.bus_numbers[eliminate[grid.is_renewable[eliminate]]]]
+    extra = {}
+    if renewable:  # a zero-injection renewable bus: its feed-in cannot be a source here
+        log.info("%s: Kron reduction eliminates %d renewable buses", grid.name, len(renewable))
+        extra["kron_eliminated_renewable_buses"] = [
+            *meta.get("kron_eliminated_renewable_buses", []),
+            *renewable,
+        ]
     return _subset(
         grid,
         keep,
@@ -248,6 +260,7 @@ def kron_reduce_grid(grid: Grid, eliminate: np.ndarray, reason: str) -> Grid:
         power=power,
         kron_reductions=steps,
         kron_unrated_branches=int(meta.get("kron_unrated_branches", 0)) + lost,
+        **extra,
     )
 
 

@@ -93,11 +93,14 @@ class JobContext:
 
 def _candidates(cfg: SweepConfig, grid: Grid) -> np.ndarray:
     kind = cfg.sources.candidates.value if cfg.sources is not None else "all"
-    if kind == "generators":
-        return np.flatnonzero(grid.is_generator | grid.is_inverter)
-    if kind == "loads":
-        return np.flatnonzero(~grid.is_generator & ~grid.is_inverter)
-    return np.arange(grid.n_buses)
+    out = grid.candidate_buses(kind)
+    if kind == "renewables" and not len(out):
+        raise ConfigError(
+            f"sources.candidates: grid {grid.name!r} has no renewable buses (no static "
+            "generators, no mpc.genfuel wind/solar/pv/wave/tidal generator); choose "
+            "candidates: all, generators or loads"
+        )
+    return out
 
 
 def job_config_text(config_text: str) -> str:

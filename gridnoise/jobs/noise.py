@@ -11,6 +11,7 @@ functions, map), each filled by one step of :func:`run_job`.
 from __future__ import annotations
 
 import functools
+import json
 import logging
 
 import numpy as np
@@ -400,6 +401,12 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
             noise_skewness_target=cfg.noise.skewness, noise_kurtosis_target=cfg.noise.kurtosis
         )
     attrs.update(observables.store_attrs(cfg, attrs))  # line coordinates, thresholds
+    if cfg.sources.nodes is None:  # the buses random placements draw from ("all": every node)
+        attrs.update(source_candidates=cfg.sources.candidates.value)
+        attrs.update(source_candidate_count=len(ctx.candidates))
+        if cfg.sources.candidates.value != "all":
+            buses = ctx.grid.bus_numbers[ctx.candidates].tolist()
+            attrs.update(source_candidate_buses=json.dumps(buses))
     return attrs
 
 
