@@ -28,7 +28,12 @@ from pydantic import (
     model_validator,
 )
 
-from gridnoise.inertia import PROFILE_PARAMETERS, REQUIRED_PARAMETERS, InertiaProfile
+from gridnoise.inertia import (
+    DEFAULT_DROOP,
+    PROFILE_PARAMETERS,
+    REQUIRED_PARAMETERS,
+    InertiaProfile,
+)
 from gridnoise.options import Dynamics, KronMode, Scheme
 
 __all__ = [
@@ -47,6 +52,7 @@ __all__ = [
     "ThresholdsConfig",
     "Observable",
     "AngleReference",
+    "Placement",
     "load_config",
     "parse_config",
     "read_mapping",
@@ -99,6 +105,13 @@ class Candidates(enum.StrEnum):
     renewables = "renewables"  # buses with renewable feed-in (``Grid.is_renewable``)
 
 
+class Placement(enum.StrEnum):
+    """``sources.placement``: how a random placement picks its buses."""
+
+    uniform = "uniform"  # any n_sources distinct candidates
+    clustered = "clustered"  # n_sources candidates within `radius` hops of a random centre
+
+
 class GridConfig(_Frozen):
     """``grid:`` — a shipped case or a MATPOWER file, and its preparation."""
 
@@ -120,7 +133,10 @@ class GridConfig(_Frozen):
 
 #: The profile parameters an ``inertia:`` entry can give (a subset of each profile's
 #: parameters in :data:`gridnoise.inertia.PROFILE_PARAMETERS`), in the order labels show them.
-_PROFILE_KEYS = ("m", "d", "H", "fraction", "seed", "path")
+_PROFILE_KEYS = ("m", "d", "H", "fraction", "seed", "path", "droop", "m_v", "d_v")
+#: Profiles whose machines have primary control: their dump (so the fingerprint) always
+#: carries the effective ``droop``, the default included (results before issue #13 had none).
+_DROOP_PROFILES = (InertiaProfile.REALISTIC, InertiaProfile.LOW_INERTIA)
 _REQUIRED_HINTS = {"fraction": "0..1", "path": "CSV of bus, m, d"}
 
 
@@ -135,6 +151,9 @@ class InertiaConfig(_Frozen):
     fraction: Annotated[float, Field(ge=0, le=1)] | None = None
     seed: Annotated[Integer, Field(ge=0)] | None = None
     path: Path | None = None
+    droop: Annotated[float, Field(ge=0, lt=1)] | None = None  # pu; 0: no primary control
+    m_v: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None  # s
+    d_v: PositiveFloat | None = None  # pu power per pu frequency
 
     @model_validator(mode="after")
     def _params(self):
@@ -152,7 +171,21 @@ class InertiaConfig(_Frozen):
             raise ValueError(
                 f"profile {self.profile.value!r} needs {required!r} ({_REQUIRED_HINTS[required]})"
             )
+        if (self.m_v is None) != (self.d_v is None):
+            raise ValueError("give both 'm_v' and 'd_v' (grid-forming inverters) or neither")
         return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        """Leave the new keys out where unset, but droop where it acts: realistic stores
+        before primary control have another fingerprint than those with it."""
+        out = handler(self)
+        for key in ("droop", "m_v", "d_v"):
+            if out.get(key) is None:
+                out.pop(key, None)
+        if self.profile in _DROOP_PROFILES and self.droop is None:
+            out["droop"] = DEFAULT_DROOP
+        return out
 
     def params(self) -> dict[str, Any]:
         """Profile parameters for :func:`gridnoise.inertia.inertia_profile`."""
@@ -160,10 +193,12 @@ class InertiaConfig(_Frozen):
 
     @property
     def name(self) -> str:
-        """The axis label: ``label`` or the profile with its parameters."""
+        """The axis label: ``label`` or the profile with its parameters (``droop`` shown
+        where it differs from the default 5 %: ``realistic`` is ``realistic(droop=0.05)``)."""
         if self.label:
             return self.label
-        p = ",".join(f"{k}={v}" for k, v in self.params().items())
+        shown = {k: v for k, v in self.params().items() if k != "droop" or v != DEFAULT_DROOP}
+        p = ",".join(f"{k}={v}" for k, v in shown.items())
         return f"{self.profile.value}({p})" if p else self.profile.value
 
 
@@ -273,8 +308,29 @@ class SourcesConfig(_Frozen):
     candidates: Candidates = Candidates.all
     nested: bool = False
     nodes: list[list[Integer]] | None = None
+    placement: Placement = Placement.uniform
+    radius: Annotated[Integer, Field(ge=1)] | None = None  # hops, with placement: clustered
 
     _as_list = field_validator("n_sources", mode="before")(_tau_list)
+
+    @model_validator(mode="after")
+    def _clustered(self):
+        if self.placement is Placement.clustered and self.nodes is not None:
+            raise ValueError("placement: clustered draws random sources; not with 'nodes'")
+        if (self.placement is Placement.clustered) != (self.radius is not None):
+            raise ValueError(
+                "radius: give it (hops, >= 1) with placement: clustered, and only then"
+            )
+        return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        """Leave ``placement`` and ``radius`` out at uniform: today's stores keep theirs."""
+        out = handler(self)
+        if self.placement is Placement.uniform:
+            out.pop("placement", None)
+            out.pop("radius", None)
+        return out
 
     @model_validator(mode="after")
     def _one_way(self):

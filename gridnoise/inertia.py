@@ -57,6 +57,10 @@ DEFAULT_LOAD_DAMPING = 1.5
 DEFAULT_DAMPING_FLOOR = 0.1
 #: Default frequency droop of inverter-connected sources, pu frequency per pu power.
 DEFAULT_INVERTER_DROOP = 0.05
+#: Default speed droop ``R`` of the synchronous machines' primary (governor) control, pu
+#: frequency per pu power on the machine rating (the usual 5 % setting, Kundur sec. 11.1;
+#: Machowski, Bialek & Bumby ch. 9 give 4-9 % as typical).
+DEFAULT_DROOP = 0.05
 
 
 class InertiaProfile(enum.StrEnum):
@@ -137,8 +141,9 @@ def realistic(
     load_damping: float = DEFAULT_LOAD_DAMPING,
     damping_floor: float = DEFAULT_DAMPING_FLOOR,
     load_mw=None,
+    droop: float = DEFAULT_DROOP,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Inertia from rated power, damping with constant ``d/m``, light damping elsewhere.
+    """Inertia from rated power, machine damping and primary control, light damping elsewhere.
 
     * **Synchronous generators** (``is_generator`` with ``gen_rating_mva > 0``):
       ``m_i = 2 H_i S_n,i / (omega_0 S_base)`` pu s^2, ``omega_0 = 2 pi frequency_hz``;
@@ -152,6 +157,17 @@ def realistic(
       ``H = 5 s``, of the order of the values in Kundur (sec. 3.9, 12.3) and
       Machowski et al. (sec. 5.1); literature estimates of ``gamma`` span about
       0.2-0.5 /s.
+    * **Primary (droop) control** of the synchronous machines adds
+      ``S_n,i / (R omega_0 S_base)`` pu s to their damping: a governor of speed droop
+      ``R`` (pu frequency per pu power on the machine rating) changes the mechanical
+      power by ``-(S_n,i / R) (theta_i' / omega_0)`` MW (Kundur sec. 11.1, the
+      composite frequency response characteristic ``beta = 1/R + D``; Machowski et al.
+      ch. 9), so ``d_i = gamma m_i + S_n,i / (R omega_0 S_base)``. The governor and
+      turbine lags (0.2-0.5 s, Kundur example 11.1; several seconds for reheat units)
+      are neglected, so this is the damping seen by fluctuations slower than them (an
+      upper bound at faster ones). ``R = 5 %`` gives ``20 S_n,i / (omega_0 S_base)``,
+      about 7 times the machine damping ``gamma m`` at ``H = 5 s``; ``droop=0`` leaves
+      the machines without primary control (the profile before issue #13, exactly).
     * **Every bus** (loads, inverter-connected sources, and generator buses on top of
       their machines) gets ``m = 0`` and a load damping
       ``max(D_L P_L,i / (omega_0 S_base), f * median_g(gamma m_g))``: ``D_L`` is the
@@ -182,6 +198,10 @@ def realistic(
         ``f``, fraction of the median generator damping, ``> 0``.
     load_mw : ndarray of shape (N,), optional
         Active load per bus, MW; negative values count as 0.
+    droop : float
+        ``R``, speed droop of the machines' primary control, pu, ``>= 0``; 0: none.
+        The floor of the load damping stays a fraction of the machine damping
+        ``gamma m`` (primary control does not change the loads).
 
     Returns
     -------
@@ -196,7 +216,7 @@ def realistic(
         A parameter is out of range (the message names it), or the grid has no rated
         synchronous generator.
     """
-    m, d_gen, d_bus = _realistic_parts(grid, H, gamma, load_damping, damping_floor, load_mw)
+    m, d_gen, d_bus = _realistic_parts(grid, H, gamma, load_damping, damping_floor, load_mw, droop)
     return m, d_gen + d_bus
 
 
@@ -237,6 +257,8 @@ def low_inertia(
     seed: int = 0,
     selection: str = "random",
     inverter_droop: float | None = DEFAULT_INVERTER_DROOP,
+    m_v: float | None = None,
+    d_v: float | None = None,
     **realistic_params,
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`realistic`, with a fraction of the generators turned inverter-connected.
@@ -248,7 +270,20 @@ def low_inertia(
     control, Kundur sec. 11.2; Ulbig, Borsche & Andersson 2014 model converter-based
     units by such a droop term). ``inverter_droop=None`` keeps ``gamma m`` instead,
     isolating the loss of inertia. Load damping and its floor are those of the
-    unmodified grid.
+    unmodified grid; the remaining machines keep their primary control (``droop``).
+
+    **Grid-forming variant** (``m_v`` and ``d_v`` given): the converted buses become
+    grid-forming inverters, virtual synchronous machines of the converted rating
+    ``S_n`` with ``m = 2 m_v S_n / (omega_0 S_base)`` pu s^2 and damping
+    ``d = d_v S_n / (omega_0 S_base)`` pu s in place of the droop term: ``m_v`` is a
+    virtual inertia constant in s (like ``H``), ``d_v`` a damping in pu power per pu
+    frequency on the converter rating (like ``1/R``: ``d_v = 20`` is the damping of a
+    5 % droop). A droop-controlled grid-forming inverter is such a machine with
+    ``m_v = d_v tau_f / 2`` for a power-measurement filter of time constant ``tau_f``
+    (D'Arco & Suul, IEEE Trans. Smart Grid 5, 394, 2014); virtual inertia constants of
+    2-10 s are typical (Tamrakar et al., Energies 10, 1685, 2017; Ulbig, Borsche &
+    Andersson 2014). Without them (the default) the converted buses are grid-following:
+    ``m = 0``, as above.
 
     Parameters
     ----------
@@ -260,6 +295,11 @@ def low_inertia(
     selection : {"random", "largest"}
     inverter_droop : float or None
         ``R``, pu, ``> 0``.
+    m_v : float, optional
+        Virtual inertia constant of grid-forming inverters, s (converter rating), ``>= 0``.
+    d_v : float, optional
+        Virtual damping of grid-forming inverters, pu power per pu frequency on the
+        converter rating, ``> 0``. Give both ``m_v`` and ``d_v``, or neither.
     **realistic_params
         ``H``, ``gamma``, ``load_damping``, ``damping_floor``, ``load_mw`` of
         :func:`realistic`.
@@ -274,11 +314,20 @@ def low_inertia(
         raise ValueError(f"low_inertia: unknown parameter {sorted(unknown)[0]!r}")
     m, d_gen, d_bus = _realistic_parts(grid, **_realistic_defaults(realistic_params))
     converted = low_inertia_buses(grid, fraction, seed=seed, selection=selection)
-    if inverter_droop is not None:
-        droop = _number(inverter_droop, "inverter_droop", minimum=0.0, strict=True)
-        rating = _array(grid, "gen_rating_mva", float)
-        d_gen = np.where(converted, rating / (droop * _omega0(grid) * _base(grid)), d_gen)
-    m = np.where(converted, 0.0, m)
+    rating = _array(grid, "gen_rating_mva", float)
+    scale = _omega0(grid) * _base(grid)
+    if (m_v is None) != (d_v is None):
+        raise ValueError("m_v and d_v: give both (grid-forming inverters) or neither")
+    if m_v is not None:
+        m_v = _number(m_v, "m_v", minimum=0.0)
+        d_v = _number(d_v, "d_v", minimum=0.0, strict=True)
+        d_gen = np.where(converted, d_v * rating / scale, d_gen)
+        m = np.where(converted, 2.0 * m_v * rating / scale, m)
+    else:
+        if inverter_droop is not None:
+            droop = _number(inverter_droop, "inverter_droop", minimum=0.0, strict=True)
+            d_gen = np.where(converted, rating / (droop * _omega0(grid) * _base(grid)), d_gen)
+        m = np.where(converted, 0.0, m)
     logger.info(
         "low_inertia: %d of %d generator buses inverter-connected",
         converted.sum(),
@@ -331,14 +380,16 @@ def file(grid: GridLike, path) -> tuple[np.ndarray, np.ndarray]:
 
 # --------------------------------------------------------------------------- by name
 
-_REALISTIC = frozenset({"H", "gamma", "load_damping", "damping_floor", "load_mw"})
+_REALISTIC = frozenset({"H", "gamma", "load_damping", "damping_floor", "load_mw", "droop"})
 
 #: The keyword parameters each profile function takes (``low_inertia`` also takes those of
 #: ``realistic``): the one table the config's ``inertia:`` entries are checked against.
 PROFILE_PARAMETERS: dict[InertiaProfile, frozenset[str]] = {
     InertiaProfile.HOMOGENEOUS: frozenset({"m", "d"}),
     InertiaProfile.REALISTIC: _REALISTIC,
-    InertiaProfile.LOW_INERTIA: frozenset({"fraction", "seed", "selection", "inverter_droop"})
+    InertiaProfile.LOW_INERTIA: frozenset(
+        {"fraction", "seed", "selection", "inverter_droop", "m_v", "d_v"}
+    )
     | _REALISTIC,
     InertiaProfile.KURAMOTO: frozenset(),
     InertiaProfile.FILE: frozenset({"path"}),
@@ -414,14 +465,16 @@ def _realistic_defaults(params: dict) -> dict:
         "load_damping": DEFAULT_LOAD_DAMPING,
         "damping_floor": DEFAULT_DAMPING_FLOOR,
         "load_mw": None,
+        "droop": DEFAULT_DROOP,
     }
     out.update(params)
     return out
 
 
-def _realistic_parts(grid, H, gamma, load_damping, damping_floor, load_mw):
-    """(m, generator damping gamma m, bus load damping with floor), each (N,)."""
+def _realistic_parts(grid, H, gamma, load_damping, damping_floor, load_mw, droop):
+    """(m, generator damping gamma m + droop term, bus load damping with floor), each (N,)."""
     gamma = _number(gamma, "gamma", minimum=0.0, strict=True)
+    droop = _number(droop, "droop", minimum=0.0)
     load_damping = _number(load_damping, "load_damping", minimum=0.0)
     damping_floor = _number(damping_floor, "damping_floor", minimum=0.0, strict=True)
     rating = _array(grid, "gen_rating_mva", float)
@@ -439,6 +492,8 @@ def _realistic_parts(grid, H, gamma, load_damping, damping_floor, load_mw):
     load = _load_mw(grid, load_mw)
     floor = damping_floor * np.median(d_gen[sync])
     d_bus = np.maximum(load_damping * load / scale, floor)
+    if droop > 0:  # primary control (Kundur sec. 11.1): S_n / (R omega_0 S_base)
+        d_gen = d_gen + np.where(sync, rating / (droop * scale), 0.0)
     return m, d_gen, d_bus
 
 

@@ -106,8 +106,9 @@ def test_realistic_inertia_is_2HS_over_omega0_Sbase_in_pu_s2(grid):
 
 
 def test_realistic_damping_has_constant_ratio_on_generators_and_a_floor_elsewhere(grid):
+    """Without primary control (``droop=0``: the profile before issue #13)."""
     gamma, floor = 0.3, 0.1
-    m, d = realistic(grid, gamma=gamma, damping_floor=floor)
+    m, d = realistic(grid, gamma=gamma, damping_floor=floor, droop=0)
     d_floor = floor * np.median(gamma * m[[0, 2]])
     np.testing.assert_allclose(d[[1, 3, 4, 5]], d_floor, rtol=1e-14)
     np.testing.assert_allclose(d[[0, 2]], gamma * m[[0, 2]] + d_floor, rtol=1e-14)
@@ -185,9 +186,10 @@ def test_low_inertia_converts_the_requested_fraction_reproducibly():
 
 
 def test_low_inertia_removes_inertia_and_uses_droop_damping():
+    """Machines without primary control (``droop=0``), so d0 - gamma m0 is the load part."""
     g = many_generators(20)
-    m0, d0 = realistic(g)
-    m, d = low_inertia(g, 0.5, seed=1, inverter_droop=0.05)
+    m0, d0 = realistic(g, droop=0)
+    m, d = low_inertia(g, 0.5, seed=1, inverter_droop=0.05, droop=0)
     mask = low_inertia_buses(g, 0.5, seed=1)
     np.testing.assert_array_equal(m[mask], 0.0)
     np.testing.assert_array_equal(m[~mask], m0[~mask])
@@ -196,9 +198,77 @@ def test_low_inertia_removes_inertia_and_uses_droop_damping():
     droop = g.gen_rating_mva / (0.05 * 2 * math.pi * 60.0 * 100.0)
     np.testing.assert_allclose(d[mask], droop[mask] + load_part[mask], rtol=1e-13)
     # without droop the machine damping is kept: only inertia is lost
-    m_keep, d_keep = low_inertia(g, 0.5, seed=1, inverter_droop=None)
+    m_keep, d_keep = low_inertia(g, 0.5, seed=1, inverter_droop=None, droop=0)
     np.testing.assert_array_equal(m_keep, m)
     np.testing.assert_allclose(d_keep, d0, rtol=1e-15)
+
+
+def test_realistic_primary_control_adds_S_over_R_omega0_Sbase_to_the_machines(grid):
+    """Hand computation on the stand-in: 100 and 300 MVA machines, 100 MVA base, 50 Hz."""
+    m, d = realistic(grid, gamma=0.3, damping_floor=0.1, droop=0.04)
+    m0, d0 = realistic(grid, gamma=0.3, damping_floor=0.1, droop=0)
+    np.testing.assert_array_equal(m, m0)
+    # 1/R = 25 pu power per pu frequency on the machine rating: 25 S_n / (omega_0 S_base)
+    expected = np.array([25 * 100 / (OMEGA0 * 100), 0, 25 * 300 / (OMEGA0 * 100), 0, 0, 0])
+    np.testing.assert_allclose(d - d0, expected, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(d[0] - d0[0], 0.0795774715, rtol=1e-9)
+    # the load buses (floor included) do not change with primary control
+    np.testing.assert_array_equal(d[[1, 3, 4, 5]], d0[[1, 3, 4, 5]])
+
+
+def test_realistic_default_is_five_percent_droop_and_zero_is_none(grid):
+    np.testing.assert_array_equal(realistic(grid)[1], realistic(grid, droop=0.05)[1])
+    # droop=0 is the profile before primary control: gamma m + the floor on machines
+    m, d = realistic(grid, droop=0)
+    floor = 0.1 * np.median(0.3 * m[[0, 2]])
+    np.testing.assert_allclose(d[[0, 2]], 0.3 * m[[0, 2]] + floor, rtol=1e-14)
+    # by name, and through low_inertia: the same
+    np.testing.assert_array_equal(
+        inertia_profile(grid, "realistic", droop=0.05)[1], realistic(grid)[1]
+    )
+    with pytest.raises(ValueError, match="droop"):
+        realistic(grid, droop=-0.01)
+
+
+def test_low_inertia_keeps_primary_control_on_the_remaining_machines():
+    g = many_generators(20)
+    mask = low_inertia_buses(g, 0.5, seed=1)
+    m, d = low_inertia(g, 0.5, seed=1)
+    m0, d0 = realistic(g)
+    np.testing.assert_array_equal(m[~mask], m0[~mask])
+    np.testing.assert_array_equal(d[~mask], d0[~mask])
+
+
+def test_grid_forming_inverters_get_virtual_inertia_and_damping_on_their_rating():
+    g = many_generators(20)
+    mask = low_inertia_buses(g, 0.5, seed=1)
+    following_m, following_d = low_inertia(g, 0.5, seed=1)
+    m, d = low_inertia(g, 0.5, seed=1, m_v=4.0, d_v=30.0)
+    scale = 2 * math.pi * 60.0 * 100.0
+    s_n = g.gen_rating_mva
+    np.testing.assert_allclose(m[mask], 2 * 4.0 * s_n[mask] / scale, rtol=1e-14)
+    load_part = following_d - s_n / (0.05 * scale)  # grid-following: droop term + load part
+    np.testing.assert_allclose(d[mask], 30.0 * s_n[mask] / scale + load_part[mask], rtol=1e-12)
+    np.testing.assert_array_equal(m[~mask], following_m[~mask])
+    np.testing.assert_array_equal(d[~mask], following_d[~mask])
+    # m_v = 0 with d_v = 1/R is the grid-following inverter of the same droop
+    m0, d0 = low_inertia(g, 0.5, seed=1, m_v=0.0, d_v=20.0)
+    np.testing.assert_array_equal(m0, following_m)
+    np.testing.assert_allclose(d0, following_d, rtol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"m_v": 4.0}, "m_v and d_v: give both"),
+        ({"d_v": 20.0}, "m_v and d_v: give both"),
+        ({"m_v": -1.0, "d_v": 20.0}, "m_v"),
+        ({"m_v": 4.0, "d_v": 0.0}, "d_v"),
+    ],
+)
+def test_grid_forming_parameters_are_checked_by_name(grid, params, message):
+    with pytest.raises(ValueError, match=message):
+        low_inertia(grid, 0.5, **params)
 
 
 def test_low_inertia_passes_realistic_parameters_through(grid):
@@ -318,3 +388,65 @@ def test_unknown_or_missing_parameter_is_named(grid):
         inertia_profile(grid, "low_inertia")
     with pytest.raises(ValueError, match="needs the parameter 'path'"):
         inertia_profile(grid, "file")
+
+
+# ----------------------------------------------------------------- config entries
+
+_SWEEP = """\
+name: t
+seed: 1
+grid: {case: case118}
+inertia: [%s]
+noise: {model: levy, sigma: 0.05, tau0: [0.5]}
+sources: {n_sources: [1]}
+"""
+
+
+@pytest.mark.parametrize(
+    ("entry", "label"),
+    [
+        ("{profile: realistic}", "realistic"),
+        ("{profile: realistic, droop: 0.05}", "realistic"),  # the default: the same label
+        ("{profile: realistic, droop: 0}", "realistic(droop=0.0)"),
+        ("{profile: low_inertia, fraction: 0.5, m_v: 4, d_v: 20}", None),
+    ],
+)
+def test_droop_and_grid_forming_keys_of_inertia_entries(entry, label):
+    from gridnoise.config import parse_config
+
+    cfg = parse_config(_SWEEP % entry)
+    (inertia,) = cfg.inertia
+    if label is not None:
+        assert inertia.name == label
+    else:
+        assert inertia.name == "low_inertia(fraction=0.5,m_v=4.0,d_v=20.0)"
+        assert inertia.params() == {"fraction": 0.5, "m_v": 4.0, "d_v": 20.0}
+
+
+@pytest.mark.parametrize(
+    ("entry", "message"),
+    [
+        ("{profile: homogeneous, droop: 0.05}", r"inertia\.0: profile 'homogeneous' takes"),
+        ("{profile: realistic, m_v: 4, d_v: 20}", r"not \['d_v', 'm_v'\]"),
+        ("{profile: low_inertia, fraction: 0.5, m_v: 4}", "give both 'm_v' and 'd_v'"),
+        ("{profile: realistic, droop: -0.01}", r"inertia\.0\.droop"),
+        ("{profile: low_inertia, fraction: 0.5, m_v: 4, d_v: 0}", r"inertia\.0\.d_v"),
+    ],
+)
+def test_droop_and_grid_forming_keys_are_checked_by_name(entry, message):
+    from gridnoise.config import ConfigError, parse_config
+
+    with pytest.raises(ConfigError, match=message):
+        parse_config(_SWEEP % entry)
+
+
+def test_primary_control_changes_the_fingerprint_of_realistic_configs_only():
+    """Values computed on main before primary control: homogeneous keeps its fingerprint,
+    realistic (whose physics changed) gets a new one; droop 0.05 spelt out is the default."""
+    from gridnoise.jobs import fingerprint
+
+    assert fingerprint(_SWEEP % "{profile: homogeneous}") == "f8443279df899c8b"
+    realistic_now = fingerprint(_SWEEP % "{profile: realistic}")
+    assert realistic_now != "e60cb5fa6fded605"
+    assert realistic_now == fingerprint(_SWEEP % "{profile: realistic, droop: 0.05}")
+    assert realistic_now != fingerprint(_SWEEP % "{profile: realistic, droop: 0}")

@@ -14,7 +14,7 @@ CONFIG = textwrap.dedent("""\
     grid: {case: case118}
     inertia:
       - {profile: homogeneous, m: 1.0, d: 0.5}
-      - {profile: realistic}
+      - {profile: realistic, droop: 0}
     noise: {model: levy, sigma: 0.05, skewness: -0.5, kurtosis: 2.0, tau0: [1.0e5, 1.0e6]}
     sources: {n_sources: [1, 5, 20], placements: 1, nested: true}
     simulation: false
@@ -38,7 +38,10 @@ def test_participation_number_is_a4_over_the_long_tau0_kurtosis(jobs):
     # response (uniform damping: G1). At finite τ0 the exact kurtosis differs by O(1/τ0):
     # going from τ0 = 1e5 s to 1e6 s must shrink a4/(kurtosis P) − 1 tenfold at every
     # node where that expansion holds (|error| < 1%; near a sign change of G1 it does not
-    # yet, and the kurtosis there is larger: paper Sec. IV).
+    # yet, and the kurtosis there is larger: paper Sec. IV). ``realistic`` without primary
+    # control: with the default 5 % droop the relaxation is ~7x faster, and at τ0 = 1e6 s
+    # the O(1/τ0) error (~1e-7) meets the theory's own relative accuracy (THEORY_TOL 1e-6),
+    # a τ0-independent offset of 1e-7 measured at a few nodes, which the ratio test reads.
     by_key = {}
     for params, out in jobs:
         p = out.participation_number.values

@@ -17,7 +17,7 @@ import logging
 import numpy as np
 import xarray as xr
 
-from gridnoise.config import ConfigError, SweepConfig
+from gridnoise.config import ConfigError, Placement, SweepConfig
 from gridnoise.contract import (
     AXES,
     COORDINATES,
@@ -40,6 +40,7 @@ from gridnoise.contract import (
 )
 from gridnoise.jobs import _observables as observables
 from gridnoise.jobs._context import JobContext, check_stable_step, context, inertia_axis, systems
+from gridnoise.jobs._placement import clustered_draw
 
 __all__ = [
     "NoisePoint",
@@ -153,6 +154,8 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
         ]
     else:
         draw = functools.partial(draw_sources, candidates=tuple(int(c) for c in ctx.candidates))
+        if src.placement is Placement.clustered:
+            draw = clustered_draw(ctx.grid, ctx.candidates, src.n_sources, src.radius)
         units, name = AXES[PLACEMENT]
         axes += [
             Axis(N_SOURCES, list(src.n_sources), units=m_units, long_name=m_name),
@@ -404,6 +407,8 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
     if cfg.sources.nodes is None:  # the buses random placements draw from ("all": every node)
         attrs.update(source_candidates=cfg.sources.candidates.value)
         attrs.update(source_candidate_count=len(ctx.candidates))
+        if cfg.sources.placement is Placement.clustered:
+            attrs.update(source_placement="clustered", source_radius=cfg.sources.radius)
         if cfg.sources.candidates.value != "all":
             buses = ctx.grid.bus_numbers[ctx.candidates].tolist()
             attrs.update(source_candidate_buses=json.dumps(buses))
