@@ -24,8 +24,12 @@ grid:                     # a shipped case (`gridnoise grids` lists them) ...
 
 inertia:                  # sweep axis `inertia`: one entry per profile
   - {profile: homogeneous, m: 1.0, d: 0.5}   # m (pu s^2) and d (pu s) at every bus
-  - {profile: realistic}                     # generators m = 2HS/(w0 S_base), loads m = 0
+  - {profile: realistic}                     # generators m = 2HS/(w0 S_base), loads m = 0;
+                                             # droop: 0.05 (default) primary control adds
+                                             # S_n/(R w0 S_base) to machine damping, 0: none
   # - {profile: low_inertia, fraction: 0.5}  # half the generators inverter-connected
+  #   (grid-following, m = 0); add m_v: 4, d_v: 20 for grid-forming inverters: virtual
+  #   inertia constant m_v (s) and damping d_v (pu per pu frequency) on the converter rating
   # - {profile: kuramoto}                    # m = 0, d = 1 everywhere
   # - {profile: file, path: machines.csv}    # CSV with columns bus, m, d
   # add `label: NAME` to any entry to name it on the axis
@@ -42,7 +46,10 @@ noise:                    # feed-in fluctuations dP at every source bus
 sources:                  # sweep axes `n_sources` and `placement`
   n_sources: [1, 4, 16]   # M independent sources
   placements: 2           # random draws of M distinct buses per M
-  candidates: all         # all | generators | loads
+  candidates: all         # all | generators | loads | renewables (static generators,
+                          # or mpc.genfuel wind/solar/...; `gridnoise grid` counts them)
+  # placement: clustered  # uniform (default) | clustered: M candidates within `radius`
+  # radius: 2             #   hops of a random centre (sources in one region)
   nested: true            # the sources of a smaller M are among those of a larger M
   # or explicit sets of bus numbers instead: nodes: [[12], [3, 40]]
 
