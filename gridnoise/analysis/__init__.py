@@ -12,6 +12,7 @@ from ._correlation import CorrelationMethod, correlation_time, correlator
 from ._decay import Metric, distance_decay, fit_exponential_decay
 from ._feed_in import FEED_IN_EXAMPLES, feed_in_example, production_windows
 from ._observables import Ranking, flow_distance_decay, most_non_gaussian
+from ._saturation import common_factor, saturation_fit
 from ._synthetic import synthetic_dataset
 
 __all__ = [
@@ -24,6 +25,7 @@ __all__ = [
     "agreement",
     "as_variables",
     "berry_esseen",
+    "common_factor",
     "config_of",
     "correlation_time",
     "correlator",
@@ -36,5 +38,6 @@ __all__ = [
     "most_non_gaussian",
     "participation_number",
     "production_windows",
+    "saturation_fit",
     "synthetic_dataset",
 ]

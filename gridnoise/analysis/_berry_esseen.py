@@ -43,6 +43,7 @@ from ._common import (
     reads_store,
     statistic_values,
 )
+from ._saturation import CORRELATION, common_factor, component_scale, saturation_fit
 
 __all__ = ["berry_esseen", "participation_number"]
 
@@ -211,6 +212,7 @@ def berry_esseen(
     participation_tau0: float | None = None,
     participation_bins: int = 12,
     confidence: float = 0.95,
+    small_m: int = 8,
 ) -> xr.Dataset:
     """|Skewness| and excess kurtosis against the number of sources M, with log–log slopes.
 
@@ -241,6 +243,8 @@ def berry_esseen(
         Number of log-spaced bins in P.
     confidence : float
         Confidence level of the slopes' intervals.
+    small_m : int
+        Largest M of the small-M log–log slope (``small_m_slope``).
 
     Returns
     -------
@@ -254,10 +258,30 @@ def berry_esseen(
         ``participation_slope`` etc.; ``reference_slope`` (−1/2, −1). Computed
         (numpy-backed). Slopes are NaN with fewer than two usable points; their intervals
         with fewer than three.
+
+        Under correlated sources (a ``correlation`` axis, ``sources: {correlation: ρ}``)
+        every curve and fit is per ρ (the ρ = 0 numbers are those of a store without the
+        axis), and: ``small_m_slope`` (with ``_ci_low``, ``_ci_high``), the log–log slope
+        over M ≤ `small_m`; ``saturation`` (with ``_stderr``, ``_ci_low``, ``_ci_high``)
+        and ``saturation_amplitude``, S and A of value ≈ A M^(−q) + S
+        (:func:`~gridnoise.analysis.saturation_fit`, q = 1/2, 1); ``predicted_saturation``
+        over M, the typical node's |standardized cumulant| of the common factor's
+        response (:func:`~gridnoise.analysis.common_factor`; 0 at ρ = 0), the level the
+        theory says the values tend to as the common factor takes over, and
+        ``common_share`` over M, the typical node's common share of the variance. Without
+        ρ = 0 in the store the predicted level is the long-τ0 one, |ã_3| and ã_4
+        (attribute ``saturation_origin``). The saturation fit is there for every store.
     """
     average = choice(Average, average, "average")
     mask = node_class_mask(ds, node_class)
     p = participation_number(ds, participation_tau0)
+    if CORRELATION in p.dims:  # a4 / kurtosis is P at ρ = 0 only
+        p = (
+            p.sel({CORRELATION: 0.0})
+            if bool((p[CORRELATION] == 0).any())
+            else p.isel({CORRELATION: 0})
+        )
+        p = p.drop_vars(CORRELATION)
     if mask is not None:
         p = p.where(mask)
     onehot, logp, edges = _participation_bins(p, participation_bins)
@@ -292,6 +316,21 @@ def berry_esseen(
         curves["participation"], curves["participation_value"], "participation_bin", confidence
     )
     out = xr.merge([curves, in_m, in_p.rename({k: f"participation_{k}" for k in _SLOPE_NAMES})])
+    small = curves.n_sources.where((curves.n_sources > 0) & (curves.n_sources <= small_m))
+    small_fit = _slopes(small, curves["value"].where(small.notnull()), "n_sources", confidence)
+    out = xr.merge(
+        [
+            out,
+            small_fit[["slope", "slope_ci_low", "slope_ci_high"]].rename(
+                {k: f"small_m_{k}" for k in ("slope", "slope_ci_low", "slope_ci_high")}
+            ),
+            _saturation_fits(curves, confidence),
+        ]
+    )
+    origin = None
+    if CORRELATION in ds.dims:
+        predicted, origin = _predicted_saturation(ds, mask, average)
+        out = xr.merge([out, predicted])
     out = out.assign_coords(n_sources=ds.n_sources.values)
     out["reference_slope"] = ("statistic", [_REFERENCE[s] for s in _STATISTICS])
     out.attrs = {
@@ -299,8 +338,11 @@ def berry_esseen(
         "average": average.value,
         "participation_tau0": float(p.attrs.get("tau0", np.nan)),
         "confidence": confidence,
+        "small_m": small_m,
     }
-    for name in ("inertia", "tau0", "n_sources"):
+    if origin is not None:
+        out.attrs["saturation_origin"] = origin
+    for name in ("inertia", "tau0", "n_sources", CORRELATION):
         if name in ds.coords:
             out[name].attrs = dict(ds[name].attrs)
     out["participation"].attrs = {
@@ -329,3 +371,53 @@ def _participation_bins(p: xr.DataArray, n_bins: int):
     lo_e = xr.DataArray(edges[:-1], dims="participation_bin", coords={"participation_bin": b})
     hi_e = xr.DataArray(edges[1:], dims="participation_bin", coords={"participation_bin": b})
     return (logp >= lo_e) & (logp < hi_e), logp, edges
+
+
+_FIT_NAMES = ("saturation", "saturation_stderr", "saturation_ci_low", "saturation_ci_high")
+
+
+def _saturation_fits(curves: xr.Dataset, confidence: float) -> xr.Dataset:
+    """S and A of value ≈ A M^(−q) + S for every curve, unweighted (the stderr of a mean over
+    a few placements is too noisy to weight by), so simulation and theory are fitted alike."""
+    value = curves["value"].transpose(..., "n_sources")
+    lead = value.dims[:-1]
+    m = curves.n_sources.values.astype(float)
+    res = {k: np.full(value.shape[:-1], np.nan) for k in (*_FIT_NAMES, "amplitude")}
+    stat_axis = lead.index("statistic")
+    for idx in np.ndindex(value.shape[:-1]):
+        order = 3 if str(curves.statistic.values[idx[stat_axis]]) == "skewness" else 4
+        fit = saturation_fit(m, value.values[idx], None, order, confidence)
+        for k in res:
+            res[k][idx] = fit[k]
+    names = {**{k: k for k in _FIT_NAMES}, "amplitude": "saturation_amplitude"}
+    return xr.Dataset(
+        {names[k]: (lead, v) for k, v in res.items()}, coords={d: value[d] for d in lead}
+    )
+
+
+def _predicted_saturation(ds: xr.Dataset, mask, average: Average) -> tuple[xr.Dataset, str]:
+    """Typical |γ_p^C| and common share at each M, per ρ (0 at ρ = 0), and their origin."""
+    rho = ds[CORRELATION]
+    try:
+        common = common_factor(ds)
+    except KeyError as err:
+        logger.info("berry_esseen: %s; the predicted saturation is the long-τ0 level", err)
+        a3, a4 = injected_cumulants(ds)
+        levels = [abs(a3) / component_scale(3, rho), a4 / component_scale(4, rho)]
+        level = xr.concat(levels, "statistic").assign_coords(statistic=list(_STATISTICS))
+        level = level.where(rho > 0, 0.0)
+        return xr.Dataset({"predicted_saturation": level}), "long-tau0"
+    per_stat = []
+    for stat in _STATISTICS:
+        x = common[f"common_{stat}"]
+        if mask is not None:
+            x = x.where(mask)
+        per_stat.append(_per_m(x, stat, average)["value"])
+    level = xr.concat(per_stat, "statistic").assign_coords(statistic=list(_STATISTICS))
+    share = common["common_share"]
+    if mask is not None:
+        share = share.where(mask)
+    share = _per_m(share, "kurtosis", average)["value"]
+    out = xr.Dataset({"predicted_saturation": level, "common_share": share})
+    out = out.reindex({CORRELATION: rho.values}, fill_value=0.0).compute()
+    return out.assign_coords(n_sources=out.n_sources.astype(float)), "theory"
