@@ -34,6 +34,8 @@ from gridnoise.analysis import (
 from gridnoise.contract import JOB_DIMS, NODE
 from gridnoise.figures import (
     berry_esseen_figure,
+    correlated_berry_esseen_figure,
+    correlated_berry_esseen_table,
     distance_decay_figure,
     disturbance_figures,
     extra_figures,
@@ -68,12 +70,24 @@ class _Report:
     m: int  # the smallest number of sources
     figures: dict[str, Figure] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    #: The whole store where it has a ``correlation`` axis (``ds`` is then its least ρ).
+    full: xr.Dataset | None = None
 
     @classmethod
     def of(cls, ds: xr.Dataset, failures: list[str] | None) -> _Report:
         a3, a4 = injected_cumulants(ds)
+        full = None
+        if "correlation" in ds.dims:  # Berry–Esseen reads every ρ, the rest the least
+            full, rho = ds, float(ds.correlation.min())
+            ds = ds.sel(correlation=rho)
         has_sim = "skewness" in ds and bool(ds["skewness"].notnull().any().compute())
-        return cls(ds, failures, a3, a4, has_sim, int(ds.n_sources.min()))
+        report = cls(ds, failures, a3, a4, has_sim, int(ds.n_sources.min()), full=full)
+        if full is not None:
+            report.notes.append(
+                f"correlation axis: sections other than the correlated Berry–Esseen one "
+                f"describe correlation = {rho:g}"
+            )
+        return report
 
     def attempt(self, what: str, fn: Callable[[], Any]) -> Any:
         """``fn()``, or None with a note (and a failure) if it raises."""
@@ -99,7 +113,7 @@ class _Report:
 
 
 def _store_section(r: _Report) -> list[str]:
-    return _store_table(r.ds, r.a3, r.a4)
+    return _store_table(r.ds if r.full is None else r.full, r.a3, r.a4)
 
 
 def _agreement_section(r: _Report) -> list[str]:
@@ -156,23 +170,36 @@ def _berry_esseen_section(r: _Report) -> list[str]:
     if r.ds.sizes.get("n_sources", 0) < 2:
         r.notes.append("one number of sources only: Berry–Esseen analysis skipped")
         return []
-    be = r.attempt("Berry–Esseen analysis", lambda: berry_esseen(r.ds))
+    ds = r.ds if r.full is None else r.full
+    be = r.attempt("Berry–Esseen analysis", lambda: berry_esseen(ds))
     if be is None:
         return []
     bes = {"all": be}
     for cls in ("source", "nonsource"):
         b = r.attempt(
-            f"Berry–Esseen analysis ({cls} nodes)", lambda c=cls: berry_esseen(r.ds, node_class=c)
+            f"Berry–Esseen analysis ({cls} nodes)", lambda c=cls: berry_esseen(ds, node_class=c)
         )
         if b is not None:
             bes[cls] = b
+    correlated = []
+    if "correlation" in be.dims:  # the plain figure and table for the least correlation
+        for inertia in r.ds.inertia.values:
+            r.figure(
+                f"berry_esseen_correlated_{slug(inertia)}.png",
+                f"correlated Berry–Esseen figure ({inertia})",
+                lambda i=inertia: correlated_berry_esseen_figure(be, i),
+            )
+        correlated = correlated_berry_esseen_table(be)
+        rho = float(be.correlation.min())
+        bes = {k: b.sel(correlation=rho) for k, b in bes.items()}
+        be = bes["all"]
     for inertia in r.ds.inertia.values:
         r.figure(
             f"berry_esseen_{slug(inertia)}.png",
             f"Berry–Esseen figure ({inertia})",
             lambda i=inertia: berry_esseen_figure(be, i),
         )
-    return _berry_esseen_table(bes)
+    return _berry_esseen_table(bes) + correlated
 
 
 def _figures_section(r: _Report) -> list[str]:
@@ -472,7 +499,10 @@ def write_report(store_or_ds, out_dir="report", failures: list[str] | None = Non
         The files written: ``distance_decay_<inertia>.png`` (per-node |skewness| and
         |kurtosis| against hops for each τ0 at the smallest M, simulation with error bars
         and theory, with fitted decays), ``berry_esseen_<inertia>.png`` (log–log against M
-        and against the participation number, with the −1/2 and −1 reference slopes),
+        and against the participation number, with the −1/2 and −1 reference slopes;
+        with a ``correlation`` axis, for its smallest ρ, and
+        ``berry_esseen_correlated_<inertia>.png``: against M for every ρ with the
+        predicted saturation levels),
         ``theory_vs_simulation.png`` (like the paper's Fig. S1), the paper figures the
         store supports (:func:`gridnoise.figures.extra_figures`: ``node_panels_*``,
         ``angle_distributions_*``, ``green_ratios``, ``noise_series``; for a disturbance

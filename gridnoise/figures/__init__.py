@@ -4,6 +4,8 @@
   decays (``distance_decay_<inertia>.png``);
 - :func:`berry_esseen_figure` — log–log cumulants against M and against the
   participation number (``berry_esseen_<inertia>.png``);
+- :func:`correlated_berry_esseen_figure` — the same against M for each source correlation
+  ρ, with the common factor's saturation level (``berry_esseen_correlated_<inertia>.png``);
 - :func:`theory_vs_simulation_figure` — Fig. S1: simulation against theory per node
   (``theory_vs_simulation.png``);
 - :func:`disturbance_figures` — Fig. 1: RoCoF maps per time window and arrival times of
@@ -32,7 +34,11 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from ._agreement import theory_vs_simulation_figure
-from ._berry_esseen import berry_esseen_figure
+from ._berry_esseen import (
+    berry_esseen_figure,
+    correlated_berry_esseen_figure,
+    correlated_berry_esseen_table,
+)
 from ._common import draw_map, fmt, has_map, slug, table
 from ._decay import distance_decay_figure
 from ._distributions import distribution_figure, normalized_density, suggest_observers
@@ -45,6 +51,8 @@ from ._rocof import arrival_figure, disturbance_figures, rocof_maps
 __all__ = [
     "arrival_figure",
     "berry_esseen_figure",
+    "correlated_berry_esseen_figure",
+    "correlated_berry_esseen_table",
     "distance_decay_figure",
     "disturbance_figures",
     "distribution_figure",

@@ -5,9 +5,13 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ._common import STATISTIC_NAMES, fmt, log_axes
+from ._common import STATISTIC_NAMES, fmt, log_axes, table
 
-__all__ = ["berry_esseen_figure"]
+__all__ = [
+    "berry_esseen_figure",
+    "correlated_berry_esseen_figure",
+    "correlated_berry_esseen_table",
+]
 
 
 def berry_esseen_figure(be, inertia) -> Figure:
@@ -66,3 +70,125 @@ def berry_esseen_figure(be, inertia) -> Figure:
             ax.legend(fontsize=6)
     fig.suptitle(f"Berry–Esseen convergence, inertia: {inertia}")
     return fig
+
+
+#: Colours of the source correlations ρ, in increasing order (independent sources first).
+_RHO_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
+_AXIS_LABELS = {"skewness": "|skewness|", "kurtosis": "excess kurtosis"}
+
+
+def correlated_berry_esseen_figure(be, inertia) -> Figure:
+    """|Skewness| and excess kurtosis against M for each source correlation ρ.
+
+    One row per τ₀, one column per statistic, one colour per ρ: the simulation as markers
+    with their standard errors, the theory for the same placements as lines, and the
+    saturation level the theory predicts (the common factor's standardized response,
+    ``predicted_saturation``) dashed. Log–log axes; the legend sits outside the data.
+
+    Parameters
+    ----------
+    be : xarray.Dataset
+        :func:`gridnoise.analysis.berry_esseen` of a store with a ``correlation`` axis.
+    inertia : str
+        The inertia label drawn.
+    """
+    taus = be.tau0.values
+    fig = Figure(figsize=(9.5, 3.4 * len(taus) + 0.6), layout="constrained")
+    axes = fig.subplots(len(taus), 2, squeeze=False)
+    m = be.n_sources.values.astype(float)
+    handles = {}
+    for row, tau in enumerate(taus):
+        for col, stat in enumerate(("skewness", "kurtosis")):
+            ax = axes[row, col]
+            for k, rho in enumerate(be.correlation.values):
+                b = be.sel(statistic=stat, inertia=inertia, tau0=tau, correlation=rho)
+                _draw_rho(ax, b, m, float(rho), _RHO_COLOURS[k % len(_RHO_COLOURS)], handles)
+            log_axes(ax, m)
+            ax.set_xlabel("number of sources $M$", fontsize=10)
+            ax.set_ylabel(_AXIS_LABELS[stat], fontsize=10)
+            ax.tick_params(labelsize=9)
+            ax.set_title(f"$\\tau_0$ = {float(tau):g} s", fontsize=10)
+    fig.legend(
+        list(handles.values()), list(handles), loc="outside right center", fontsize=9, frameon=False
+    )
+    fig.suptitle(f"Berry–Esseen under correlated sources, inertia: {inertia}", fontsize=11)
+    return fig
+
+
+def _draw_rho(ax, b, m, rho, colour, handles) -> None:
+    """Simulation, theory and predicted saturation of one ρ on one panel."""
+    sim = b.value.sel(source="simulation").values
+    if np.isfinite(sim).any():
+        h = ax.errorbar(
+            m, sim, yerr=b.stderr.sel(source="simulation").values, fmt="o", ms=4, color=colour
+        )
+        handles.setdefault(f"ρ = {rho:g}, simulation", h)
+    theory = b.value.sel(source="theory").values
+    if np.isfinite(theory).any():
+        (h,) = ax.plot(m, theory, "-", color=colour)
+        handles.setdefault(f"ρ = {rho:g}, theory", h)
+    if rho > 0 and "predicted_saturation" in b:
+        level = np.broadcast_to(b.predicted_saturation.values, m.shape)
+        (h,) = ax.plot(m, level, "--", color=colour)
+        handles.setdefault(f"ρ = {rho:g}, common-factor level", h)
+
+
+def correlated_berry_esseen_table(be) -> list[str]:
+    """Markdown lines: per statistic, inertia, τ0 and ρ the small-M slopes, the fitted
+    saturation S (simulation and theory) and the level the theory predicts."""
+    rows = []
+    largest = be.n_sources[-1]
+    for stat in be.statistic.values:
+        for inertia in be.inertia.values:
+            for tau in be.tau0.values:
+                for rho in be.correlation.values:
+                    b = be.sel(statistic=stat, inertia=inertia, tau0=tau, correlation=rho)
+                    share = b.common_share.sel(n_sources=largest) if "common_share" in b else None
+                    rows.append(
+                        [
+                            str(stat),
+                            str(inertia),
+                            fmt(tau),
+                            fmt(rho),
+                            _with_ci(b.sel(source="simulation"), "small_m_slope"),
+                            _with_ci(b.sel(source="theory"), "small_m_slope"),
+                            _with_ci(b.sel(source="simulation"), "saturation"),
+                            _with_ci(b.sel(source="theory"), "saturation"),
+                            fmt(b.predicted_saturation.sel(n_sources=largest))
+                            if "n_sources" in b.predicted_saturation.dims
+                            else fmt(b.predicted_saturation),
+                            "—" if share is None else fmt(share),
+                        ]
+                    )
+    head = [
+        "statistic",
+        "inertia",
+        "τ0 (s)",
+        "ρ",
+        f"sim. slope, M ≤ {be.attrs.get('small_m', '')}",
+        "theory slope",
+        "sim. saturation S",
+        "theory S",
+        f"predicted level (M = {int(largest)})",
+        "common share",
+    ]
+    return (
+        [
+            "## Berry–Esseen under correlated sources",
+            "",
+            "Per source correlation ρ: log–log slopes at small M, the saturation S of a fit "
+            "value ≈ A M^(−q) + S (q = 1/2 for |skewness|, 1 for the kurtosis), with 95 % "
+            "intervals, and the level the theory predicts once the common factor dominates "
+            "(its response's standardized cumulant, typical node), with the common factor's "
+            "share of the variance (typical node).",
+            "",
+        ]
+        + table(head, rows)
+        + [""]
+    )
+
+
+def _with_ci(b, name: str) -> str:
+    lo, hi = float(b[f"{name}_ci_low"]), float(b[f"{name}_ci_high"])
+    ci = "" if np.isnan(lo) and np.isnan(hi) else f" [{fmt(lo)}, {fmt(hi)}]"
+    return f"{fmt(b[name])}{ci}"
