@@ -7,12 +7,23 @@ whose common factor has standardized cumulants ã_p exactly and the variance sha
 ρM/(ρM + 1 − ρ).
 """
 
+import doctest
+
 import numpy as np
 import pytest
 import xarray as xr
+import yaml
 
-from gridnoise.analysis import berry_esseen, common_factor, saturation_fit, synthetic_dataset
+import gridnoise.theory as th
+from gridnoise.analysis import (
+    _saturation,
+    berry_esseen,
+    common_factor,
+    saturation_fit,
+    synthetic_dataset,
+)
 from gridnoise.analysis._saturation import component_scale
+from gridnoise.grids import square_lattice
 
 A3, A4, SIGMA = -1.5, 6.0, 0.05
 RHOS = (0.0, 0.1, 0.3)
@@ -152,3 +163,52 @@ def test_simulated_saturation_fit_agrees_with_the_theory_fit(correlated):
     # independent sources saturate at 0, correlated ones well above it
     assert bool((th.saturation.sel(correlation=0.3) > th.saturation.sel(correlation=0.0)).all())
     assert bool(np.isfinite(be.small_m_slope).all())
+
+
+def _theory_store(tau0, rhos, sources_per_m):
+    """A contract dataset whose theory columns are gridnoise.theory's exact cumulants on a
+    3 × 4 lattice with homogeneous inertia, for nested placements at each M and every ρ."""
+    grid = square_lattice(3, 4)
+    L = grid.susceptance_laplacian()
+    kap = {2: SIGMA**2, 3: A3 * SIGMA**3, 4: A4 * SIGMA**4}
+    shape = (1, 1, len(rhos), len(sources_per_m), 1, grid.n_buses)
+    cols = {k: np.zeros(shape) for k in ("variance", "skewness", "kurtosis")}
+    for r, rho in enumerate(rhos):
+        for j, src in enumerate(sources_per_m):
+            k = th.stationary_cumulants(
+                L, 1.0, 0.5, src, tau0, source_cumulants=kap, correlation=rho
+            )
+            for name, value in zip(cols, th.standardize(k), strict=True):
+                cols[name][0, 0, r, j, 0] = value
+    dims = ("inertia", "tau0", "correlation", "n_sources", "placement", "node")
+    coords = {
+        "inertia": ["homogeneous"],
+        "tau0": [tau0],
+        "correlation": list(rhos),
+        "n_sources": [len(s) for s in sources_per_m],
+        "placement": [0],
+        "node": np.arange(1, grid.n_buses + 1),
+    }
+    config = {"noise": {"model": "levy", "sigma": SIGMA, "skewness": A3, "kurtosis": A4}}
+    data = {f"theory_{k}": (dims, v) for k, v in cols.items()}
+    return xr.Dataset(data, coords=coords, attrs={"config": yaml.safe_dump(config)}), L, kap
+
+
+def test_common_factor_from_store_columns_equals_the_theory_limit():
+    # the exact separation of the common factor from κ_p(ρ) and κ_p(0) reproduces
+    # gridnoise.theory.common_factor_limit at finite τ0, where it is not ã_p
+    sources = [np.array([0, 5]), np.array([0, 5, 7, 10])]
+    ds, L, kap = _theory_store(0.5, (0.0, 0.3), sources)
+    cf = common_factor(ds).sel(correlation=0.3).squeeze()
+    for j, src in enumerate(sources):
+        skew, kurt = th.common_factor_limit(
+            L, 1.0, 0.5, src, 0.5, source_cumulants=kap, correlation=0.3
+        )
+        np.testing.assert_allclose(cf.common_skewness.isel(n_sources=j), skew, rtol=1e-5)
+        np.testing.assert_allclose(cf.common_kurtosis.isel(n_sources=j), kurt, rtol=1e-5)
+    assert float(abs(cf.common_kurtosis).max()) < 0.9 * A4 / component_scale(4, 0.3)
+
+
+def test_doctests():
+    result = doctest.testmod(_saturation)
+    assert result.attempted > 0 and result.failed == 0
