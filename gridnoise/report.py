@@ -266,7 +266,7 @@ def _ci(lo, hi) -> str:
 
 def _store_table(ds: xr.Dataset, a3, a4) -> list[str]:
     rows = [["grid", str(ds.attrs.get("grid", "—"))], ["seed", str(ds.attrs.get("seed", "—"))]]
-    for dim in (*JOB_DIMS, NODE):
+    for dim in (*JOB_DIMS, "correlation", NODE):  # correlation: only where configured
         if dim not in ds.coords:
             continue
         values = ds[dim].values

@@ -106,6 +106,8 @@ def test_common_factor_of_equal_green_functions_is_the_component_law(correlated)
         np.testing.assert_allclose(c.common_skewness, A3 / component_scale(3, rho), rtol=1e-9)
         share = (rho * m / (rho * m + 1 - rho)).broadcast_like(c.common_share)
         np.testing.assert_allclose(c.common_share, share.transpose(*c.common_share.dims), rtol=1e-9)
+        part = A4 / component_scale(4, rho) * share.transpose(*c.common_share.dims) ** 2
+        np.testing.assert_allclose(c.common_part_kurtosis, part, rtol=1e-9)
 
 
 def test_predicted_saturation_and_common_share_per_rho(correlated):

@@ -267,8 +267,10 @@ def berry_esseen(
         (:func:`~gridnoise.analysis.saturation_fit`, q = 1/2, 1); ``predicted_saturation``
         over M, the typical node's |standardized cumulant| of the common factor's
         response (:func:`~gridnoise.analysis.common_factor`; 0 at ρ = 0), the level the
-        theory says the values tend to as the common factor takes over, and
-        ``common_share`` over M, the typical node's common share of the variance. Without
+        theory says the values tend to as the common factor takes over; ``common_floor``
+        over M, the typical node's common part of the statistic (γ^C w^{p/2}: what is left
+        once the independent sources have averaged out); and ``common_share`` w over M,
+        the typical node's common share of the variance. Without
         ρ = 0 in the store the predicted level is the long-τ0 one, |ã_3| and ã_4
         (attribute ``saturation_origin``). The saturation fit is there for every store.
     """
@@ -414,10 +416,15 @@ def _predicted_saturation(ds: xr.Dataset, mask, average: Average) -> tuple[xr.Da
             x = x.where(mask)
         per_stat.append(_per_m(x, stat, average)["value"])
     level = xr.concat(per_stat, "statistic").assign_coords(statistic=list(_STATISTICS))
+    per_stat = []
+    for stat in _STATISTICS:
+        x = common[f"common_part_{stat}"]
+        per_stat.append(_per_m(x if mask is None else x.where(mask), stat, average)["value"])
+    floor = xr.concat(per_stat, "statistic").assign_coords(statistic=list(_STATISTICS))
     share = common["common_share"]
     if mask is not None:
         share = share.where(mask)
     share = _per_m(share, "kurtosis", average)["value"]
-    out = xr.Dataset({"predicted_saturation": level, "common_share": share})
+    out = xr.Dataset({"predicted_saturation": level, "common_floor": floor, "common_share": share})
     out = out.reindex({CORRELATION: rho.values}, fill_value=0.0).compute()
     return out.assign_coords(n_sources=out.n_sources.astype(float)), "theory"

@@ -16,13 +16,17 @@ factor dominates the variance the standardized cumulants tend to those of its re
 
 which at long τ0 is ã_p (kurtosis) and ã_3 sign(Σ_s G1(s, i)) (skewness). How close a node
 gets is its common share of the variance, w(i) = ρ K_2^C / [ρ K_2^C + (1−ρ) Σ_s K_2^s]:
-with M equal Green's functions w = ρM / (ρM + 1 − ρ) → 1 and
+the common part of γ_p is γ_p^C w^{p/2}, the floor left once the independent part has
+averaged out. With M equal Green's functions w = ρM / (ρM + 1 − ρ) → 1 and
 
     γ_p(M) = ã_p [(1−ρ)^{p/2} M + ρ^{p/2} M^p] / [(1−ρ) M + ρ M²]^{p/2} → ã_p.
 
 On a grid with angles relative to the network mean, the uniform part of the common
-injection only moves the grid's frequency, so Σ_s G1(s, i) does not grow like M and w stays
-below one: the curves flatten rather than reach ã_p (see the README).
+injection only moves the grid's frequency, so for distinct, randomly placed source buses
+Σ_s G1(s, i) does not grow like M: on case300 the typical node's w stays about ρ up to
+M = 64 and falls to 0 as the sources cover the grid (Σ over all buses of G1(s, i) is 0).
+The common-dominated level is reached where the same buses carry ever more sources
+(``gridnoise.theory.common_factor_limit``), not by spreading them (see the README).
 
 :func:`common_factor` separates the two parts exactly from a store's theory columns when
 its ``correlation`` axis holds ρ = 0 next to ρ > 0 (the placements are the same at every
@@ -82,8 +86,10 @@ def common_factor(ds: xr.Dataset) -> xr.Dataset:
         Over the store's dimensions, ``correlation`` > 0 only: ``common_skewness`` and
         ``common_kurtosis``, the standardized cumulants γ_p^C = ã_p K_p^C / (K_2^C)^{p/2}
         of the common factor's response alone (the level the standardized cumulants tend
-        to where the common factor dominates; dimensionless), and ``common_share``, its
-        share w of the angle variance (dimensionless, 0 … 1). Lazy when the input is.
+        to where the common factor dominates; dimensionless), ``common_share``, its
+        share w of the angle variance (dimensionless, 0 … 1), and ``common_part_skewness``,
+        ``common_part_kurtosis``, its part of the standardized cumulants, γ_p^C w^{p/2}
+        (what remains once the independent part has averaged out). Lazy when the input is.
 
     Raises
     ------
@@ -113,6 +119,12 @@ def common_factor(ds: xr.Dataset) -> xr.Dataset:
         out[f"common_{stat}"] = xr.where(a == 0, 0.0, gamma).assign_attrs(
             units="1",
             long_name=f"standardized {stat} of the common factor's response",
+        )
+        out[f"common_part_{stat}"] = (
+            out[f"common_{stat}"] * (rho * k2c / var) ** (p / 2)
+        ).assign_attrs(
+            units="1",
+            long_name=f"common factor's part of the {stat}: its cumulant over the total variance^(p/2)",
         )
     out["common_share"] = (rho * k2c / var).assign_attrs(
         units="1", long_name="common factor's share of the angle variance"

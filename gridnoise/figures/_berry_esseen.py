@@ -83,7 +83,8 @@ def correlated_berry_esseen_figure(be, inertia) -> Figure:
     One row per τ₀, one column per statistic, one colour per ρ: the simulation as markers
     with their standard errors, the theory for the same placements as lines, and the
     saturation level the theory predicts (the common factor's standardized response,
-    ``predicted_saturation``) dashed. Log–log axes; the legend sits outside the data.
+    ``predicted_saturation``) dashed, and the common factor's part at each M
+    (``common_floor``, what the independent sources leave) dotted. Log–log axes; the legend sits outside the data.
 
     Parameters
     ----------
@@ -131,6 +132,9 @@ def _draw_rho(ax, b, m, rho, colour, handles) -> None:
         level = np.broadcast_to(b.predicted_saturation.values, m.shape)
         (h,) = ax.plot(m, level, "--", color=colour)
         handles.setdefault(f"ρ = {rho:g}, common-factor level", h)
+    if rho > 0 and "common_floor" in b:
+        (h,) = ax.plot(m, b.common_floor.values, ":", color=colour)
+        handles.setdefault(f"ρ = {rho:g}, common part", h)
 
 
 def correlated_berry_esseen_table(be) -> list[str]:
@@ -144,6 +148,7 @@ def correlated_berry_esseen_table(be) -> list[str]:
                 for rho in be.correlation.values:
                     b = be.sel(statistic=stat, inertia=inertia, tau0=tau, correlation=rho)
                     share = b.common_share.sel(n_sources=largest) if "common_share" in b else None
+                    floor = b.common_floor.sel(n_sources=largest) if "common_floor" in b else None
                     rows.append(
                         [
                             str(stat),
@@ -157,6 +162,7 @@ def correlated_berry_esseen_table(be) -> list[str]:
                             fmt(b.predicted_saturation.sel(n_sources=largest))
                             if "n_sources" in b.predicted_saturation.dims
                             else fmt(b.predicted_saturation),
+                            "—" if floor is None else fmt(floor),
                             "—" if share is None else fmt(share),
                         ]
                     )
@@ -170,6 +176,7 @@ def correlated_berry_esseen_table(be) -> list[str]:
         "sim. saturation S",
         "theory S",
         f"predicted level (M = {int(largest)})",
+        "common part",
         "common share",
     ]
     return (
@@ -179,8 +186,9 @@ def correlated_berry_esseen_table(be) -> list[str]:
             "Per source correlation ρ: log–log slopes at small M, the saturation S of a fit "
             "value ≈ A M^(−q) + S (q = 1/2 for |skewness|, 1 for the kurtosis), with 95 % "
             "intervals, and the level the theory predicts once the common factor dominates "
-            "(its response's standardized cumulant, typical node), with the common factor's "
-            "share of the variance (typical node).",
+            "(its response's standardized cumulant), the common factor's part of the "
+            "statistic (what the independent sources leave) and its share of the variance, "
+            "all for the typical node at the largest M.",
             "",
         ]
         + table(head, rows)
