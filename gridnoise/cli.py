@@ -156,7 +156,13 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from gridnoise.jobs import fingerprint, kind_for, prepare_sweep, store_attributes
+    from gridnoise.jobs import (
+        fingerprint,
+        kind_for,
+        prepare_sweep,
+        sample_budgets,
+        store_attributes,
+    )
     from sweep import DifferentSweepError, TqdmProgress, run_sweep
 
     if args.workers is not None and args.scheduler is not None:
@@ -171,6 +177,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         _check_scheduler(args.scheduler)
     attrs = store_attributes(prepared, args.overrides)
     depends = kind_for(cfg).store_depends_on(cfg, prepared.template)
+    short = [b.warning() for b in sample_budgets(cfg, ctx) if not b.enough]
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
     try:
         result = run_sweep(
@@ -185,13 +192,37 @@ def _cmd_run(args: argparse.Namespace) -> int:
             scheduler=args.scheduler,
             cluster=None if (args.workers or args.scheduler) else cfg.cluster,
             overwrite=args.overwrite,
-            progress=None if args.no_progress else TqdmProgress(desc=cfg.name),
+            progress=_WarnFirst(short, None if args.no_progress else TqdmProgress(desc=cfg.name)),
             limits=cfg.limits.job_limits(),
         )
     except DifferentSweepError as exc:
         raise UserError(_mismatch(store, cfg, exc)) from None
     print(result.summary())
     return 0 if result.ok else 1
+
+
+class _WarnFirst:
+    """A progress hook that logs ``lines`` (one warning each) when the sweep starts jobs.
+
+    The engine calls it once it holds the store and the workers, before the first job:
+    a store refused (locked, of another config) stays one error line, and a finished
+    store, resumed, does not warn again.
+    """
+
+    def __init__(self, lines: list[str], inner=None) -> None:
+        self.lines, self.inner = lines, inner
+
+    def __call__(self, done: int, failed: int, total: int) -> None:
+        if self.lines and done + failed < total:
+            for line in self.lines:
+                log.warning("%s", line)
+        self.lines = []
+        if self.inner is not None:
+            self.inner(done, failed, total)
+
+    def close(self) -> None:
+        if self.inner is not None:
+            self.inner.close()
 
 
 def _mismatch(store: Path, cfg, exc) -> str:

@@ -42,6 +42,7 @@ from gridnoise.figures import (
     table,
     theory_vs_simulation_figure,
 )
+from gridnoise.provenance import figure_metadata
 
 __all__ = ["build_report", "write_report"]
 
@@ -487,7 +488,8 @@ def write_report(store_or_ds, out_dir="report", failures: list[str] | None = Non
     written = []
     for name, fig in figures.items():
         FigureCanvasAgg(fig)
-        fig.savefig(out / name, dpi=110)
+        # the config's fingerprint and the version in every file (gridnoise.provenance)
+        fig.savefig(out / name, dpi=110, metadata=figure_metadata(store_or_ds, Path(name).suffix))
         written.append(out / name)
     path = out / "summary.md"
     path.write_text(summary, encoding="utf-8")

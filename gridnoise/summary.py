@@ -40,6 +40,7 @@ def grid_summary(
         For an inertia profile that does not parse or does not fit the grid.
     """
     from gridnoise.config import ConfigError, InertiaConfig, parse_inertia_label
+    from gridnoise.dynamics import SwingSystem, rk4_stability_limit, slowest_relaxation
     from gridnoise.grids import load_grid, load_raw
     from gridnoise.inertia import InertiaFileError, inertia_profile
 
@@ -79,7 +80,12 @@ def grid_summary(
     ]
     for k, (lo, hi) in time_scales(m, d, lam2, lamn).items():
         lines.append(f"time scale  {k}: {lo:.3g} .. {hi:.3g} s")
-    lines.append(f"RK4 step    largest stable dt = {_rk4_limit(grid, op, m, d):.3g} s")
+    system = SwingSystem.from_grid(grid, op.theta, m, d)
+    lines.append(
+        f"relaxation  slowest relaxation time {slowest_relaxation(system):.3g} s "
+        "(long tau0: well above it)"
+    )
+    lines.append(f"RK4 step    largest stable dt = {rk4_stability_limit(system):.3g} s")
     return "\n".join(lines)
 
 
@@ -112,10 +118,3 @@ def _dispatch_lines(grid, listed: int = 12) -> list[str]:
             f"{p.min():.4g} .. {p.max():.4g} MW per bus"
         )
     return lines
-
-
-def _rk4_limit(grid, op, m, d) -> float:
-    from gridnoise.dynamics import SwingSystem, rk4_stability_limit
-
-    system = SwingSystem.from_grid(grid, op.theta, m, d)
-    return float(rk4_stability_limit(system))

@@ -32,12 +32,14 @@ from gridnoise.jobs._prepare import (
     store_attributes,
     versions,
 )
+from gridnoise.jobs._samples import SampleBudget, sample_budgets
 
 __all__ = [
     "EXECUTION_KEYS",
     "JobContext",
     "JobKind",
     "PreparedSweep",
+    "SampleBudget",
     "build_context",
     "context",
     "disturbance",
@@ -49,6 +51,7 @@ __all__ = [
     "noise",
     "prepare_sweep",
     "result_keys",
+    "sample_budgets",
     "store_attributes",
     "versions",
 ]
