@@ -4,11 +4,11 @@
 #   gridnoise run configs/correlated-sources-small.yaml
 #   gridnoise report correlated-sources-small.zarr
 #
-# configs/correlated-sources.yaml with M = 1, 4, 16, 64, 2 nested placements and 32
-# realisations of 600 s at τ0 = 0.5 s and 60 s: the slowest relaxation time of case300 at
+# configs/correlated-sources.yaml with M = 1, 4, 16, 64, 2 nested placements, ρ = 0 and
+# 0.3 and 16 realisations of 300 s at τ0 = 0.5 s and 60 s: the slowest relaxation time of case300 at
 # m = 1, d = 0.5 is d/λ₂ = 6.3 s (`gridnoise grid case300`), so 60 s is ten times it
-# (long τ0) and 0.5 s is below every d/λ but the fastest tenth (short τ0). The sources
-# share a common factor: δP_s = √ρ C + √(1−ρ) I_s, ρ = 0, 0.1, 0.3 (sweep axis
+# (long τ0), 0.5 s short. The sources share a common factor: δP_s = √ρ C + √(1−ρ) I_s
+# (sweep axis
 # `correlation`, the same placements at every ρ). The report draws
 # berry_esseen_correlated_homogeneous.png and tabulates per ρ the small-M slopes, the
 # saturation S of |skewness| ≈ A M^-1/2 + S and kurtosis ≈ A M^-1 + S, and the level the
@@ -25,5 +25,5 @@ sources:
   n_sources: [1, 4, 16, 64]
   placements: 2
   nested: true
-  correlation: [0.0, 0.1, 0.3]
-simulation: {dynamics: linear, dt: 0.01, duration: 600.0, burn_in: 40.0, realisations: 32}
+  correlation: [0.0, 0.3]
+simulation: {dynamics: linear, dt: 0.01, duration: 300.0, burn_in: 30.0, realisations: 16}

@@ -23,7 +23,9 @@ from gridnoise.analysis import (
     synthetic_dataset,
 )
 from gridnoise.analysis._saturation import component_scale
+from gridnoise.cli import main
 from gridnoise.grids import square_lattice
+from gridnoise.report import write_report
 
 A3, A4, SIGMA = -1.5, 6.0, 0.05
 RHOS = (0.0, 0.1, 0.3)
@@ -214,3 +216,85 @@ def test_common_factor_from_store_columns_equals_the_theory_limit():
 def test_doctests():
     result = doctest.testmod(_saturation)
     assert result.attempted > 0 and result.failed == 0
+
+
+TINY = """\
+name: tiny-correlated
+seed: 13
+grid: {case: case118}
+inertia:
+  - {profile: homogeneous, m: 1.0, d: 0.5}
+noise: {model: levy, sigma: 0.01, skewness: -1.5, kurtosis: 6.0, tau0: [1000.0]}
+sources: {n_sources: [1, 4], placements: 1, nested: true, correlation: [0.0, 0.3]}
+simulation: {dynamics: linear, dt: 0.01, duration: 20.0, burn_in: 5.0, realisations: 4}
+"""
+
+
+#: The same space without the correlation key, theory only (the theory columns and the
+#: placements do not depend on the simulation).
+PLAIN = (
+    TINY.replace(", correlation: [0.0, 0.3]", "")
+    .replace("name: tiny-correlated", "name: tiny-plain")
+    .split("simulation:")[0]
+    + "simulation: false\n"
+)
+
+
+@pytest.fixture(scope="module")
+def tiny_store(tmp_path_factory):
+    """Real sweeps through ``gridnoise run``, with and without the correlation key."""
+    root = tmp_path_factory.mktemp("correlated")
+    stores = {}
+    for name, text in (("correlated", TINY), ("plain", PLAIN)):
+        (root / f"{name}.yaml").write_text(text)
+        stores[name] = root / f"{name}.zarr"
+        args = ["run", str(root / f"{name}.yaml"), "-o", str(stores[name])]
+        assert main([*args, "--workers", "1", "--no-progress", "-q"]) == 0
+    return stores
+
+
+@pytest.mark.slow  # the two sweeps take ~45 s on 2 shared cores
+def test_report_of_a_real_correlated_sweep(tiny_store, tmp_path):
+    """gridnoise report on a real store with a correlation axis draws the per-inertia
+    correlated Berry–Esseen figure and tabulates every (statistic, inertia, τ0, ρ)."""
+    failures = []
+    paths = write_report(tiny_store["correlated"], tmp_path / "out", failures)
+    assert failures == []
+    names = [p.name for p in paths]
+    assert "berry_esseen_correlated_homogeneous_m_1.0_d_0.5.png" in names
+    png = tmp_path / "out" / "berry_esseen_correlated_homogeneous_m_1.0_d_0.5.png"
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    text = paths[-1].read_text(encoding="utf-8")
+    assert "## Berry–Esseen under correlated sources" in text
+    assert "| correlation | 0.0, 0.3 |" in text
+    rows = [
+        r
+        for r in text.splitlines()
+        if r.startswith("| kurtosis | homogeneous(m=1.0,d=0.5) | 1e+03 | 0.3 |")
+    ]
+    assert len(rows) == 1
+
+
+@pytest.mark.slow
+def test_real_sweep_rho_zero_matches_the_plain_store_and_long_tau0_level(tiny_store):
+    """ρ = 0 in a correlated store is independent sources (same theory numbers as a store
+    without the key); at ρ = 0.3 and long τ0 the predicted saturation is the common
+    factor's component law, |ã3| and ã4."""
+    corr = xr.open_zarr(tiny_store["correlated"])
+    plain = xr.open_zarr(tiny_store["plain"])
+    be = berry_esseen(corr)
+    ref = berry_esseen(plain)
+    theory = be.sel(source="theory", correlation=0.0, drop=True)
+    for name in ("value", "slope", "saturation"):
+        np.testing.assert_allclose(
+            theory[name], ref.sel(source="theory")[name].transpose(*theory[name].dims), rtol=1e-9
+        )
+    # τ0 = 1000 s is long against case118's slowest relaxation: the common factor's
+    # response has the component law's kurtosis ã_4 and |skewness| |ã_3|
+    level = be.predicted_saturation.sel(correlation=0.3)
+    np.testing.assert_allclose(
+        level.sel(statistic="kurtosis"), A4 / component_scale(4, 0.3), rtol=1e-2
+    )
+    np.testing.assert_allclose(
+        level.sel(statistic="skewness"), abs(A3) / component_scale(3, 0.3), rtol=1e-2
+    )

@@ -162,7 +162,7 @@ def saturation_fit(m, y, stderr=None, order: int = 4, confidence: float = 0.95) 
     Examples
     --------
     >>> fit = saturation_fit([1, 4, 16, 64], [3.0, 1.5, 0.75, 0.375], order=3)
-    >>> round(fit["saturation"], 12), round(fit["amplitude"], 12)
+    >>> round(fit["saturation"], 12) + 0.0, round(fit["amplitude"], 12)  # + 0.0: no -0.0
     (0.0, 3.0)
     """
     q = 0.5 if order == 3 else 1.0
