@@ -243,3 +243,70 @@ def test_correlation_needs_one_law_and_a_valid_rho():
     for bad in (-0.1, 1.0, np.nan):
         with pytest.raises(ValueError, match=r"correlation must lie in \[0, 1\)"):
             th.stationary_cumulants(L, 0.0, 1.0, [0, 1], 1.0, rates, correlation=bad)
+
+
+def stepped_brute_force(L, m, d, sources, tau0, rho, outputs, t_end, panels):
+    """:func:`brute_force` on equal panels with ``expm(A t)`` at the Gauss-Legendre nodes
+    of panel k as ``expm(A x_j) expm(A h)^k`` (16 + 1 exponentials instead of one per
+    node): the same quadrature, cheap enough for the many panels fast modes need."""
+    A, comp, _ = correlated_system(L, m, d, sources, tau0, rho)
+    x, w = np.polynomial.legendre.leggauss(16)
+    h = t_end / panels
+    nodes = [scipy.linalg.expm(A * (0.5 * h * (1 + xj)))[:, comp] for xj in x]
+    step = scipy.linalg.expm(A * h)
+    c = component_rates(tau0, rho)
+    out = {p: 0.0 for p in c}
+    rows = outputs(A)
+    for _k in range(panels):
+        for node, wj in zip(nodes, w, strict=True):
+            resp = rows @ node
+            for p in c:
+                out[p] = out[p] + c[p] * 0.5 * h * wj * (resp**p).sum(axis=1)
+        rows = rows @ step
+    return out
+
+
+def droop_grid():
+    """A 6-bus stand-in with the grid loaders' fields: three synchronous machines (300, 800
+    and 500 MVA) and three loads (400, 900, 600 MW), 100 MVA base, 50 Hz."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(
+        n_buses=6,
+        bus_numbers=np.arange(1, 7),
+        is_generator=np.array([True, False, True, False, True, False]),
+        gen_rating_mva=np.array([300.0, 0.0, 800.0, 0.0, 500.0, 0.0]),
+        is_inverter=np.zeros(6, dtype=bool),
+        base_mva=100.0,
+        frequency_hz=50.0,
+        load_mw=np.array([0.0, 400.0, 0.0, 900.0, 0.0, 600.0]),
+    )
+
+
+@pytest.mark.parametrize(
+    "profile",
+    [
+        {"name": "realistic"},  # 5 % droop: d = gamma m + S_n/(R omega_0 S_base)
+        {"name": "low_inertia", "fraction": 0.34, "seed": 1, "m_v": 4.0, "d_v": 20.0},
+    ],
+    ids=["realistic-droop", "low_inertia-grid-forming"],
+)
+def test_correlated_cumulants_with_the_droop_profiles_equal_brute_force(profile):
+    """The shipped profiles' m, d (primary control on the machines; a grid-forming
+    converter's virtual inertia m_v and damping d_v), rho = 0.3: angle cumulants of the
+    engine equal the state space's, <= 1e-6 relative."""
+    from gridnoise.inertia import inertia_profile
+
+    params = dict(profile)
+    m, d = inertia_profile(droop_grid(), params.pop("name"), **params)
+    m0, d0 = inertia_profile(droop_grid(), "realistic", droop=0)
+    gen = np.array([0, 2, 4])
+    assert np.all(d[gen] > d0[gen] + 0.1)  # the droop term dominates the machines' damping
+    # weak lines (0.1 x a random graph): the fastest first-order mode d/lambda ~ 0.03 s
+    L = 0.1 * random_laplacian(31, 6)
+    tau0 = 0.8
+    rates = levy_rates(tau0)
+    got = th.stationary_cumulants(L, m, d, SOURCES, tau0, rates, tol=1e-10, correlation=RHO)
+    ref = stepped_brute_force(L, m, d, SOURCES, tau0, RHO, angles(6), t_end=60.0, panels=1500)
+    for p in (2, 3, 4):
+        np.testing.assert_allclose(got[p], ref[p], rtol=1e-6, atol=1e-9 * np.abs(ref[p]).max())
