@@ -1,5 +1,8 @@
-# Berry–Esseen under correlated sources on the IEEE 300-bus grid (issue 13). Full size:
-# RUNTIME-FULL
+# Berry–Esseen under correlated sources on the IEEE 300-bus grid (issue 13). Full size
+# (not run; estimated about 8 h on 2 quiet cores, from the -small config's measured cost:
+# 223 CPU s for 32 jobs of 8 and 16 realisations x 200 s differ by 1 CPU s per job, so
+# ~5 CPU s per job plus ~0.6 ms per realisation-second of simulation, here 128 x 2000 s
+# per job, 336 jobs; on a shared, loaded machine wall time was 2.3 x CPU time):
 #
 #   gridnoise run configs/correlated-sources.yaml && gridnoise report correlated-sources.zarr
 #

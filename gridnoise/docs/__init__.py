@@ -92,6 +92,12 @@ FIGURES: tuple[DocFigure, ...] = (
         "berry_esseen_*.png",
         "Sec. III E (Berry–Esseen)",
     ),
+    DocFigure(
+        "correlated-sources-small-berry-esseen.png",
+        "correlated-sources-small",
+        "berry_esseen_correlated_*.png",
+        "Sec. III E under correlated sources (issue 13)",
+    ),
 )
 
 
