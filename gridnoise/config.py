@@ -364,7 +364,6 @@ class SourcesConfig(_Frozen):
             )
         return self
 
-
     @model_validator(mode="after")
     def _one_way(self):
         if (self.n_sources is None) == (self.nodes is None):
