@@ -219,6 +219,7 @@ def test_without_the_key_the_fingerprint_and_the_streams_are_unchanged():
     assert np.std(common) > 0.5 * SIGMA  # C moves
 
 
+@pytest.mark.slow  # 26 s measured on 2 shared cores (load average 6)
 def test_correlation_axis_reaches_the_dataset(tmp_path, capsys):
     """``correlation: [0, 0.4]``: the axis ``correlation`` after ``tau0``, the theory with ρ."""
     import xarray as xr
