@@ -25,7 +25,10 @@ descheduled (the integrator's wall-clock rate is printed beside).
 from __future__ import annotations
 
 import argparse
+import functools
 import math
+import multiprocessing
+import os
 import statistics
 import time
 
@@ -46,6 +49,9 @@ from gridnoise.operating_point import solve_operating_point
 
 R = 64
 DT = 0.01
+#: Issue #11's targets per case: M node-steps/s per core (RK4 + statistics, one thread)
+#: and the ratio to the numpy baseline (None: no ratio target; the older 15x / 5x shown).
+TARGETS = {"case118": (80.0, None), "pegase2869": (100.0, 12.0), "gb": (80.0, None)}
 
 
 def median_time(fn, repeats: int) -> tuple[float, float]:
@@ -77,7 +83,11 @@ def source_of(system: SwingSystem) -> int:
 
 
 def numpy_rk4(system: SwingSystem, noise: np.ndarray, src: int, dt: float) -> np.ndarray:
-    """One realisation: RK4 with scipy.sparse incidence products, running sums of x."""
+    """One realisation, the plainest RK4: scipy.sparse incidence products, running sums of x.
+
+    ω' = (P − A (b sin(Δ⁰ + Aᵀ δ)) − d ω + δP) / m with A the node-line incidence matrix;
+    δ' = ω. Every node second order (the ``homogeneous`` profile).
+    """
     n = system.n_nodes
     i, j = system.edges.T
     e = len(i)
@@ -88,19 +98,23 @@ def numpy_rk4(system: SwingSystem, noise: np.ndarray, src: int, dt: float) -> np
     p, minv, damp = system.power, 1.0 / system.inertia, system.damping
     delta, omega = np.zeros(n), np.zeros(n)
     s1, s2 = np.zeros(n), np.zeros(n)
+    h2, h6 = 0.5 * dt, dt / 6.0
 
-    def rhs(dl, om, dp):
-        net = p - inc @ (b * np.sin(d0 + inc_t @ dl))
-        net[src] += dp
-        return om, (net - damp * om) * minv
+    def accel(dl, om, dp):
+        a = p - inc @ (b * np.sin(d0 + inc_t @ dl)) - damp * om
+        a[src] += dp
+        return a * minv
 
     for dp in noise:
-        k1d, k1w = rhs(delta, omega, dp)
-        k2d, k2w = rhs(delta + 0.5 * dt * k1d, omega + 0.5 * dt * k1w, dp)
-        k3d, k3w = rhs(delta + 0.5 * dt * k2d, omega + 0.5 * dt * k2w, dp)
-        k4d, k4w = rhs(delta + dt * k3d, omega + dt * k3w, dp)
-        delta = delta + dt / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d)
-        omega = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w)
+        a1 = accel(delta, omega, dp)
+        w2 = omega + h2 * a1
+        a2 = accel(delta + h2 * omega, w2, dp)
+        w3 = omega + h2 * a2
+        a3 = accel(delta + h2 * w2, w3, dp)
+        w4 = omega + dt * a3
+        a4 = accel(delta + dt * w3, w4, dp)
+        delta = delta + h6 * (omega + 2.0 * w2 + 2.0 * w3 + w4)
+        omega = omega + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         x = delta - delta.mean()
         s1 += x
         s2 += x * x
@@ -222,7 +236,7 @@ def rk4_bytes_per_node_step(system: SwingSystem) -> float:
 # ---------------------------------------------------------------- sections
 
 
-def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
+def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> float:
     system = build(name, "homogeneous")
     n, src = system.n_nodes, source_of(system)
     noise = LevyNoise(sigma=0.01, skewness=-0.15, kurtosis=0.4, tau0=1.0)
@@ -292,11 +306,12 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
     bandwidth = triad_bandwidth(working_set // 3, repeats)
     t_mem = rk4_bytes_per_node_step(system) / bandwidth
     bound = 1.0 / max(t_sine, t_mem)
-    target = 15.0 if n < 1000 else 5.0
+    rate_target, target = TARGETS.get(name, (None, None))
+    target = target or (15.0 if n < 1000 else 5.0)
     print(f"\n[{name}, homogeneous m=1 d=0.5, dt={DT}, R={R}, N={n}, E={system.n_edges}]")
     print(
         f"  gridnoise RK4 + streaming statistics : {rate[True] / 1e6:7.1f} M node-steps/s"
-        f"  (wall clock: {rate[(True, 'wall')] / 1e6:.1f})"
+        f" per core (wall clock: {rate[(True, 'wall')] / 1e6:.1f}; target >= {rate_target:g} M)"
     )
     print(
         f"  gridnoise RK4 without statistics     : {rate[False] / 1e6:7.1f} M node-steps/s"
@@ -308,7 +323,7 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
         f" observables: [angle] runs no observable code)"
     )
     print(
-        f"  numpy + scipy.sparse RK4, per real.  : {numpy_rate / 1e6:7.2f} M node-steps/s"
+        f"  numpy + scipy.sparse RK4, per real.  : {numpy_rate / 1e6:7.2f} M node-steps/s per core"
         f"  (extrapolated from {base_steps} steps x 1 realisation)"
     )
     print(
@@ -326,9 +341,10 @@ def nonstiff(name: str, repeats: int, quick: bool, bounds: dict) -> None:
         f"on the kernel's {8 * working_set / 2**20:.1f} MB working set, per node-step); "
         f"reached {100 * rate[False] / bound:.0f}% without statistics"
     )
+    return rate[True]
 
 
-def stiff(repeats: int, quick: bool) -> None:
+def stiff(repeats: int, quick: bool, nonstiff_rate: float | None) -> None:
     system = build("pegase2869", "realistic")
     n, src = system.n_nodes, source_of(system)
     noise = LevyNoise(sigma=0.01, skewness=-0.15, kurtosis=0.4, tau0=1.0)
@@ -374,6 +390,12 @@ def stiff(repeats: int, quick: bool) -> None:
         f" x 8 real.): median {100 * np.median(err):.2f}%, max {100 * err.max():.2f}%"
     )
     print(f"  gridnoise ROS34PW2 + statistics : {ros:10.3g} simulated s x realisations / CPU s")
+    ros_ns = ros / dt * n  # node-steps per CPU second
+    fraction = "" if nonstiff_rate is None else f", {ros_ns / nonstiff_rate:.3f} of the non-stiff"
+    print(
+        f"  ROS34PW2 at dt={dt}: {ros_ns / 1e6:.2f} M node-steps/s per core{fraction}"
+        " RK4 kernel's rate (pegase2869 homogeneous, this run)"
+    )
     print(
         f"  explicit RK4 at its limit {h:.2e} s (local bound {local:.2e} s, spectral "
         f"{exact:.2e} s): {rk4:10.3g}   (extrapolated from {rk_steps} steps)"
@@ -388,25 +410,98 @@ def stiff(repeats: int, quick: bool) -> None:
     )
 
 
+def threads(repeats: int, quick: bool) -> None:
+    """Wall-clock speed-up of ``simulate(threads=2)``; 2 processes x 1 thread vs 1 x 2."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    system = build("pegase2869", "homogeneous")
+    n, src = system.n_nodes, source_of(system)
+    steps = 300 if quick else 1000
+    job = dict(dt=DT, duration=steps * DT, realisations=R, scheme="rk4")
+
+    def run(k: int, seed: int = 1, th: int = 1):
+        return simulate(system, NOISE, [src], **dict(job, duration=k * DT), seed=seed, threads=th)
+
+    run(10)
+    rate = {}
+    for th in (1, 2):
+        wall = median_time(lambda t=th: run(steps, th=t), repeats)[0]
+        setup = median_time(lambda t=th: run(10, th=t), repeats)[0]
+        rate[th] = n * R * (steps - 10) / (wall - setup)
+    n_jobs = 4
+    with ProcessPoolExecutor(
+        2, mp_context=multiprocessing.get_context("spawn")
+    ) as pool:  # warm: compile caches loaded in both
+        list(pool.map(_one_job, [(steps // 10, 0)] * 2))
+        w0 = time.perf_counter()
+        list(pool.map(_one_job, [(steps, seed) for seed in range(n_jobs)]))
+        two_workers = time.perf_counter() - w0
+    w0 = time.perf_counter()
+    for seed in range(n_jobs):
+        run(steps, seed=seed, th=2)
+    one_worker = time.perf_counter() - w0
+    print(f"\n[threads, pegase2869 homogeneous RK4 + statistics, R={R}, wall clock]")
+    print(
+        f"  1 thread {rate[1] / 1e6:.1f}, 2 threads {rate[2] / 1e6:.1f} M node-steps/s: "
+        f"{rate[2] / rate[1]:.2f}x (target >= 1.8x)"
+    )
+    print(
+        f"  {n_jobs} jobs: 2 processes x 1 thread {two_workers:.1f} s, 1 process x 2 threads "
+        f"{one_worker:.1f} s -> the sweep default (a single-threaded worker per core) "
+        f"{'is' if two_workers <= one_worker else 'is NOT'} the faster "
+        f"({one_worker / two_workers:.2f}x)"
+    )
+
+
+NOISE = LevyNoise(sigma=0.01, skewness=-0.15, kurtosis=0.4, tau0=1.0)
+
+
+def _one_job(args: tuple[int, int]) -> float:
+    """One single-threaded pegase2869 job of ``steps`` steps (a sweep worker's job)."""
+    steps, seed = args
+    system = _pegase()
+    res = simulate(
+        system,
+        NOISE,
+        [source_of(system)],
+        dt=DT,
+        duration=steps * DT,
+        realisations=R,
+        seed=seed,
+        scheme="rk4",
+    )
+    return res.wall_time
+
+
+@functools.lru_cache(maxsize=1)
+def _pegase() -> SwingSystem:
+    return build("pegase2869", "homogeneous")
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs")
     parser.add_argument("--repeats", type=int, default=3, help="repeats per figure (median)")
-    parser.add_argument("--only", choices=["bounds", "nonstiff", "stiff"], default=None)
+    parser.add_argument("--only", choices=["bounds", "nonstiff", "stiff", "threads"], default=None)
     args = parser.parse_args(argv)
     bounds = machine_bounds(args.repeats)
     print("[machine, one core]")
-    print(f"  CPU: {cpu()}")
+    print(f"  CPU: {cpu()}; load average {os.getloadavg()[0]:.2f} (1 min)")
     print(
         f"  fast sine (numba polynomial): {bounds['sine_fast'] / 1e9:.2f} G/s; "
         f"libm sin: {bounds['sine_libm'] / 1e9:.2f} G/s"
     )
     print(f"  triad bandwidth: {bounds['bw_dram'] / 1e9:.1f} GB/s (64 MB arrays, DRAM)")
-    if args.only in (None, "nonstiff"):
-        for name in ("case118", "pegase2869"):
-            nonstiff(name, args.repeats, args.quick, bounds)
+    rates = {}
+    if args.only in (None, "nonstiff", "stiff"):
+        names = ("case118", "pegase2869", "gb") if args.only != "stiff" else ("pegase2869",)
+        for name in names:
+            rates[name] = nonstiff(name, args.repeats, args.quick, bounds)
     if args.only in (None, "stiff"):
-        stiff(args.repeats, args.quick)
+        stiff(args.repeats, args.quick, rates.get("pegase2869"))
+    if args.only in (None, "threads"):
+        threads(args.repeats, args.quick)
+    print(f"\n  load average at the end: {os.getloadavg()[0]:.2f} (1 min)")
 
 
 if __name__ == "__main__":

@@ -313,6 +313,9 @@ class SimulationConfig(_Frozen):
     observe: list[Integer] = Field(default_factory=list)
     histogram_bins: Annotated[Integer, Field(ge=2, le=10_000)] = 60
     record_noise: Annotated[Integer, Field(ge=0, le=1_000_000)] = 0
+    # realisations per cache block of the kernels (default: from the cache sizes); an
+    # execution setting: results are bitwise the same, and the fingerprint ignores it
+    block: Annotated[Integer, Field(ge=1, le=100_000)] | None = None
 
     @model_validator(mode="after")
     def _whole_steps(self):

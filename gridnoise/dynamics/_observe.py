@@ -350,7 +350,7 @@ def _observe(kernel: _Kernel, src, forcing: PiecewiseForcing, saved: list, subs)
         sampling,
         kernel.buf,
         kernel.moments,
-        np.int64(job.chunk),
+        (np.int64(job.chunk), np.int64(0), np.int64(r)),
         kernel.work,
         *kernel.extra,
         kernel.obs,

@@ -176,9 +176,9 @@ def _stage_last(
             mbar[r] *= inv
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def rk4_block(
-    d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, moments, chunk, work, obs
+    d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, moments, columns, work, obs
 ):
     """Advance ``n_steps`` RK4 steps of ``h`` (s) in place; sample after each step.
 
@@ -204,8 +204,10 @@ def rk4_block(
         Centre and running sums of the current batch, updated by every sample
         (:func:`~gridnoise.dynamics._kernels.accumulate_sample`; a step's sample is
         added in the next step's first stage, the block's last one before return).
-    chunk : int
-        Realisations advanced together through the whole block.
+    columns : tuple
+        ``(chunk, col0, col1)``: advance columns col0:col1 (the realisations of this
+        call; threads take disjoint ranges), ``chunk`` of them at a time through all
+        the steps (the cache block). A column's bits depend on neither.
     work : tuple
         Buffers ``(ds, ws, acc_d, acc_w, force, mbar)``.
     obs : tuple
@@ -223,16 +225,16 @@ def rk4_block(
     p_base, damp, minv, dinv, order2 = nodes
     burn_steps, sample_every, slot0, store = sampling
     ds, ws, acc_d, acc_w, force, mbar = work
-    n_real = d.shape[1]
+    chunk, col0, col1 = columns
     observing = obs[0][0] != 0 or obs[0][1] != 0
     weights = obs[7]  # angle reference weights (empty: the plain network mean)
     h2 = 0.5 * h
     h6 = h / 6.0
-    for r0 in range(0, n_real, chunk):
+    for r0 in range(col0, col1, chunk):
         # unsigned column bounds: numba then emits no negative-index wraparound, and
         # LLVM vectorises the loops over realisations
         u0 = np.uint64(r0)
-        u1 = np.uint64(min(r0 + chunk, n_real))
+        u1 = np.uint64(min(r0 + chunk, col1))
         pending = False
         pending_first = False
         bad = 0  # lines out of synchrony at the state, found by sample_observables

@@ -32,6 +32,7 @@ import logging
 import math
 import time
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +40,7 @@ from threadpoolctl import threadpool_limits
 
 from gridnoise.statistics import BatchStatistics, MomentAccumulator
 
-from . import _observables
+from . import _blocking, _observables
 from ._errors import SimulationError
 from ._result import SimulationResult
 from ._rk4 import rk4_block
@@ -66,7 +67,8 @@ SAMPLE_BUFFER_BYTES = 32 * 2**20
 #: estimate of the samples' integrated autocorrelation time (BatchStatistics asks for
 #: batches of >= 20 of those).
 BATCH_CORRELATION_TIMES = 20.0
-#: Realisations advanced together through a block (measured best on N = 2000, R = 64).
+#: Realisations advanced together in deterministic runs (:func:`propagate`); noise runs
+#: pick theirs from the caches (:func:`gridnoise.dynamics._blocking.block_size`).
 DEFAULT_CHUNK = 64
 #: Steps per block during burn-in.
 BURN_BLOCK_STEPS = 256
@@ -92,6 +94,7 @@ class _Job:
     seed: np.random.SeedSequence
     chunk: int
     parameters: dict
+    threads: int = 1
     noise_substeps: int = 1
     observables: tuple = ()
     frequency_threshold: float = 0.2
@@ -117,7 +120,8 @@ def simulate(
     histogram_bins: int | None = None,
     histogram_range: tuple | None = None,
     series_every: int | None = None,
-    chunk: int = DEFAULT_CHUNK,
+    chunk: int | None = None,
+    threads: int = 1,
     noise_substeps: int = 1,
     observables: Sequence[str] = (),
     frequency_threshold: float = 0.2,
@@ -169,8 +173,15 @@ def simulate(
         Fixed histogram range (rad) for all observation nodes.
     series_every : int, optional
         Keep every ``series_every``-th sample of x at the observation nodes.
-    chunk : int
-        Realisations advanced together through a block (cache blocking).
+    chunk : int, optional
+        Realisations advanced together through all the steps of a block (the cache
+        block); default from the working set per realisation and the cache sizes read
+        at run time (:func:`gridnoise.dynamics._blocking.block_size`). Results do not
+        depend on it (bit for bit).
+    threads : int
+        Threads that share the realisation blocks (>= 1; the kernels release the GIL).
+        Results do not depend on it (bit for bit). A sweep runs one single-threaded
+        job per core, which is faster for many jobs than threads within a job.
     noise_substeps : int
         Sample the noise at ``dt/noise_substeps`` and hold each step's exact average.
         The noise path depends only on (seed, dt/noise_substeps, sources, R), so runs
@@ -215,6 +226,7 @@ def simulate(
         sample_every=sample_every,
         observe=observe,
         chunk=chunk,
+        threads=threads,
         noise_substeps=noise_substeps,
         observables=observables,
         frequency_threshold=frequency_threshold,
@@ -317,6 +329,7 @@ def _resolve(
     observe,
     chunk,
     noise_substeps,
+    threads=1,
     observables=(),
     frequency_threshold=0.2,
     loading_limit=None,
@@ -344,8 +357,10 @@ def _resolve(
         raise ValueError(f"realisations must be an integer >= 1, got {realisations!r}")
     if int(sample_every) != sample_every or sample_every < 1:
         raise ValueError(f"sample_every must be an integer >= 1, got {sample_every!r}")
-    if int(chunk) != chunk or chunk < 1:
+    if chunk is not None and (int(chunk) != chunk or chunk < 1):
         raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    if int(threads) != threads or threads < 1:
+        raise ValueError(f"threads must be an integer >= 1, got {threads!r}")
     if int(noise_substeps) != noise_substeps or noise_substeps < 1:
         raise ValueError(f"noise_substeps must be an integer >= 1, got {noise_substeps!r}")
     if not (duration > 0.0 and 0.0 <= burn_in < duration):
@@ -395,14 +410,27 @@ def _resolve(
         sample_every=int(sample_every),
         n_real=int(realisations),
         seed=seed,
-        chunk=int(chunk),
+        chunk=_chunk(system, scheme, observables, chunk, int(realisations), int(threads)),
         parameters=params,
+        threads=int(threads),
         noise_substeps=int(noise_substeps),
         observables=observables,
         frequency_threshold=float(frequency_threshold),
         loading_limit=loading_limit,
         angle_weights=angle_weights,
     )
+
+
+def _chunk(system, scheme: Scheme, observables, chunk, n_real: int, threads: int) -> int:
+    """The block size: ``chunk`` if given, else the most realisations that fit the cache."""
+    if chunk is not None:
+        return int(chunk)
+    n, e = system.n_nodes, system.n_edges
+    # doubles per realisation: state, stages and forces (RK4 7 N, ROS34PW2 15 N),
+    # the angle sums (5 N) and the observables' sums and counts
+    words = (7 if scheme is Scheme.RK4 else 15) * n + 5 * n
+    words += (8 * n if "frequency" in observables else 0) + (6 * e if "flow" in observables else 0)
+    return _blocking.block_size(8 * words, n_real, threads)
 
 
 def _seed_sequence(seed) -> np.random.SeedSequence:
@@ -515,24 +543,36 @@ class _Kernel:
         store = np.int64(1 if self.buf.shape[0] > 0 else 0)
         sampling = (np.int64(burn), np.int64(job.sample_every), np.int64(slot0), store)
         fn = rk4_block if job.scheme is Scheme.RK4 else ros_block
-        return fn(
-            self.d,
-            self.w,
-            job.dt,
-            n_steps,
-            step0,
-            self.graph,
-            self.nodes,
-            src,
-            noise,
-            sampling,
-            self.buf,
-            self.moments,
-            np.int64(job.chunk),
-            self.work,
-            *self.extra,
-            self.obs,
-        )
+
+        def columns(lo_hi: tuple[int, int]) -> int:
+            cols = (np.int64(job.chunk), np.int64(lo_hi[0]), np.int64(lo_hi[1]))
+            return fn(
+                self.d,
+                self.w,
+                job.dt,
+                n_steps,
+                step0,
+                self.graph,
+                self.nodes,
+                src,
+                noise,
+                sampling,
+                self.buf,
+                self.moments,
+                cols,
+                self.work,
+                *self.extra,
+                self.obs,
+            )
+
+        ranges = _blocking.column_ranges(job.n_real, job.chunk, job.threads)
+        if len(ranges) == 1:
+            return columns(ranges[0])
+        # disjoint column ranges of the same arrays; the kernels release the GIL
+        with ThreadPoolExecutor(max_workers=len(ranges)) as pool:
+            failed = list(pool.map(columns, ranges))
+        # the first failing range in column order: what one thread would have returned
+        return next((f for f in failed if f >= 0), -1)
 
 
 def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):

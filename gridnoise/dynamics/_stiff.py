@@ -238,7 +238,7 @@ def _complete(d, w, ud, uw, m, order2, r0, r1):
                     w[i, r] += mj * uw[j, i, r]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, nogil=True)
 def ros_block(
     d,
     w,
@@ -252,7 +252,7 @@ def ros_block(
     sampling,
     buf,
     moments,
-    chunk,
+    columns,
     work,
     tableau,
     factor,
@@ -273,13 +273,13 @@ def ros_block(
     a, c, m, gamma = tableau
     perm_r, perm_c, lp, li, lx, up, ui, ux, uinv = factor
     hg = h * gamma
-    n_real = d.shape[1]
+    chunk, col0, col1 = columns
     observing = obs[0][0] != 0 or obs[0][1] != 0
     weights = obs[7]
     weighted = weights.shape[0] > 0
-    for r0 in range(0, n_real, chunk):
+    for r0 in range(col0, col1, chunk):
         u0 = np.uint64(r0)
-        u1 = np.uint64(min(r0 + chunk, n_real))
+        u1 = np.uint64(min(r0 + chunk, col1))
         bad = 0  # lines out of synchrony at the state, found by sample_observables
         reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):

@@ -78,6 +78,8 @@ def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ())
 def result_keys(cfg: SweepConfig) -> dict:
     """The parsed config without its execution keys (but ``report.map``, which shapes results)."""
     dump = {k: v for k, v in cfg.model_dump(mode="json").items() if k not in EXECUTION_KEYS}
+    if isinstance(dump.get("simulation"), dict):  # the cache block: same bits whatever it is
+        dump["simulation"].pop("block", None)
     if cfg.report.map:
         dump["report"] = {"map": True}
     return dump

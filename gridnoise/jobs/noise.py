@@ -600,5 +600,6 @@ def _simulate(ctx, cfg, label, noise, sources, seed):
         scheme=sim.scheme,
         observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
+        chunk=sim.block,
         **observables.simulate_arguments(cfg, ctx, label),
     )
