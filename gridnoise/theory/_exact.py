@@ -28,9 +28,11 @@ from ._quadrature import (
     GL_NODES,
     MAX_PHASE,
     QuadratureCostError,
+    SampleBlock,
     gauss_legendre_panels,
     log_trapezoid,
     oscillatory_breaks,
+    sampling_blocks,
     trapezoid_step,
 )
 from ._reference import AngleReference, reference_weights
@@ -62,6 +64,12 @@ _MAX_OSCILLATION = 1.0 / math.tan(_RESPONSE_STRIP)
 #: that nodes with ~1e3 smaller cumulants still get ``tol`` (costs ~30% more nodes).
 _TRAPEZOID_SAFETY = 1e-3
 _BLOCK_ELEMENTS = 2**22
+#: Elements of one slice of interpolated values and their powers (kept in a core's cache).
+_CACHE_ELEMENTS = 2**15
+#: Interpolation error of the sampled response, relative to ``tol`` (node-relative scale).
+_INTERPOLATION_SAFETY = 1e-4
+#: Below this interpolation accuracy (near rounding) the response is evaluated at every node.
+_INTERPOLATION_FLOOR = 1e-13
 _UNIFORM_RTOL = 1e-12
 
 
@@ -399,11 +407,12 @@ def _amplitudes(family, direct=None):
 
 
 def _rule(family, amp, orders, tol, start=1.0 / 3.0):
-    """Quadrature nodes/weights in t and the death time of every (split) mode.
+    """Quadrature nodes/weights in t, the death time of every (split) mode, and the sampling.
 
     The log-trapezoid starts at ``tol**start / fastest``: ``start = 1/3`` for responses
     vanishing at ``t = 0`` (angles: ``h^p ~ t^p``), ``1`` for responses that do not
-    (frequencies: the part below the first node is then ``<= tol`` relative).
+    (frequencies: the part below the first node is then ``<= tol`` relative). The last
+    return value lists the :class:`~._quadrature.SampleBlock` of the nodes.
     """
     p_max = max(orders)
     live = amp >= tol
@@ -422,28 +431,64 @@ def _rule(family, amp, orders, tol, start=1.0 / 3.0):
         t_min = tol**start / fastest
         step = trapezoid_step(tol * _TRAPEZOID_SAFETY, _RESPONSE_STRIP)
         nodes, weights, coarse = log_trapezoid(t_min, t_end, step)
-    else:
-        order = np.argsort(-death)
-        sorted_death = death[order]
-        running = p_max * np.maximum.accumulate(family.frequency[order])
+        return nodes, weights, coarse, death, _direct_blocks(nodes.size)
+    running = _alive_maximum(death, p_max * family.frequency)
+    try:
+        breaks = oscillatory_breaks(t_end, fastest, running)
+    except QuadratureCostError as exc:
+        oscillating = live & (family.frequency > 0)
+        slowest = float(np.min(family.decay[oscillating]))
+        quality = float(np.max(family.frequency[oscillating] / family.decay[oscillating]))
+        raise QuadratureCostError(
+            f"exact theory: {exc}; the slowest oscillating mode decays at {slowest:.3g} "
+            f"1/s (quality factor up to {quality:.3g}): the damping is too small for "
+            "the exact quadrature (raise d, or d/m)"
+        ) from None
+    nodes, weights = gauss_legendre_panels(breaks, GL_NODES)
+    eps = tol * _INTERPOLATION_SAFETY
+    if eps < _INTERPOLATION_FLOOR:
+        return nodes, weights, coarse, death, _direct_blocks(nodes.size)
+    rate = _sampling_rate(family, death, eps)
+    return nodes, weights, coarse, death, sampling_blocks(breaks, nodes, GL_NODES, rate, eps)
 
-        def frequency(t):
-            alive = int(np.searchsorted(-sorted_death, -t, side="left"))
-            return float(running[alive - 1]) if alive else 0.0
 
-        try:
-            breaks = oscillatory_breaks(t_end, fastest, frequency)
-        except QuadratureCostError as exc:
-            oscillating = live & (family.frequency > 0)
-            slowest = float(np.min(family.decay[oscillating]))
-            quality = float(np.max(family.frequency[oscillating] / family.decay[oscillating]))
-            raise QuadratureCostError(
-                f"exact theory: {exc}; the slowest oscillating mode decays at {slowest:.3g} "
-                f"1/s (quality factor up to {quality:.3g}): the damping is too small for "
-                "the exact quadrature (raise d, or d/m)"
-            ) from None
-        nodes, weights = gauss_legendre_panels(breaks, GL_NODES)
-    return nodes, weights, coarse, death
+def _alive_maximum(death, values):
+    """``t -> max values[k]`` over the modes still alive at t (``death[k] > t``), 0 if none."""
+    order = np.argsort(-death)
+    sorted_death = death[order]
+    running = np.maximum.accumulate(values[order])
+
+    def maximum(t):
+        alive = int(np.searchsorted(-sorted_death, -t, side="left"))
+        return float(running[alive - 1]) if alive else 0.0
+
+    return maximum
+
+
+def _sampling_rate(family, death, eps):
+    """``t -> `` bound on ``|z|`` (1/s) of every ``exp(z t)`` in the response alive at t.
+
+    A split mode contributes while alive (its poles' moduli), a special one always (its
+    poles and the OU pole), and the OU part ``exp(-t/tau0) g0`` until it is below ``eps``
+    of the node scale even after interpolation (``|g0| <=`` scale, interpolants of
+    :data:`~._quadrature.MAX_SAMPLES` points within 5 times the function's maximum).
+    """
+    poles = np.hypot(family.fastest, family.frequency)
+    modes = _alive_maximum(np.where(family.special, 0.0, death), poles)
+    special = float(np.max(poles[family.special], initial=0.0))
+    if np.any(family.special):
+        special = max(special, family.r0)
+    t_ou = math.log(5.0 / eps) / family.r0
+
+    def rate(t):
+        return max(modes(t), special, family.r0 if t < t_ou else 0.0)
+
+    return rate
+
+
+def _direct_blocks(n_nodes, chunk=64):
+    """Blocks that evaluate the response at the nodes themselves."""
+    return [SampleBlock(j, min(j + chunk, n_nodes), None) for j in range(0, n_nodes, chunk)]
 
 
 def _integrate_powers(family, orders, tol, *, direct=None, start=1.0 / 3.0):
@@ -452,10 +497,13 @@ def _integrate_powers(family, orders, tol, *, direct=None, start=1.0 / 3.0):
 
     ``h(t) = exp(-t/tau0) g0 + sum_{live k} Re[phi_k(t) X_ks] Y_ik + specials``: the split
     modes are sorted by death time, so the live ones at time t are a prefix and the
-    product is one GEMM per block of nodes with all sources stacked.
+    product is one GEMM per block of times with the sources stacked along its rows. On
+    oscillatory rules the response is sampled at Chebyshev points of blocks of panels and
+    interpolated to the panels' nodes (:func:`~._quadrature.sampling_blocks`), so the
+    GEMM's rows follow the bandwidth of ``h``, not the ``p`` times larger one of ``h^p``.
     """
     amp, g0 = _amplitudes(family, direct)
-    nodes, weights, coarse, death = _rule(family, amp, orders, tol, start)
+    nodes, weights, coarse, death, blocks = _rule(family, amp, orders, tol, start)
     split = np.flatnonzero(~family.special)
     split = split[np.argsort(-death[split])]
     special = np.flatnonzero(family.special)
@@ -464,45 +512,69 @@ def _integrate_powers(family, orders, tol, *, direct=None, start=1.0 / 3.0):
     out_special = _real_pair(family.Y[:, special])
     X_split, X_special = family.X[split], family.X[special]
     n, n_src = family.Y.shape[0], family.X.shape[1]
-    p_max = max(orders)
     acc = {p: np.zeros((n_src, n)) for p in orders}
     est = {p: np.zeros((n_src, n)) for p in orders} if coarse is not None else None
-    width = max(n, family.Y.shape[1], 1) * n_src
-    chunk = max(8, min(512, _BLOCK_ELEMENTS // width))
+    width = max(n, family.Y.shape[1], 1)
     logger.debug(
-        "exact cumulants: %s, %d nodes, t in [%.3g, %.3g] s, %d modes (%d special)",
+        "exact cumulants: %s, %d nodes, %d samples, t in [%.3g, %.3g] s, %d modes (%d special)",
         type(family).__name__,
         nodes.size,
+        sum(b.hi - b.lo if b.times is None else b.times.size for b in blocks),
         nodes[0],
         nodes[-1],
         family.Y.shape[1],
         special.size,
     )
-    for j0 in range(0, nodes.size, chunk):
-        t = nodes[j0 : j0 + chunk]
+    for block in blocks:
+        t = nodes[block.lo : block.hi] if block.times is None else block.times
         n_live = int(np.count_nonzero(sorted_death > t[0]))
-        # h[j, s, i], sources stacked along the rows of one product
-        h = np.exp(-family.r0 * t)[:, None, None] * g0.T[None, :, :]
-        if n_live:
-            phi = family.modal_part(t, split[:n_live])
-            h += _combine(phi, X_split[:n_live], out_split, n_live).reshape(h.shape)
-        if special.size:
-            phi = family.full(t, special)
-            h += _combine(phi, X_special, out_special, special.size).reshape(h.shape)
-        power = h.copy()
-        w, wc = weights[j0 : j0 + chunk], None if est is None else coarse[j0 : j0 + chunk]
-        for p in range(2, p_max + 1):
-            power *= h
-            if p in acc:
-                acc[p] += np.tensordot(w, power, axes=(0, 0))
-                if est is not None:
-                    est[p] += np.tensordot(wc, power, axes=(0, 0))
+        phi = family.modal_part(t, split[:n_live]) if n_live else None
+        phi_special = family.full(t, special) if special.size else None
+        ou = np.exp(-family.r0 * t)
+        rows = max(1, _BLOCK_ELEMENTS // (width * t.size))
+        for s0 in range(0, n_src, rows):
+            sl = slice(s0, min(s0 + rows, n_src))
+            # h[j, s, i], sources stacked along the rows of one product
+            h = ou[:, None, None] * g0.T[None, sl, :]
+            if n_live:
+                h += _combine(phi, X_split[:n_live, sl], out_split, n_live).reshape(h.shape)
+            if special.size:
+                h += _combine(phi_special, X_special[:, sl], out_special, special.size).reshape(
+                    h.shape
+                )
+            _accumulate(acc, est, h.reshape(t.size, -1), block, weights, coarse, sl)
     if est is not None:
         for p in orders:
             scale = np.max(np.abs(acc[p]))
             rel = float(np.max(np.abs(acc[p] - est[p])) / scale) if scale else 0.0
             logger.debug("kappa_%d: step-2h estimate %.2e (relative to max)", p, rel)
     return acc
+
+
+def _accumulate(acc, est, values, block, weights, coarse, sources):
+    """Add ``sum_j w_j h_j^p`` over one block's nodes to ``acc[p][sources]`` (and ``est``).
+
+    ``values`` (n_times, S' * N) are the response at ``block``'s times; interpolated to
+    the nodes and raised to the powers in column slices that stay in cache.
+    """
+    w = weights[block.lo : block.hi]
+    wc = None if est is None else coarse[block.lo : block.hi]
+    p_max = max(acc)
+    rows = block.hi - block.lo
+    cols = values.shape[1]
+    step = max(64, _CACHE_ELEMENTS // rows)
+    targets = {p: acc[p][sources].reshape(-1) for p in acc}  # views: sources is a slice
+    coarse_targets = None if est is None else {p: est[p][sources].reshape(-1) for p in est}
+    for c0 in range(0, cols, step):
+        cs = slice(c0, min(c0 + step, cols))
+        h = values[:, cs] if block.interp is None else block.interp @ values[:, cs]
+        power = h.copy()
+        for p in range(2, p_max + 1):
+            power *= h
+            if p in acc:
+                targets[p][cs] += w @ power
+                if coarse_targets is not None:
+                    coarse_targets[p][cs] += wc @ power
 
 
 def _real_pair(Y):

@@ -11,23 +11,36 @@ Two rules:
   composite Gauss-Legendre for responses containing underdamped oscillations, which
   are not analytic in any useful sector; panels grow geometrically where nothing
   oscillates and are capped to a fixed phase advance where something does.
+
+The integrand ``h^p`` oscillates ``p`` times faster than the response ``h`` itself, so
+:func:`sampling_blocks` groups consecutive panels into blocks on which ``h`` is sampled
+at a few Chebyshev points only and carried to the panels' nodes by polynomial
+interpolation (:func:`interpolation_matrix`, :func:`interpolation_reach`): the expensive
+evaluations of ``h`` then follow the bandwidth of ``h``, not that of ``h^p``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from collections.abc import Callable
 
 import numpy as np
+import scipy.special
 
 __all__ = [
     "GL_NODES",
     "MAX_PANELS",
     "MAX_PHASE",
     "QuadratureCostError",
+    "SampleBlock",
     "gauss_legendre_panels",
+    "interpolation_matrix",
+    "interpolation_reach",
     "log_trapezoid",
     "oscillatory_breaks",
+    "sampling_blocks",
     "trapezoid_step",
 ]
 
@@ -174,3 +187,155 @@ def oscillatory_breaks(
                 f"more than the {MAX_PANELS} allowed"
             )
     return np.asarray(breaks)
+
+
+# ------------------------------------------------------------------------ interpolated sampling
+
+#: Most Chebyshev sample points of one block (the reach grows ~ n/2 rad per half-width).
+MAX_SAMPLES = 64
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class SampleBlock:
+    """Where a run of quadrature nodes ``nodes[lo:hi]`` gets its integrand values from.
+
+    Attributes
+    ----------
+    lo, hi : int
+        The nodes' index range.
+    times : ndarray (n,) or None
+        Chebyshev points of the block (s) at which the response is evaluated; None: at
+        the nodes themselves.
+    interp : ndarray (hi - lo, n) or None
+        Interpolation matrix from the values at ``times`` to the values at the nodes.
+    """
+
+    lo: int
+    hi: int
+    times: np.ndarray | None = None
+    interp: np.ndarray | None = None
+
+
+def chebyshev_points(n: int, a: float, b: float) -> np.ndarray:
+    """The ``n`` Chebyshev points of the first kind on ``[a, b]``, ascending."""
+    k = np.arange(n)
+    x = -np.cos((2 * k + 1) * np.pi / (2 * n))
+    return a + 0.5 * (b - a) * (x + 1.0)
+
+
+def interpolation_matrix(n: int, a: float, b: float, targets: np.ndarray) -> np.ndarray:
+    """Matrix of the degree ``n - 1`` interpolant at :func:`chebyshev_points` ``(n, a, b)``.
+
+    Barycentric formula with the closed-form weights of the first-kind points
+    (Berrut & Trefethen, SIAM Rev. 46, 501 (2004), eq. 5.3): ``values(targets) ~ M @
+    values(points)``; a target on a point gets that point's value.
+
+    Returns
+    -------
+    ndarray (len(targets), n)
+    """
+    k = np.arange(n)
+    x = -np.cos((2 * k + 1) * np.pi / (2 * n))
+    w = (-1.0) ** k * np.sin((2 * k + 1) * np.pi / (2 * n))
+    u = (2.0 * np.asarray(targets, dtype=float) - (a + b)) / (b - a)
+    diff = u[:, None] - x[None, :]
+    hit = diff == 0.0
+    diff[hit] = 1.0
+    m = w[None, :] / diff
+    m /= m.sum(axis=1, keepdims=True)
+    rows = np.flatnonzero(hit.any(axis=1))
+    m[rows] = hit[rows].astype(float)
+    return m
+
+
+@functools.lru_cache(maxsize=64)
+def interpolation_reach(n: int, eps: float) -> float:
+    """Largest ``a = |z| (b - a) / 2`` for which ``n`` Chebyshev points carry ``exp(z t)``.
+
+    ``exp(i a x)`` on ``[-1, 1]`` has the Chebyshev coefficients ``2 i^k J_k(a)``; the
+    interpolant's error is at most twice the coefficients' tail (Trefethen, *Approximation
+    Theory and Approximation Practice*, Thm 4.2), so ``4 sum_{k>=n} |J_k(a)| <= eps``
+    bounds it relative to ``max |exp(z t)|`` on the interval. The oscillating ``z`` is the
+    worst of all ``z`` of a given modulus (measured: decay only helps).
+
+    Parameters
+    ----------
+    n : int
+        Number of points.
+    eps : float
+        Relative accuracy.
+
+    Returns
+    -------
+    float
+        The reach ``a`` (rad), 0 if none.
+    """
+    k = np.arange(n, n + 80)
+
+    def error(a: float) -> float:
+        return 4.0 * float(np.sum(np.abs(scipy.special.jv(k, a))))
+
+    lo, hi = 0.0, float(n)
+    if error(1e-3) > eps:
+        return 0.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if error(mid) <= eps else (lo, mid)
+    return lo
+
+
+def sampling_blocks(
+    breaks: np.ndarray,
+    nodes: np.ndarray,
+    per_panel: int,
+    rate: Callable[[float], float],
+    eps: float,
+) -> list[SampleBlock]:
+    """Group the panels ``[breaks[j], breaks[j+1]]`` into blocks sampled at Chebyshev points.
+
+    A block starting at ``t`` spans the panels that fit in ``2 reach / rate(t)``
+    (:func:`interpolation_reach` of :data:`MAX_SAMPLES` points), ``rate(t)`` (1/s) bounding
+    ``|z|`` of every exponential ``exp(z t)`` still in the integrand at ``t``. It is
+    sampled at the fewest Chebyshev points that reach across it, or at its own nodes
+    where those are not more.
+
+    Parameters
+    ----------
+    breaks : ndarray
+        Panel breakpoints (:func:`oscillatory_breaks`).
+    nodes : ndarray
+        The panels' quadrature nodes, ``per_panel`` per panel, in order.
+    per_panel : int
+        Nodes per panel.
+    rate : callable
+        ``t -> max |z|`` (1/s), non-increasing.
+    eps : float
+        Relative accuracy of the interpolation.
+
+    Returns
+    -------
+    list of SampleBlock
+        Covering ``nodes`` in order.
+    """
+    reach = interpolation_reach(MAX_SAMPLES, eps)
+    blocks = []
+    j, n_panels = 0, len(breaks) - 1
+    while j < n_panels:
+        start = breaks[j]
+        z = rate(start)
+        limit = math.inf if z <= 0.0 else 2.0 * reach / z
+        stop = int(np.searchsorted(breaks, start + limit, side="right")) - 1
+        stop = min(max(stop, j + 1), n_panels)
+        lo, hi = j * per_panel, stop * per_panel
+        half = 0.5 * (breaks[stop] - start) * z
+        n = next((m for m in range(2, MAX_SAMPLES + 1) if interpolation_reach(m, eps) >= half), 0)
+        if n == 0 or n >= hi - lo:
+            blocks.append(SampleBlock(lo, hi))
+        else:
+            end = float(breaks[stop])
+            times = chebyshev_points(n, float(start), end)
+            blocks.append(
+                SampleBlock(lo, hi, times, interpolation_matrix(n, float(start), end, nodes[lo:hi]))
+            )
+        j = stop
+    return blocks
