@@ -15,16 +15,29 @@ timed at a few small N, ``c = t / N^{p+1}`` taken at the largest and extrapolate
 Optionally (``--cumulants``) times :func:`gridnoise.theory.stationary_cumulants` on the
 grids for the ``kuramoto``, ``homogeneous`` and ``realistic`` inertia profiles.
 
-Run: ``python benchmarks/theory.py`` (pegase2869 and pegase9241; ~5 min on 2 cores).
+By default (``--fig3 configs/fig3.yaml``; issue #11) it times, single-threaded as sweep
+jobs run, on the config's grid (GB, 2,155 buses after merging) and inertia profile: one
+dense N x N matmul (``np.dot`` of random float64 matrices, median of repeats), the
+eigendecomposition with each LAPACK driver (``evd``, ``evr``, ``numpy.linalg.eigh``), the
+theory per source at tau0 = 0.2 s (one source, and 120 at once as a Fig. 3 job computes
+them, at the jobs' tolerance) with its ratio to the matmul, and the whole 120-source
+theory of Fig. 3 (every tau0 of the config).
+
+Run: ``python benchmarks/theory.py`` (Fig. 3 part, ~5 min on 2 cores);
+``python benchmarks/theory.py --grids pegase2869,pegase9241`` for the Green's functions.
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
+from pathlib import Path
 
 import numpy as np
+import scipy.linalg
 from _machine import cpu  # noqa: E402
+from threadpoolctl import threadpool_limits
 
 from gridnoise import theory
 from gridnoise.theory._green import DEFAULT_TOL as GREEN_TOL
@@ -155,15 +168,98 @@ def bench_cumulants(name: str) -> None:
                 )
 
 
+def _median_time(fn, repeats: int) -> tuple[float, list[float]]:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), times
+
+
+def _fmt(times: list[float]) -> str:
+    return ", ".join(f"{t:.2f}" for t in times)
+
+
+def bench_fig3(config: Path, repeats: int) -> None:
+    """Matmul, eigendrivers, per-source and whole 120-source theory on Fig. 3's grid."""
+    from gridnoise.config import parse_config
+    from gridnoise.jobs._context import build_context
+    from gridnoise.jobs.noise import THEORY_TOL, NoisePoint, _theory, noise_for
+
+    cfg = parse_config(config.read_text())
+    ctx = build_context(cfg)
+    L = ctx.op.laplacian
+    n = L.shape[0]
+    label = cfg.inertia[0].name
+    print(
+        f"\n== {config.name}: {cfg.grid.spec}, N = {n} buses, inertia {label!r}, tol {THEORY_TOL:g}"
+    )
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal((n, n)), rng.standard_normal((n, n))
+    matmul, mm_times = _median_time(lambda: np.dot(a, b), max(repeats, 3))
+    print(f"dense {n} x {n} matmul (np.dot, float64):  {matmul:.3f} s  [{_fmt(mm_times)}]")
+    dense = L.toarray()
+    for name, solve in (
+        ("evd (divide and conquer)", lambda: scipy.linalg.eigh(dense, driver="evd")),
+        ("evr (MRRR)", lambda: scipy.linalg.eigh(dense, driver="evr")),
+        ("numpy.linalg.eigh", lambda: np.linalg.eigh(dense)),
+    ):
+        med, times = _median_time(solve, repeats)
+        lam, U = solve()
+        orth = np.abs(U.T @ U - np.eye(n)).max()
+        print(
+            f"eigendecomposition {name:26s} {med:6.2f} s  [{_fmt(times)}]  |U^T U - I| = {orth:.1e}"
+        )
+    start = time.perf_counter()
+    ctx.theory_cache(label)  # the modes every job of the context shares
+    print(f"laplacian_modes (the jobs' shared modes):   {time.perf_counter() - start:6.2f} s")
+    order = rng.permutation(ctx.candidates)
+    points = {float(t): k for k, t in enumerate(cfg.noise.tau0)}
+
+    def theory(tau0: float, sources) -> None:
+        noise = noise_for(cfg, NoisePoint(tau0, points[tau0]))
+        _theory(ctx, label, np.asarray(sources), noise, cfg.simulation.dt)
+
+    one, one_times = _median_time(lambda: theory(0.2, order[:1]), repeats)
+    print(
+        f"theory, 1 source, tau0 = 0.2 s:   {one:6.2f} s  [{_fmt(one_times)}]  "
+        f"= {one / matmul:.2f} matmuls"
+    )
+    total = 0.0
+    for tau0 in sorted(points, reverse=True):
+        start = time.perf_counter()
+        theory(tau0, order[:120])
+        took = time.perf_counter() - start
+        total += took
+        print(
+            f"theory, 120 sources, tau0 = {tau0:g} s: {took:6.2f} s = {took / 120:.3f} s per "
+            f"source = {took / 120 / matmul:.2f} matmuls per source"
+        )
+    print(f"Fig. 3's 120-source theory (all tau0): {total:.1f} s")
+    start = time.perf_counter()
+    np.dot(a, b)
+    print(f"dense matmul again (load check): {time.perf_counter() - start:.3f} s")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--grids", default="pegase2869,pegase9241")
+    parser.add_argument("--grids", default="", help="grids for the Green's function timings")
     parser.add_argument(
         "--source", type=int, default=None, help="source node (default: first generator)"
     )
     parser.add_argument("--cumulants", default="", help="grids for stationary_cumulants timings")
+    parser.add_argument(
+        "--fig3",
+        default=str(Path(__file__).resolve().parents[1] / "configs" / "fig3.yaml"),
+        help="config of the per-source theory timings ('' to skip)",
+    )
+    parser.add_argument("--repeats", type=int, default=3, help="repeats of each timing (median)")
     args = parser.parse_args()
     print(f"CPU: {cpu()}")
+    if args.fig3:
+        with threadpool_limits(limits=1):  # as sweep jobs run
+            bench_fig3(Path(args.fig3), args.repeats)
     for name in filter(None, args.grids.split(",")):
         bench_green(name, args.source)
     for name in filter(None, args.cumulants.split(",")):

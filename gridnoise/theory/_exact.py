@@ -65,7 +65,7 @@ _MAX_OSCILLATION = 1.0 / math.tan(_RESPONSE_STRIP)
 _TRAPEZOID_SAFETY = 1e-3
 _BLOCK_ELEMENTS = 2**22
 #: Elements of one slice of interpolated values and their powers (kept in a core's cache).
-_CACHE_ELEMENTS = 2**15
+_CACHE_ELEMENTS = 2**17
 #: Interpolation error of the sampled response, relative to ``tol`` (node-relative scale).
 _INTERPOLATION_SAFETY = 1e-4
 #: Below this interpolation accuracy (near rounding) the response is evaluated at every node.
@@ -535,9 +535,12 @@ def _integrate_powers(family, orders, tol, *, direct=None, start=1.0 / 3.0):
         for s0 in range(0, n_src, rows):
             sl = slice(s0, min(s0 + rows, n_src))
             # h[j, s, i], sources stacked along the rows of one product
-            h = ou[:, None, None] * g0.T[None, sl, :]
             if n_live:
-                h += _combine(phi, X_split[:n_live, sl], out_split, n_live).reshape(h.shape)
+                h = _combine(phi, X_split[:n_live, sl], out_split, n_live).reshape(t.size, -1, n)
+                for j in range(t.size):  # row by row: no temporary of h's size
+                    h[j] += ou[j] * g0.T[sl]
+            else:
+                h = ou[:, None, None] * g0.T[None, sl, :]
             if special.size:
                 h += _combine(phi_special, X_special[:, sl], out_special, special.size).reshape(
                     h.shape

@@ -26,6 +26,9 @@ logger = logging.getLogger(__name__)
 _EPS = np.finfo(float).eps
 #: Relative tolerance on ``|L - L^T|`` and on the row sums, in units of ``max |L_ii|``.
 _LAPLACIAN_RTOL = 1e-9
+#: LAPACK driver of :func:`scipy.linalg.eigh` (divide and conquer: the fastest on the grids
+#: measured, and the most orthogonal eigenvectors).
+EIGEN_DRIVER = "evd"
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -102,8 +105,11 @@ def as_laplacian(L, what: str = "L") -> sp.csr_matrix | np.ndarray:
 def laplacian_modes(L, weights=None) -> Modes:
     """Eigenmodes of ``W^{-1/2} L W^{-1/2}``, the zero mode excluded (paper ``eq:langevin2``).
 
-    Dense symmetric eigensolver (LAPACK ``syevr``): O(N^3) time, ``~3 * 8 N^2`` bytes;
-    about 2 s for N = 2,000 and 80-120 s for N = 9,216 on two cores.
+    Dense symmetric eigensolver, LAPACK's divide and conquer ``syevd``
+    (:data:`EIGEN_DRIVER`): O(N^3) time, ``~3 * 8 N^2`` bytes. On GB (N = 2,155) it is
+    faster than ``syevr`` (MRRR, the former driver) and ``numpy.linalg.eigh``, and its
+    eigenvectors are orthonormal to ``|U^T U - I| ~ 4e-15`` where ``syevr``'s reach
+    ``2e-12`` (``benchmarks/theory.py`` prints the three).
 
     Parameters
     ----------
@@ -136,7 +142,7 @@ def laplacian_modes(L, weights=None) -> Modes:
         s = 1.0 / np.sqrt(w)
         dense *= s[:, None]
         dense *= s[None, :]
-    lam, vec = scipy.linalg.eigh(dense, overwrite_a=True, check_finite=False, driver="evr")
+    lam, vec = scipy.linalg.eigh(dense, overwrite_a=True, check_finite=False, driver=EIGEN_DRIVER)
     _check_spectrum(lam, n)
     return Modes(
         eigenvalues=np.ascontiguousarray(lam[1:]),

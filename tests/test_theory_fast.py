@@ -1,0 +1,93 @@
+"""The fast paths of the exact theory: interpolated sampling and the eigensolver driver.
+
+The oscillatory quadrature samples the response at Chebyshev points of blocks of panels
+and interpolates it to the panels' nodes; the modes come from LAPACK's divide and conquer
+eigensolver. Neither may cost accuracy: the interpolation error is bounded by the
+Chebyshev coefficients' tail, the eigenvectors are orthonormal to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from theory_helpers import levy_rates
+
+import gridnoise.theory as th
+from gridnoise.theory import _exact, _quadrature
+
+
+@pytest.mark.parametrize("n", [8, 32, 64])
+def test_interpolation_reach_bounds_the_error_of_every_exponential(n):
+    """exp(z t) with |z| (b - a)/2 <= reach is carried to within eps of its maximum."""
+    eps = 1e-10
+    reach = _quadrature.interpolation_reach(n, eps)
+    assert reach > 0.0
+    a, b = 2.0, 2.0 + 2.0 * reach  # |z| = 1: half-width times |z| is the reach
+    points = _quadrature.chebyshev_points(n, a, b)
+    targets = np.linspace(a, b, 501)
+    m = _quadrature.interpolation_matrix(n, a, b, targets)
+    for angle in np.linspace(0.0, np.pi / 2, 7):  # from pure oscillation to pure decay
+        z = np.exp(1j * (np.pi / 2 + angle))
+        exact = np.exp(z * targets)
+        err = np.abs(m @ np.exp(z * points) - exact).max() / np.abs(exact).max()
+        assert err <= eps
+    # and the bound is not loose: 1.3 times the reach already fails for the oscillation
+    wide = _quadrature.interpolation_matrix(n, a, a + 2.6 * reach, targets * 1.3 - 0.6)
+    z = 1j
+    pts = _quadrature.chebyshev_points(n, a, a + 2.6 * reach)
+    assert np.abs(wide @ np.exp(z * pts) - np.exp(z * (targets * 1.3 - 0.6))).max() > eps
+
+
+def test_interpolated_sampling_agrees_with_evaluation_at_every_node(operating_point, monkeypatch):
+    """case118, homogeneous inertia: sampled-and-interpolated = evaluated at all nodes.
+
+    Both use the same panels and Gauss-Legendre nodes; the sampled rule evaluates the
+    response at a third of the times, and the results agree to far below ``tol``.
+    """
+    L = operating_point("case118").laplacian
+    modes = th.laplacian_modes(L)
+    tau0, tol = 0.2, 1e-8
+    fast = th.stationary_cumulants(
+        L, 1.0, 0.5, [0, 7, 40], tau0, levy_rates(tau0), modes=modes, tol=tol
+    )
+    samples = []
+    original = _exact._integrate_powers
+
+    def spy(family, orders, tol, **kw):
+        amp, _ = _exact._amplitudes(family, kw.get("direct"))
+        nodes, *_rest, blocks = _exact._rule(family, amp, orders, tol, kw.get("start", 1 / 3))
+        samples.append(
+            (nodes.size, sum(b.hi - b.lo if b.times is None else b.times.size for b in blocks))
+        )
+        return original(family, orders, tol, **kw)
+
+    monkeypatch.setattr(_exact, "_integrate_powers", spy)
+    th.stationary_cumulants(L, 1.0, 0.5, [0, 7, 40], tau0, levy_rates(tau0), modes=modes, tol=tol)
+    ((n_nodes, n_samples),) = samples
+    assert n_samples < 0.5 * n_nodes
+    monkeypatch.setattr(_exact, "_INTERPOLATION_FLOOR", 1.0)  # every node evaluated
+    slow = th.stationary_cumulants(
+        L, 1.0, 0.5, [0, 7, 40], tau0, levy_rates(tau0), modes=modes, tol=tol
+    )
+    for p in (2, 3, 4):
+        scale = np.abs(slow[p]).max()
+        assert np.all(
+            np.abs(fast[p] - slow[p]) <= 1e-2 * tol * np.maximum(np.abs(slow[p]), 1e-3 * scale)
+        )
+
+
+def test_modes_are_orthonormal_to_rounding_on_the_merged_gb_grid(shipped_grid):
+    """The modal sums assume U^T U = I and L U = U Lambda; the driver keeps both ~1e-14.
+
+    (LAPACK's MRRR driver ``syevr`` left |U^T U - I| ~ 2e-12 on this grid, above the
+    1e-13 relative accuracy the theory's tests ask of the quadrature.)
+    """
+    from gridnoise.operating_point import solve_operating_point
+
+    L = solve_operating_point(shipped_grid("gb", merge_below=1e-4)).laplacian
+    modes = th.laplacian_modes(L)
+    U, lam = modes.eigenvectors, modes.eigenvalues
+    n = L.shape[0]
+    assert np.abs(U.T @ U - np.eye(n - 1)).max() < 1e-13
+    residual = np.abs(L @ U - U * lam).max() / lam.max()
+    assert residual < 1e-14
