@@ -91,3 +91,53 @@ def test_modes_are_orthonormal_to_rounding_on_the_merged_gb_grid(shipped_grid):
     assert np.abs(U.T @ U - np.eye(n - 1)).max() < 1e-13
     residual = np.abs(L @ U - U * lam).max() / lam.max()
     assert residual < 1e-14
+
+
+@pytest.mark.parametrize("tau0", [0.2, 5.0])
+def test_each_source_on_its_own_rule_gives_the_shared_rules_cumulants(
+    operating_point, monkeypatch, tau0
+):
+    """Independent sources add their cumulants; integrating each on its own rule is exact.
+
+    case118, homogeneous inertia, four sources (one repeated: two independent sources at
+    one bus). Forced onto the per-source path (which large grids take), angles and
+    frequencies agree with the rule shared by all sources to within ``tol`` of every
+    node's scale, and each source's rule samples no more times than the shared one.
+    """
+    L = operating_point("case118").laplacian
+    modes = th.laplacian_modes(L)
+    tol, sources = 1e-8, [0, 7, 40, 7]
+    rates = levy_rates(tau0)
+    kw = dict(modes=modes, tol=tol)
+    shared = th.stationary_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    shared_f = th.frequency_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    samples = []
+    original = _exact._integrate_group
+
+    def spy(family, orders, tol, **kwargs):
+        amp, _ = _exact._amplitudes(family, kwargs.get("direct"))
+        *_rest, blocks = _exact._rule(family, amp, orders, tol, kwargs.get("start", 1 / 3))
+        samples.append(
+            (
+                family.X.shape[1],
+                sum(b.hi - b.lo if b.times is None else b.times.size for b in blocks),
+            )
+        )
+        return original(family, orders, tol, **kwargs)
+
+    monkeypatch.setattr(_exact, "_integrate_group", spy)
+    th.stationary_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    ((n_shared, t_shared),) = samples
+    assert n_shared == len(sources)
+    monkeypatch.setattr(_exact, "_PER_SOURCE_NODES", 0)
+    samples.clear()
+    alone = th.stationary_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    assert [s for s, _ in samples] == [1] * len(sources)
+    assert max(t for _, t in samples) <= t_shared
+    alone_f = th.frequency_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    for got, ref in ((alone, shared), (alone_f, shared_f)):
+        for p in (2, 3, 4):
+            scale = np.abs(ref[p]).max()
+            assert np.all(
+                np.abs(got[p] - ref[p]) <= tol * np.maximum(np.abs(ref[p]), 1e-3 * scale)
+            ), p

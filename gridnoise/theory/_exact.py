@@ -71,6 +71,9 @@ _INTERPOLATION_SAFETY = 1e-4
 #: Below this interpolation accuracy (near rounding) the response is evaluated at every node.
 _INTERPOLATION_FLOOR = 1e-13
 _UNIFORM_RTOL = 1e-12
+#: Grids from this many nodes on integrate each source on its own rule
+#: (:func:`_integrate_powers`).
+_PER_SOURCE_NODES = 512
 
 
 def stationary_cumulants(
@@ -493,7 +496,35 @@ def _direct_blocks(n_nodes, chunk=64):
 
 def _integrate_powers(family, orders, tol, *, direct=None, start=1.0 / 3.0):
     """``{p: (S, N) int_0^inf h_{s,i}(t)^p dt}`` (``direct``, ``start``: :func:`_amplitudes`,
-    :func:`_rule`).
+    :func:`_rule`), each source on its own rule on grids of :data:`_PER_SOURCE_NODES`
+    nodes or more.
+
+    A rule shared by all sources must follow the union of their responses: every mode
+    lives as long as its longest-lived source keeps it above ``tol`` and the sampling
+    follows the fastest of those. On GB (N = 2,155, homogeneous, tau0 = 0.2 s, tol 1e-6)
+    the 120 sources of Fig. 3 together need 4,727 sampled times, one at a time 1,691 on
+    average (294 to 4,096), so the GEMMs (the cost: ``2 N K`` flops per time and source)
+    do 2.8 times less work per source; each source's GEMM, ``(times, K) @ (K, N)``, is
+    still BLAS-3. Per source the accuracy is that of a one-source call (``tol`` relative
+    to that source's own response), never less than on the shared rule. Small grids keep
+    the shared rule: there a GEMM per source and block costs more in calls than in flops.
+    """
+    n_src = family.X.shape[1]
+    if n_src == 1 or family.Y.shape[0] < _PER_SOURCE_NODES:
+        return _integrate_group(family, orders, tol, direct=direct, start=start)
+    acc = {p: np.empty((n_src, family.Y.shape[0])) for p in orders}
+    for s in range(n_src):
+        one = dataclasses.replace(family, X=family.X[:, s : s + 1])
+        part = _integrate_group(
+            one, orders, tol, direct=None if direct is None else direct[:, s : s + 1], start=start
+        )
+        for p in orders:
+            acc[p][s] = part[p][0]
+    return acc
+
+
+def _integrate_group(family, orders, tol, *, direct=None, start=1.0 / 3.0):
+    """:func:`_integrate_powers` of all of ``family``'s sources on one shared rule.
 
     ``h(t) = exp(-t/tau0) g0 + sum_{live k} Re[phi_k(t) X_ks] Y_ik + specials``: the split
     modes are sorted by death time, so the live ones at time t are a prefix and the
