@@ -2,8 +2,9 @@
 
 A real sweep (the ``gridnoise`` CLI, local dask workers, a Zarr store on disk) is run
 twice with different ``simulation.block``; every array of the two stores must be
-bitwise equal. At the level of :func:`simulate`, blocks and threads are compared for
-both schemes with the frequency and flow statistics and the histograms on.
+bitwise equal (marked slow: ``pytest -m slow``). At the level of :func:`simulate`,
+blocks and threads are compared for both schemes with the frequency and flow statistics
+and the histograms on.
 """
 
 from __future__ import annotations
@@ -73,6 +74,7 @@ def _sweep(tmp_path: Path, name: str, *overrides: str) -> Path:
     return store
 
 
+@pytest.mark.slow  # two CLI sweeps with local workers: 93 s on 2 busy cores (>= 20 s quiet)
 def test_a_fixed_seed_store_is_bitwise_equal_across_block_sizes(tmp_path):
     # 5 columns per block: blocks of 5, 5 and 2 realisations; 12: one block of all
     small = _sweep(tmp_path, "b5.zarr", "simulation.block=5")
