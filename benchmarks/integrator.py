@@ -65,8 +65,13 @@ def median_time(fn, repeats: int) -> tuple[float, float]:
     return statistics.median(walls), statistics.median(cpus)
 
 
+#: Grids loaded as the paper configs load them: GB with the buses joined by |x| < 1e-4 pu
+#: merged (``configs/fig3.yaml``; 2,155 buses, RK4-stable at dt = 0.01 s, unmerged 0.0045 s).
+MERGE_BELOW = {"gb": 1e-4}
+
+
 def build(name: str, profile: str) -> SwingSystem:
-    grid = load_grid(name)
+    grid = load_grid(name, merge_below=MERGE_BELOW.get(name))
     op = solve_operating_point(grid)
     if profile == "homogeneous":
         m, d = inertia_profile(grid, "homogeneous", m=1.0, d=0.5)
@@ -483,6 +488,9 @@ def main(argv=None) -> None:
     parser.add_argument("--quick", action="store_true", help="shorter runs")
     parser.add_argument("--repeats", type=int, default=3, help="repeats per figure (median)")
     parser.add_argument("--only", choices=["bounds", "nonstiff", "stiff", "threads"], default=None)
+    parser.add_argument(
+        "--grids", default="case118,pegase2869,gb", help="grids of the non-stiff section"
+    )
     args = parser.parse_args(argv)
     bounds = machine_bounds(args.repeats)
     print("[machine, one core]")
@@ -494,7 +502,7 @@ def main(argv=None) -> None:
     print(f"  triad bandwidth: {bounds['bw_dram'] / 1e9:.1f} GB/s (64 MB arrays, DRAM)")
     rates = {}
     if args.only in (None, "nonstiff", "stiff"):
-        names = ("case118", "pegase2869", "gb") if args.only != "stiff" else ("pegase2869",)
+        names = args.grids.split(",") if args.only != "stiff" else ["pegase2869"]
         for name in names:
             rates[name] = nonstiff(name, args.repeats, args.quick, bounds)
     if args.only in (None, "stiff"):
