@@ -166,9 +166,12 @@ def test_wrong_threads_or_chunk_are_refused(case118):
 
 def test_the_block_fits_the_cache_budget_within_its_bounds():
     per_real = 12 * 8 * 2869  # RK4 on pegase2869: 275 kB per realisation
-    assert block_size(per_real, 64, budget=2 * 2**20) == 16  # at least MIN_BLOCK
-    assert block_size(per_real, 64, budget=10 * 2**20) == 32  # 38 fit: a multiple of 8
+    # at least MIN_BLOCK = 64: shorter blocks ran slower on both machines measured
+    assert block_size(per_real, 64, budget=2 * 2**20) == 64
+    assert block_size(per_real, 64, budget=10 * 2**20) == 64
     assert block_size(per_real, 64, budget=2**30) == 64  # at most MAX_BLOCK
+    assert block_size(per_real, 100, budget=2**30) == 56  # 56 + 44, not 64 + 36
+    assert block_size(per_real, 130, budget=2**30) == 48  # 48 + 48 + 34, not 64 + 64 + 2
     assert block_size(per_real, 64, threads=2, budget=2**30) == 32  # a block per thread
     assert block_size(per_real, 3, budget=2**30) == 3
     assert column_ranges(64, 16, 2) == [(0, 32), (32, 64)]

@@ -13,7 +13,12 @@ blocks below 32 columns run *slower* (8 columns: 15 M node-steps/s against 47 M 
 64), because the per-row loops over a few realisations cost more in loop overhead
 than the L3 traffic they save; so the block is never made smaller than
 :data:`MIN_BLOCK` for the sake of the L2, and the cache budget counts the core's share
-of the last-level cache.
+of the last-level cache. On an AMD EPYC (512 KB L2 per core, 32 MB L3 shared by 2
+cores; load ~10 from other work, CPU time, medians of 3 runs of 290 steps) the budget
+of 16.5 MB gave blocks of 56 + 8 columns at 20.0 M node-steps/s, 32 + 32 ran at 18.1
+and one block of all 64 at 28.3: so :data:`MIN_BLOCK` is 64, the cache budget binds
+only above it, and the columns are split into blocks of equal size (never a short
+remainder block).
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ logger = logging.getLogger(__name__)
 FALLBACK_BUDGET = 4 * 2**20
 #: Smallest automatic block (columns): shorter loops over realisations lose more in
 #: loop overhead than they gain in cache hits (measured, see the module docstring).
-MIN_BLOCK = 16
+MIN_BLOCK = 64
 #: Largest automatic block (columns): measured best on N = 2000–2869, R = 64.
 MAX_BLOCK = 64
 #: Blocks are multiples of this many columns (one AVX-512 vector of doubles).
@@ -84,7 +89,9 @@ def block_size(
 
     Rounded down to a multiple of :data:`ALIGN`, kept within
     [:data:`MIN_BLOCK`, :data:`MAX_BLOCK`], and small enough that every thread gets a
-    block (at most ⌈R / threads⌉, rounded up to :data:`ALIGN`), never more than R.
+    block (at most ⌈R / threads⌉, rounded up to :data:`ALIGN`), never more than R; then
+    evened out, so that a thread's columns split into blocks of one size (rounded up to
+    :data:`ALIGN`) instead of full blocks and a short remainder.
 
     Parameters
     ----------
@@ -100,11 +107,11 @@ def block_size(
     Examples
     --------
     >>> block_size(275_000, 64, budget=2 * 2**20)
-    16
-    >>> block_size(275_000, 64, budget=240 * 2**20)
     64
     >>> block_size(275_000, 64, threads=2, budget=240 * 2**20)
     32
+    >>> block_size(275_000, 100, budget=240 * 2**20)
+    56
     >>> block_size(275_000, 5, budget=240 * 2**20)
     5
     """
@@ -113,6 +120,8 @@ def block_size(
     block = min(max(fit // ALIGN * ALIGN, MIN_BLOCK), MAX_BLOCK)
     per_thread = math.ceil(n_real / max(threads, 1))
     block = min(block, math.ceil(per_thread / ALIGN) * ALIGN)
+    n_blocks = math.ceil(per_thread / block)  # the same count, of one size
+    block = math.ceil(math.ceil(per_thread / n_blocks) / ALIGN) * ALIGN
     return int(max(min(block, n_real), 1))
 
 
