@@ -74,7 +74,7 @@ def _sweep(tmp_path: Path, name: str, *overrides: str) -> Path:
     return store
 
 
-@pytest.mark.slow  # two CLI sweeps with local workers: 93 s on 2 busy cores (>= 20 s quiet)
+@pytest.mark.slow  # two CLI sweeps with local workers: 55-93 s on the 2 busy cores
 def test_a_fixed_seed_store_is_bitwise_equal_across_block_sizes(tmp_path):
     # 5 columns per block: blocks of 5, 5 and 2 realisations; 12: one block of all
     small = _sweep(tmp_path, "b5.zarr", "simulation.block=5")
