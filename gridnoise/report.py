@@ -42,6 +42,7 @@ from gridnoise.figures import (
     table,
     theory_vs_simulation_figure,
 )
+from gridnoise.marks import MARK, agreement_flag, fit_flag, noise_section
 from gridnoise.provenance import figure_metadata
 
 __all__ = ["build_report", "write_report"]
@@ -101,6 +102,10 @@ class _Report:
 
 def _store_section(r: _Report) -> list[str]:
     return _store_table(r.ds, r.a3, r.a4)
+
+
+def _noise_section(r: _Report) -> list[str]:
+    return noise_section(r.ds, r.a3, r.a4)  # realised against target, marked (gridnoise.marks)
 
 
 def _agreement_section(r: _Report) -> list[str]:
@@ -192,6 +197,7 @@ def _figures_section(r: _Report) -> list[str]:
 #: The summary's sections, in order (each may add figures and notes to the report).
 _SECTIONS: tuple[Callable[[_Report], list[str]], ...] = (
     _store_section,
+    _noise_section,
     _agreement_section,
     _decay_section,
     _berry_esseen_section,
@@ -289,6 +295,7 @@ def _agreement_table(ag: xr.Dataset) -> list[str]:
                         str(int(sel.n_points)),
                         fmt(sel.z_mean, 2),
                         fmt(sel.z_rms, 2),
+                        agreement_flag(sel.fraction_within),
                     ]
                 )
     head = [
@@ -299,7 +306,9 @@ def _agreement_table(ag: xr.Dataset) -> list[str]:
         "nodes",
         "mean z",
         "rms z",
+        "flag",
     ]
+    marked = [f"{MARK} below 0.9 of the nodes within 2σ: simulation and theory disagree", ""]
     return (
         [
             "## Agreement of simulation with theory",
@@ -309,6 +318,7 @@ def _agreement_table(ag: xr.Dataset) -> list[str]:
         ]
         + table(head, rows)
         + [""]
+        + (marked if any(row[-1] for row in rows) else [])
     )
 
 
@@ -331,6 +341,7 @@ def _decay_table(decays: dict, m) -> list[str]:
                             _ci(s.decay_length_ci_low, s.decay_length_ci_high),
                             fmt(s.amplitude),
                             fmt(s.offset),
+                            fit_flag(s.decay_length, s.decay_length_ci_low, s.decay_length_ci_high),
                         ]
                     )
     head = [
@@ -343,6 +354,7 @@ def _decay_table(decays: dict, m) -> list[str]:
         "95 % CI",
         "A",
         "c",
+        "flag",
     ]
     return (
         [
@@ -355,13 +367,19 @@ def _decay_table(decays: dict, m) -> list[str]:
         ]
         + table(head, rows)
         + [""]
+        + (
+            [f"{MARK} not constrained: the interval is unbounded (ℓ = ∞: no decay found).", ""]
+            if any(row[-1] for row in rows)
+            else []
+        )
     )
 
 
 def _slope_cell(be, source, stat, prefix="") -> str:
     s = be.sel(source=source, statistic=stat)
     ci = _ci(s[prefix + "slope_ci_low"], s[prefix + "slope_ci_high"])
-    return f"{fmt(s[prefix + 'slope'])} {ci}"
+    flag = fit_flag(s[prefix + "slope"], s[prefix + "slope_ci_low"], s[prefix + "slope_ci_high"])
+    return f"{fmt(s[prefix + 'slope'])} {ci} {flag}".rstrip()
 
 
 def _participation_source(be: xr.Dataset) -> str:

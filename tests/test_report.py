@@ -61,9 +61,11 @@ def test_report_writes_figures_and_summary(store, tmp_path):
 def test_summary_numbers_match_the_truth(built):
     _, text = built
     agree = _rows(text, "homogeneous")
-    # agreement rows: inertia, τ0, statistic, fraction, nodes, mean z, rms z
-    fractions = [float(r[3]) for r in agree if len(r) == 7]
+    # agreement rows: inertia, τ0, statistic, fraction, nodes, mean z, rms z, flag
+    fractions = [float(r[3]) for r in agree if len(r) == 8]
     assert len(fractions) == 6 and all(0.85 < f <= 1.0 for f in fractions)
+    # the flag marks exactly the rows below 0.9 within 2σ
+    assert all(r[7] == ("!" if float(r[3]) < 0.9 else "") for r in agree if len(r) == 8)
     # decay rows: the simulated short-τ0 skewness decays with ℓ = 1.5 hops (the interval's
     # coverage is tested in test_analysis; here the summary must carry a sensible one)
     row = next(
@@ -74,7 +76,8 @@ def test_summary_numbers_match_the_truth(built):
     ell = float(row[5].split()[0])
     low, high = (float(v) for v in re.findall(r"[-\d.e]+", row[6]))
     assert abs(ell - 1.5) < 0.1 and 1.2 < low <= ell <= high < 1.8
-    assert row[5].endswith("hops") and len(row) == 9
+    assert row[5].endswith("hops") and len(row) == 10
+    assert row[9] == ""  # a bounded interval: constrained, not marked
     assert float(row[7]) > 10 * abs(float(row[8]))  # amplitude A against the offset c
     resistance = [r for r in _rows(text, "simulation") if r[1] == "resistance"]
     assert resistance and all(r[5].endswith("1/pu") for r in resistance)

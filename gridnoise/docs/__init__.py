@@ -12,6 +12,7 @@ it), so a changed config cannot leave a stale picture in the README.
     python -m gridnoise.docs --only fig3 figS2   # regenerate some (names or configs)
     python -m gridnoise.docs                     # regenerate all
     python -m gridnoise.docs --check             # exit 1 if any figure is stale
+    python -m gridnoise.docs --overwrite         # recompute the stores (code changed)
 """
 
 from __future__ import annotations

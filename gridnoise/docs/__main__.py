@@ -31,6 +31,11 @@ def _parser() -> argparse.ArgumentParser:
         "a finished store there is reused",
     )
     p.add_argument("--workers", type=int, default=None, help="local worker processes")
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="recompute the stores in --work (after a change of the code that shapes results)",
+    )
     return p
 
 
@@ -39,18 +44,17 @@ def _gridnoise(*args: str) -> int:
     return subprocess.call([sys.executable, "-m", "gridnoise", *args])
 
 
-def _regenerate(chosen: list[DocFigure], root: Path, work: Path, workers: int | None) -> int:
+def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str]) -> int:
     work.mkdir(parents=True, exist_ok=True)
     failed = []
     for config in dict.fromkeys(f.config for f in chosen):
         store, report = work / f"{config}.zarr", work / f"{config}-report"
         start = time.perf_counter()
-        extra = ["--workers", str(workers)] if workers else []
         cfg = root / "configs" / f"{config}.yaml"
         if _gridnoise("run", str(cfg), "-o", str(store), "--no-progress", *extra) != 0:
             failed.append(f"{config}: gridnoise run failed")
             continue
-        ran = time.perf_counter() - start
+        ran = time.perf_counter() - start  # the whole gridnoise run (0 jobs if resumed)
         if report.exists():
             shutil.rmtree(report)
         if _gridnoise("report", str(store), "-o", str(report)) not in (0,):
@@ -62,7 +66,7 @@ def _regenerate(chosen: list[DocFigure], root: Path, work: Path, workers: int | 
                 failed.append(f"{fig.name}: {len(hits)} report files match {fig.report_file}")
                 continue
             shutil.copyfile(hits[0], root / "docs" / "figures" / fig.name)
-            print(f"{fig.name} <- {cfg.relative_to(root)} (run {ran:.0f} s)")
+            print(f"{fig.name} <- {cfg.relative_to(root)} (gridnoise run: {ran:.0f} s)")
     for line in failed:
         print(f"gridnoise.docs: {line}", file=sys.stderr)
     return 1 if failed else 0
@@ -88,7 +92,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"gridnoise: error: {exc}", file=sys.stderr)
         return 2
     work = Path(args.work) if Path(args.work).is_absolute() else root / args.work
-    return _regenerate(chosen, root, work, args.workers)
+    extra = ["--workers", str(args.workers)] if args.workers else []
+    extra += ["--overwrite"] if args.overwrite else []
+    return _regenerate(chosen, root, work, extra)
 
 
 if __name__ == "__main__":
