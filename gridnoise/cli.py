@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import os
 import sys
 from pathlib import Path
@@ -320,7 +321,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         )
     out = Path(args.output) if args.output else Path(f"{Path(args.store).stem}-report")
     failures: list[str] = []
-    for p in write_report(args.store, out, failures):
+    for p in write_report(args.store, out, failures, format=args.format, dpi=args.dpi):
         print(p)
     if failures:
         print(
@@ -369,7 +370,34 @@ def _add_sweep_commands(sub) -> None:
     s = sub.add_parser("report", help="write figures and a Markdown summary of a store")
     s.add_argument("store")
     s.add_argument("-o", "--output", help="output folder (default: STORE-report)")
+    s.add_argument(
+        "--format",
+        choices=FIGURE_FORMATS,
+        default="png",
+        help="figure file format: png (raster), pdf or svg (vector); default png",
+    )
+    s.add_argument(
+        "--dpi",
+        type=_positive_dpi,
+        default=200,
+        help="resolution of PNG figures in dots per inch (default 200)",
+    )
     s.set_defaults(func=_cmd_report)
+
+
+#: ``gridnoise report --format`` choices (gridnoise.report.FORMATS, without importing it).
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+
+def _positive_dpi(text: str) -> float:
+    """``--dpi``: a positive, finite number of dots per inch."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number of dots per inch, got {text}")
+    return value
 
 
 class _StderrHandler(logging.StreamHandler):

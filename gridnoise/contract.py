@@ -48,6 +48,8 @@ __all__ = [
     "PLACEMENT_VARIABLES",
     "PROFILE_VARIABLES",
     "SIMULATED",
+    "SOURCE",
+    "CORRECTED",
     "TAU0",
     "THEORY",
     "VARIABLES",
@@ -57,6 +59,8 @@ __all__ = [
 # --- dimensions ---------------------------------------------------------------------------
 INERTIA, TAU0, N_SOURCES, PLACEMENT = "inertia", "tau0", "n_sources", "placement"
 NODE, BRANCH = "node", "branch"
+#: A job's noise sources, in the placement's order (``source_noise_*``; length max M).
+SOURCE = "source"
 #: The prepared branches of a store with line-flow statistics (``observables: [..., flow]``),
 #: in the grid's order, oriented from -> to as in the case.
 LINE = "line"
@@ -182,6 +186,28 @@ VARIABLES: dict[str, Variable] = {
     # noise jobs: the simulated noise itself
     "noise_skewness": Variable((), "1", "measured a3 of dP (mean over sources)"),
     "noise_kurtosis": Variable((), "1", "measured a4 of dP (mean over sources)"),
+    # ... per source (position k: the k-th source of the placement; NaN past M)
+    "source_noise_skewness": Variable((SOURCE,), "1", "measured a3 of each source's dP"),
+    "source_noise_kurtosis": Variable((SOURCE,), "1", "measured a4 of each source's dP"),
+    # noise jobs: the common-mode-corrected estimator (gridnoise.statistics.common_mode_corrected)
+    "corrected_skewness": Variable(
+        _N,
+        "1",
+        "skewness times rho3(injected)/rho3(realised noise): the shared noise realisation's "
+        "error removed (rho3: long-tau0 sum over sources, eq_moments)",
+    ),
+    "corrected_kurtosis": Variable(
+        _N,
+        "1",
+        "excess kurtosis times rho4(injected)/rho4(realised noise): the shared noise "
+        "realisation's error removed (rho4: long-tau0 sum over sources, eq_moments)",
+    ),
+    "corrected_skewness_stderr": Variable(
+        _N, "1", "standard error of corrected_skewness (jackknife over realisations)"
+    ),
+    "corrected_kurtosis_stderr": Variable(
+        _N, "1", "standard error of corrected_kurtosis (jackknife over realisations)"
+    ),
     "histogram": Variable(
         ("observer", "bin"),
         None,
@@ -280,6 +306,13 @@ SIMULATED = (
     "variance_stderr",
     "skewness_stderr",
     "kurtosis_stderr",
+)
+#: The common-mode-corrected estimator and the per-source realised noise it uses.
+CORRECTED = (
+    "corrected_skewness",
+    "corrected_kurtosis",
+    "corrected_skewness_stderr",
+    "corrected_kurtosis_stderr",
 )
 #: The exact theory's standardized cumulants.
 THEORY = ("theory_variance", "theory_skewness", "theory_kurtosis")

@@ -2,7 +2,9 @@
 
 :func:`write_report` runs the analyses of :mod:`gridnoise.analysis` on a store of the
 dataset contract, draws the figures of :mod:`gridnoise.figures` (matplotlib's Agg canvas,
-no pyplot state) and writes them as PNG files with ``summary.md``. The summary is the
+no pyplot state) and writes them as PNG (default, :data:`DEFAULT_DPI`), PDF or SVG files
+(``--format``, ``--dpi``) with ``summary.md``, in the style of
+:data:`gridnoise.figures.FIGURE_STYLE`. The summary is the
 sections of :data:`_SECTIONS` in order, each a function of the report being built that
 returns its Markdown lines and adds its figures and notes. A figure that makes no sense
 for a store — Berry–Esseen curves with one number of sources, theory-against-simulation
@@ -20,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import xarray as xr
+from matplotlib import rc_context
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -33,6 +36,7 @@ from gridnoise.analysis import (
 )
 from gridnoise.contract import JOB_DIMS, NODE
 from gridnoise.figures import (
+    FIGURE_STYLE,
     berry_esseen_figure,
     distance_decay_figure,
     disturbance_figures,
@@ -43,7 +47,7 @@ from gridnoise.figures import (
     theory_vs_simulation_figure,
 )
 
-__all__ = ["build_report", "write_report"]
+__all__ = ["DEFAULT_DPI", "FORMATS", "build_report", "write_report"]
 
 logger = logging.getLogger(__name__)
 
@@ -88,11 +92,16 @@ class _Report:
                 self.failures.append(note)
             return None
 
-    def figure(self, name: str, what: str, fn: Callable[[], Figure]) -> None:
-        """Add the figure ``fn()`` as file ``name``, or a note if drawing it fails."""
+    def figure(self, name: str, what: str, fn: Callable[[], Figure | None]) -> None:
+        """Add the figure ``fn()`` as file ``name``, or a note if drawing it fails or
+        there is nothing to draw (``fn()`` is None: no empty figure is written)."""
+        failed = len(self.notes)
         fig = self.attempt(what, fn)
         if fig is not None:
             self.figures[name] = fig
+        elif len(self.notes) == failed:
+            logger.warning("report: %s skipped: no data to draw", what)
+            self.notes.append(f"{what}: skipped, no data to draw")
 
 
 # ---------------------------------------------------------------------- the sections
@@ -452,8 +461,22 @@ def _disturbance_report(ds: xr.Dataset) -> tuple[dict[str, Figure], str]:
     return figures, "\n".join(lines)
 
 
-def write_report(store_or_ds, out_dir="report", failures: list[str] | None = None) -> list[Path]:
-    """Write the report of a sweep store: PNG figures and ``summary.md``.
+#: Output formats of :func:`write_report` (``gridnoise report --format``): PNG is raster,
+#: PDF and SVG are vector (text as text, lines as paths).
+FORMATS = ("png", "pdf", "svg")
+#: Default resolution of PNG figures (dots per inch).
+DEFAULT_DPI = 200
+
+
+def write_report(
+    store_or_ds,
+    out_dir="report",
+    failures: list[str] | None = None,
+    *,
+    format: str = "png",
+    dpi: float = DEFAULT_DPI,
+) -> list[Path]:
+    """Write the report of a sweep store: figures and ``summary.md``.
 
     Parameters
     ----------
@@ -465,34 +488,57 @@ def write_report(store_or_ds, out_dir="report", failures: list[str] | None = Non
     failures : list, optional
         Receives the sections and figures that failed (see :func:`build_report`);
         ``gridnoise report`` exits with code 1 if there are any.
+    format : {"png", "pdf", "svg"}
+        File format of the figures (:data:`FORMATS`); PDF and SVG are vector figures.
+    dpi : float
+        Resolution of PNG figures (dots per inch, > 0); in PDF and SVG it only sets the
+        resolution of rasterised artists (none in the report's figures).
 
     Returns
     -------
     list of pathlib.Path
-        The files written: ``distance_decay_<inertia>.png`` (per-node |skewness| and
+        The files written: ``distance_decay_<inertia>.<format>`` (per-node |skewness| and
         |kurtosis| against hops for each τ0 at the smallest M, simulation with error bars
-        and theory, with fitted decays), ``berry_esseen_<inertia>.png`` (log–log against M
+        and theory, with fitted decays), ``berry_esseen_<inertia>`` (log–log against M
         and against the participation number, with the −1/2 and −1 reference slopes),
-        ``theory_vs_simulation.png`` (like the paper's Fig. S1), the paper figures the
+        ``theory_vs_simulation`` (like the paper's Fig. S1), the paper figures the
         store supports (:func:`gridnoise.figures.extra_figures`: ``node_panels_*``,
         ``angle_distributions_*``, ``green_ratios``, ``noise_series``; for a disturbance
-        store ``rocof_maps_<inertia>.png`` and ``arrival_time.png`` instead of all the
+        store ``rocof_maps_<inertia>`` and ``arrival_time`` instead of all the
         above) and, last,
         ``summary.md`` (axes, job counts, agreement fractions, decay lengths with
-        intervals, Berry–Esseen slopes, notes on what was skipped).
+        intervals, Berry–Esseen slopes, notes on what was skipped), linking the figures.
+
+    Raises
+    ------
+    ValueError
+        On an unknown ``format`` or a ``dpi`` that is not a positive number.
     """
-    figures, summary = build_report(store_or_ds, failures)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if format not in FORMATS:
+        raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {format!r}")
+    if not (isinstance(dpi, int | float) and np.isfinite(dpi) and dpi > 0):
+        raise ValueError(f"dpi must be a positive number, got {dpi!r}")
     written = []
-    for name, fig in figures.items():
-        FigureCanvasAgg(fig)
-        fig.savefig(out / name, dpi=110)
-        written.append(out / name)
+    # text sizes are fixed when the artists are made, font embedding when they are saved
+    with rc_context(FIGURE_STYLE):
+        figures, summary = build_report(store_or_ds, failures)
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        for name, fig in figures.items():
+            path = out / Path(name).with_suffix(f".{format}").name
+            _save(fig, path, format, dpi)
+            summary = summary.replace(f"]({name})", f"]({path.name})")
+            written.append(path)
     path = out / "summary.md"
     path.write_text(summary, encoding="utf-8")
     logger.info("report: wrote %d figures and %s", len(written), path)
     return written + [path]
+
+
+def _save(fig: Figure, path: Path, format: str, dpi: float) -> None:
+    """One figure file (Agg canvas; no pyplot state)."""
+    FigureCanvasAgg(fig)
+    fig.savefig(path, format=format, dpi=dpi)
 
 
 def _name_from_config(ds: xr.Dataset) -> str | None:

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gridnoise.statistics import MomentAccumulator
+
 __all__ = ["SimulationResult"]
 
 
@@ -30,6 +32,12 @@ class SimulationResult:
         Measured κ2, κ3, κ4 (pu^p) of the held step averages of δP at each source.
     noise_standardized : tuple of ndarray (M,)
         Their a3 = κ3/κ2^1.5 and a4 = κ4/κ2².
+    realisation_moments : MomentAccumulator or None
+        Per node and realisation (N, R), the moments of the sampled x_i (rad), for
+        estimates that pair nodes with the noise realisation (a jackknife over
+        realisations, :func:`gridnoise.statistics.common_mode_corrected`).
+    noise_realisation_moments : MomentAccumulator or None
+        Per source and realisation (M, R), the moments of the held δP values (pu).
     dt : float
         Step used (s).
     scheme, dynamics : str
@@ -83,5 +91,7 @@ class SimulationResult:
     histogram_counts: np.ndarray | None = None
     series: np.ndarray | None = None
     observables: dict[str, np.ndarray] = field(default_factory=dict)
+    realisation_moments: MomentAccumulator | None = None
+    noise_realisation_moments: MomentAccumulator | None = None
     status: str = "ok"
     wall_time: float = field(default=0.0, compare=False)

@@ -236,6 +236,7 @@ def simulate(
             job, batch, histogram_bins, histogram_range, series_every
         )
         # back from the kernel's locality order to the system's node order
+        per_realisation = stats.moments()
         res = {
             key: value[inv] if isinstance(value, np.ndarray) and value.shape == inv.shape else value
             for key, value in stats.result().items()
@@ -277,6 +278,10 @@ def simulate(
         histogram_counts=None if hist is None else hist[1],
         series=series,
         observables=extra,
+        realisation_moments=MomentAccumulator(
+            *(getattr(per_realisation, k)[inv] for k in ("count", "mean", "m2", "m3", "m4"))
+        ),
+        noise_realisation_moments=noise_acc,
         wall_time=time.perf_counter() - start,
     )
 

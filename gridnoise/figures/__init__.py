@@ -20,7 +20,10 @@
   kurtosis on the map, frequency exceedance against τ0 and M (``observables:``, issue 12).
 
 :func:`extra_figures` selects the paper figures a noise store holds. :func:`fmt`, :func:`slug` and :func:`table` format numbers,
-file names and Markdown tables for the report's summary.
+file names and Markdown tables for the report's summary. The style of every figure is
+:data:`FIGURE_STYLE` (matplotlib rc settings: legends of at least 9 pt, TrueType text in
+PDF, text as text in SVG); colours are one per τ0 (:func:`tau_colours`, longest blue,
+next red) and one per inertia profile (:func:`inertia_colours`), the same in every figure.
 """
 
 from __future__ import annotations
@@ -33,7 +36,18 @@ from matplotlib.figure import Figure
 
 from ._agreement import theory_vs_simulation_figure
 from ._berry_esseen import berry_esseen_figure
-from ._common import draw_map, fmt, has_map, slug, table
+from ._common import (
+    FIGURE_STYLE,
+    INERTIA_PALETTE,
+    TAU_PALETTE,
+    draw_map,
+    fmt,
+    has_map,
+    inertia_colours,
+    slug,
+    table,
+    tau_colours,
+)
 from ._decay import distance_decay_figure
 from ._distributions import distribution_figure, normalized_density, suggest_observers
 from ._green import green_ratio_figure, green_ratios, short_tau_prefactors
@@ -43,6 +57,9 @@ from ._observables import flow_map_figure, frequency_exceedance_figure
 from ._rocof import arrival_figure, disturbance_figures, rocof_maps
 
 __all__ = [
+    "FIGURE_STYLE",
+    "INERTIA_PALETTE",
+    "TAU_PALETTE",
     "arrival_figure",
     "berry_esseen_figure",
     "distance_decay_figure",
@@ -55,6 +72,7 @@ __all__ = [
     "frequency_exceedance_figure",
     "green_ratio_figure",
     "green_ratios",
+    "inertia_colours",
     "node_panels",
     "noise_series_figure",
     "normalized_density",
@@ -63,6 +81,7 @@ __all__ = [
     "slug",
     "suggest_observers",
     "table",
+    "tau_colours",
     "theory_vs_simulation_figure",
 ]
 
@@ -74,9 +93,9 @@ def _wants_node_panels(ds: xr.Dataset) -> bool:
     return isinstance(report, dict) and bool(report.get("node_panels"))
 
 
-def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, Callable[[], Figure]]]:
+def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, Callable[[], Figure | None]]]:
     """``(file name, description, thunk)`` of the paper figures a noise store supports."""
-    out: list[tuple[str, str, Callable[[], Figure]]] = []
+    out: list[tuple[str, str, Callable[[], Figure | None]]] = []
     if _wants_node_panels(ds):
         for inertia in ds.inertia.values:
             out.append(

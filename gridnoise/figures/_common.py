@@ -12,7 +12,16 @@ from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
 from gridnoise.contract import JOB_DIMS, MAP_VARIABLES
 
 __all__ = [
+    "FIGURE_STYLE",
+    "INERTIA_PALETTE",
     "JOB_DIMS",
+    "LEGEND_FONTSIZE",
+    "STATISTIC_LABELS",
+    "TAU0",
+    "hop_summary",
+    "inertia_colours",
+    "outside_legend",
+    "tau_label",
     "STATISTIC_NAMES",
     "fmt",
     "slug",
@@ -27,6 +36,35 @@ __all__ = [
 
 #: How axis labels name the statistics of the dataset contract.
 STATISTIC_NAMES = {"skewness": "skewness", "kurtosis": "excess kurtosis", "variance": "variance"}
+#: Axis labels of the standardized statistics, symbols typeset (dimensionless: no unit).
+STATISTIC_LABELS = {
+    "skewness": r"skewness $\kappa_3/\kappa_2^{3/2}$",
+    "kurtosis": r"excess kurtosis $\kappa_4/\kappa_2^{2}$",
+    "variance": r"variance $\kappa_2$ (rad$^2$)",
+}
+#: The noise correlation time as typeset in labels.
+TAU0 = r"$\tau_0$"
+#: Smallest legend text (points): legends stay readable at a paper's column width.
+LEGEND_FONTSIZE = 9
+#: matplotlib rc settings of every report figure (``gridnoise report`` draws inside them).
+FIGURE_STYLE = {
+    "font.size": 10,
+    "axes.titlesize": 10,
+    "axes.labelsize": 10,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": LEGEND_FONTSIZE,
+    "legend.framealpha": 0.9,
+    "lines.linewidth": 1.4,
+    "errorbar.capsize": 2,
+    "mathtext.fontset": "dejavusans",
+    "pdf.fonttype": 42,  # TrueType in PDF: text stays text
+    "svg.fonttype": "none",
+}
+#: One colour per inertia profile, in store order (disjoint from the τ0 colours).
+INERTIA_PALETTE = ("tab:green", "tab:purple", "tab:brown", "tab:olive", "tab:cyan", "tab:pink")
+#: One colour per τ0, longest first (paper Fig. 3: long τ0 blue, short τ0 red).
+TAU_PALETTE = ("tab:blue", "tab:red", "tab:orange", "tab:grey", "black")
 
 
 def fmt(x, digits: int = 3) -> str:
@@ -117,10 +155,62 @@ def draw_map(
 
 
 def tau_colours(taus) -> dict:
-    """Long τ0 blue, short τ0 red (paper Fig. 3), others in between."""
+    """``{τ0: colour}``: longest blue, next red (paper Fig. 3), then :data:`TAU_PALETTE`."""
     order = sorted((float(t) for t in taus), reverse=True)
-    palette = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange"]
-    return {t: palette[k % len(palette)] for k, t in enumerate(order)}
+    return {t: TAU_PALETTE[k % len(TAU_PALETTE)] for k, t in enumerate(order)}
+
+
+def inertia_colours(labels) -> dict:
+    """``{inertia label: colour}`` in the order given (the store's), :data:`INERTIA_PALETTE`."""
+    return {str(x): INERTIA_PALETTE[k % len(INERTIA_PALETTE)] for k, x in enumerate(labels)}
+
+
+def tau_label(tau) -> str:
+    """``τ₀ = 0.2 s`` typeset."""
+    return f"{TAU0} = {fmt(tau)} s"
+
+
+def outside_legend(ax, **kwargs):
+    """The axes' legend to its right, outside the data (None when nothing is labelled)."""
+    handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return None
+    opts = dict(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    opts.update(kwargs)
+    return ax.legend(
+        handles, labels, fontsize=max(LEGEND_FONTSIZE, opts.pop("fontsize", 0)), **opts
+    )
+
+
+def hop_summary(ax, hops, values, colour, *, label=None, offset=0.0, width=0.35):
+    """Box plots of ``values`` per integer hop count (whiskers: 5–95 %), no outlier dots.
+
+    Replaces per-node points stacked in vertical bars at integer hops. ``offset`` (hops)
+    shifts the boxes so that two series at the same hops sit side by side.
+    """
+    hops = np.asarray(hops)
+    values = np.asarray(values, dtype=float)
+    ok = np.isfinite(values) & (hops >= 0)
+    levels = np.unique(hops[ok])
+    data = [values[ok & (hops == h)] for h in levels]
+    if not data:
+        return None
+    art = ax.boxplot(
+        data,
+        positions=levels + offset,
+        widths=width,
+        whis=(5, 95),
+        showfliers=False,
+        patch_artist=True,
+        manage_ticks=False,
+        boxprops=dict(facecolor=colour, alpha=0.35, edgecolor=colour),
+        medianprops=dict(color=colour, lw=1.5),
+        whiskerprops=dict(color=colour),
+        capprops=dict(color=colour),
+    )
+    if label is not None:
+        art["boxes"][0].set_label(label)
+    return art
 
 
 def log_axes(ax, xticks=None) -> None:

@@ -20,6 +20,7 @@ from gridnoise.config import ConfigError, SweepConfig
 from gridnoise.contract import (
     AXES,
     COORDINATES,
+    CORRECTED,
     EXPLICIT_PLACEMENT,
     GREEN,
     INT_FILL,
@@ -73,7 +74,13 @@ MAX_COARSENING = 20.0
 #: Seed-sequence word that separates the recorded noise sample from the simulation's stream.
 _NOISE_RECORD_KEY = 0x5352
 #: Variables of the template before the optional groups, in store order.
-_NODE_VARIABLES = (*SIMULATED, *THEORY, "resistance_distance", "participation_number")
+_NODE_VARIABLES = (
+    *SIMULATED,
+    *THEORY,
+    "resistance_distance",
+    "participation_number",
+    *CORRECTED,
+)
 
 
 # --- the parameter space -------------------------------------------------------------------
@@ -328,7 +335,7 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
     ``branch_to`` (``report.map``).
     """
     n = ctx.grid.n_buses
-    names = [k for k in _NODE_VARIABLES if cfg.simulate or k not in SIMULATED]
+    names = [k for k in _NODE_VARIABLES if cfg.simulate or k not in SIMULATED + CORRECTED]
     data = {k: _variable(k, np.full(n, np.nan)) for k in names}
     data["is_source"] = _variable("is_source", np.zeros(n, bool))
     data["distance"] = _variable("distance", np.full(n, INT_FILL, np.int64))
@@ -362,6 +369,9 @@ def _simulation_variables(cfg: SweepConfig) -> dict:
         "noise_skewness": _variable("noise_skewness", np.nan),
         "noise_kurtosis": _variable("noise_kurtosis", np.nan),
     }
+    n_src = _max_sources(cfg)
+    for name in ("source_noise_skewness", "source_noise_kurtosis"):
+        data[name] = _variable(name, np.full(n_src, np.nan))
     if sim.observe:
         k, b = len(sim.observe), sim.histogram_bins
         data["histogram"] = _variable("histogram", np.full((k, b + 2), INT_FILL, np.int64))
@@ -370,6 +380,12 @@ def _simulation_variables(cfg: SweepConfig) -> dict:
         data["noise_series"] = _variable("noise_series", np.full(sim.record_noise, np.nan))
         data["noise_dt"] = _variable("noise_dt", np.nan)
     return data
+
+
+def _max_sources(cfg: SweepConfig) -> int:
+    """The largest M of the sweep: the length of the ``source`` dimension."""
+    src = cfg.sources
+    return max(src.n_sources) if src.nodes is None else max(len(s) for s in src.nodes)
 
 
 def store_depends_on(cfg: SweepConfig, template: xr.Dataset) -> dict[str, tuple]:
@@ -455,6 +471,7 @@ def run_job(params: dict, seed: np.random.SeedSequence, *, config_text: str) -> 
         else:
             dt = res.dt
             _store_simulation(out, res)
+            _store_corrected(out, ctx, label, sources, noise, res)
     _store_theory(out, ctx, label, sources, noise, dt if dt is not None else 1e-3)
     observables.fill(
         out,
@@ -502,9 +519,32 @@ def _store_simulation(out: xr.Dataset, res) -> None:
     a3, a4 = res.noise_standardized
     out["noise_skewness"][()] = float(np.mean(a3))
     out["noise_kurtosis"][()] = float(np.mean(a4))
+    out["source_noise_skewness"][: len(a3)] = a3
+    out["source_noise_kurtosis"][: len(a4)] = a4
     if "histogram" in out:
         out["histogram"][:] = res.histogram_counts
         out["histogram_edges"][:] = res.histogram_edges
+
+
+def _store_corrected(out: xr.Dataset, ctx: JobContext, label: str, sources, noise, res) -> None:
+    """The common-mode-corrected skewness and kurtosis (jackknife errors over realisations).
+
+    The realised noise's cumulants are those of the held step values the simulation
+    integrated; the injected ones are the process's exact step-average cumulants.
+    """
+    from gridnoise.statistics import common_mode_corrected
+    from gridnoise.theory import damped_green_function
+
+    _m, d = ctx.profile(label)
+    green = damped_green_function(ctx.op.laplacian, d, sources, solve=ctx.solver().apply)
+    est = common_mode_corrected(
+        res.realisation_moments,
+        res.noise_realisation_moments,
+        green,
+        noise.step_average_cumulants(res.dt),
+    )
+    for name in CORRECTED:
+        out[name][:] = est[name]
 
 
 def _store_theory(out: xr.Dataset, ctx: JobContext, label: str, sources, noise, dt) -> None:

@@ -9,11 +9,21 @@ precision. Accumulators of different realisations, chunks or jobs merge exactly.
 
 :class:`BatchStatistics` adds standard errors from batch means, for samples that are
 correlated in time over ~τ0; :class:`BatchFractions` the same for event fractions
-and rates (exceedances, level crossings).
+and rates (exceedances, level crossings). :func:`common_mode_corrected` divides a job's
+per-node cumulants by those its realised noise implies (the shared sampling error of all
+nodes), with delete-one-realisation jackknife errors.
 """
 
 from ._batch import BatchStatistics
+from ._common_mode import common_mode_corrected, leave_one_out, realised_standardized
 from ._fractions import BatchFractions
 from ._moments import MomentAccumulator
 
-__all__ = ["BatchFractions", "BatchStatistics", "MomentAccumulator"]
+__all__ = [
+    "BatchFractions",
+    "BatchStatistics",
+    "MomentAccumulator",
+    "common_mode_corrected",
+    "leave_one_out",
+    "realised_standardized",
+]

@@ -330,6 +330,13 @@ class BatchStatistics:
         out["n_batches"] = int(b.flat[0]) if b.size else 0
         return out
 
+    def moments(self) -> MomentAccumulator:
+        """The pooled moments of every sample received, per element of ``shape``.
+
+        Not reduced over the realisation axis (e.g. for a jackknife over realisations).
+        """
+        return self._all()
+
     def _all(self) -> MomentAccumulator:
         return self._finished.merge(self._current)
 
