@@ -86,19 +86,37 @@ def test_summary_numbers_match_the_truth(built):
     assert all(r[4] != "—" and "[" in r[4] for r in be)
 
 
+#: Quantities without a unit (dimensionless statistics, counts): named, no "(1)".
+DIMENSIONLESS = ("skewness", "kurtosis", "hops", "number of sources", "participation number")
+
+
 def test_figures_have_labelled_axes_and_legends(built):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
     figures, _ = built
     for name, fig in figures.items():
         axes = fig.get_axes()
         assert axes, name
         for ax in axes:
-            # every axis names its quantity and its unit in parentheses (hops are counts)
+            # every axis names its quantity, with its unit in parentheses unless it has none
             for label in (ax.get_xlabel(), ax.get_ylabel()):
-                assert label and (re.search(r"\(.+\)$", label) or label.startswith("hops")), (
+                assert label, name
+                assert re.search(r"\(.+\)$", label) or any(d in label for d in DIMENSIONLESS), (
                     name,
                     label,
                 )
-            assert ax.get_legend() is not None, name
+                assert "(1)" not in label and "rad2" not in label and "τ0" not in label, label
+        legends = [ax.get_legend() for ax in axes if ax.get_legend() is not None]
+        assert legends, name
+        renderer = FigureCanvasAgg(fig).get_renderer()
+        for ax in axes:
+            legend = ax.get_legend()
+            if legend is None:
+                continue
+            assert all(t.get_fontsize() >= 9 for t in legend.get_texts()), name
+            # outside the data: to the right of the axes' frame
+            box, frame = legend.get_window_extent(renderer), ax.get_window_extent(renderer)
+            assert box.x0 >= frame.x1 - 1, name
 
 
 def test_theory_only_single_m_store_skips_with_notes(tmp_path):

@@ -22,6 +22,7 @@ __all__ = [
     "inertia_colours",
     "outside_legend",
     "tau_label",
+    "with_unit",
     "STATISTIC_NAMES",
     "fmt",
     "slug",
@@ -163,6 +164,17 @@ def tau_colours(taus) -> dict:
 def inertia_colours(labels) -> dict:
     """``{inertia label: colour}`` in the order given (the store's), :data:`INERTIA_PALETTE`."""
     return {str(x): INERTIA_PALETTE[k % len(INERTIA_PALETTE)] for k, x in enumerate(labels)}
+
+
+#: UDUNITS spellings of the contract (``units`` attributes) as axis labels show them.
+_UNIT_TEXT = {"rad2": "rad$^2$", "rad s-2": "rad/s$^2$", "Hz2": "Hz$^2$", "pu2": "pu$^2$"}
+
+
+def with_unit(name: str, units: str | None) -> str:
+    """``name (unit)`` with the unit typeset; dimensionless (``1``) or None: the name alone."""
+    if units in (None, "", "1"):
+        return name
+    return f"{name} ({_UNIT_TEXT.get(units, units)})"
 
 
 def tau_label(tau) -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ._common import STATISTIC_NAMES, fmt
+from ._common import STATISTIC_NAMES, fmt, hop_summary, outside_legend, tau_colours, tau_label
 
 __all__ = ["distance_decay_figure"]
 
@@ -42,60 +42,73 @@ def distance_decay_figure(ds, dd_sim, dd_theory, inertia, m, scales, has_sim) ->
     """
     stats = list(dd_theory.statistic.values)
     taus = dd_theory.tau0.values
-    fig = Figure(figsize=(3.4 * len(taus), 3.0 * len(stats)), layout="constrained")
+    colours = tau_colours(taus)
+    fig = Figure(figsize=(3.6 * len(taus) + 2.8, 3.0 * len(stats)), layout="constrained")
     axes = fig.subplots(len(stats), len(taus), squeeze=False)
     r = ds.distance.sel(n_sources=m).transpose("placement", "node").compute()
+    rr = r.values.ravel()
     for i, stat in enumerate(stats):
         th, _ = _node_values(ds, stat, inertia, m, scales.get(stat), theory=True)
-        sim, err = _node_values(ds, stat, inertia, m, scales.get(stat)) if has_sim else (None, None)
+        sim, _err = (
+            _node_values(ds, stat, inertia, m, scales.get(stat)) if has_sim else (None, None)
+        )
         for j, tau in enumerate(taus):
             ax = axes[i, j]
-            rr = r.values.ravel()
-            jitter = 0.08 * np.random.default_rng(0).standard_normal(rr.size)
+            col = colours[float(tau)]
+            _theory_band(ax, rr, th.sel(tau0=tau).values.ravel())
             if sim is not None:
-                ax.errorbar(
-                    rr + jitter,
+                hop_summary(
+                    ax,
+                    rr,
                     sim.sel(tau0=tau).values.ravel(),
-                    yerr=None if err is None else err.sel(tau0=tau).values.ravel(),
-                    fmt=".",
-                    ms=3,
-                    alpha=0.5,
-                    color="C0",
-                    label="simulation (nodes)",
+                    col,
+                    label="simulation (nodes per hop)",
                 )
-            ax.plot(
-                rr - jitter,
-                th.sel(tau0=tau).values.ravel(),
-                "x",
-                ms=3,
-                color="C1",
-                alpha=0.6,
-                label="theory (nodes)",
-            )
-            for dd, color, label in ((dd_sim, "C0", "simulation"), (dd_theory, "C1", "theory")):
-                if dd is None:
-                    continue
-                c = dd.sel(statistic=stat, inertia=inertia, tau0=tau, n_sources=m)
-                fit_r = (
-                    np.linspace(0, float(np.nanmax(c.distance_mean)), 100)
-                    if np.isfinite(c.distance_mean).any()
-                    else []
-                )
-                ell = float(c.decay_length)
-                if np.isfinite(float(c.amplitude)):
-                    k = 0.0 if not np.isfinite(ell) or ell == 0 else 1.0 / ell
-                    ax.plot(
-                        fit_r,
-                        float(c.amplitude) * np.exp(-k * np.asarray(fit_r)) + float(c.offset),
-                        "-",
-                        color=color,
-                        lw=1.5,
-                        label=f"{label} fit, ℓ = {fmt(ell, 2)}",
+            for dd, color, style, label in (
+                (dd_sim, col, "-", "simulation"),
+                (dd_theory, "black", "--", "theory"),
+            ):
+                if dd is not None:
+                    _fit(
+                        ax,
+                        dd.sel(statistic=stat, inertia=inertia, tau0=tau, n_sources=m),
+                        color,
+                        style,
+                        label,
                     )
-            norm = f" / |a{3 if stat == 'skewness' else 4}|" if stat in scales else ""
-            ax.set_title(f"τ0 = {fmt(tau)} s")
+            norm = f" / $|a_{3 if stat == 'skewness' else 4}|$" if stat in scales else ""
+            ax.set_title(tau_label(tau))
             ax.set_xlabel("hops to the nearest source")
-            ax.set_ylabel(f"|{STATISTIC_NAMES[stat]}|{norm} (1)")
-            ax.legend(fontsize=6)
-    fig.suptitle(f"Distance decay, M = {m}, inertia: {inertia}")
+            ax.set_ylabel(f"|{STATISTIC_NAMES[stat]}|{norm}")
+            if j == len(taus) - 1:
+                outside_legend(ax)
+    fig.suptitle(f"Distance decay, $M$ = {m}, inertia {inertia}")
     return fig
+
+
+def _theory_band(ax, hops, values) -> None:
+    """The theory per hop: median line and 5–95 % band over the nodes."""
+    ok = np.isfinite(values) & (hops >= 0)
+    levels = np.unique(hops[ok])
+    if levels.size == 0:
+        return
+    q = np.array([np.percentile(values[ok & (hops == h)], [5, 50, 95]) for h in levels])
+    ax.fill_between(levels, q[:, 0], q[:, 2], color="0.8", lw=0, label="theory, 5–95 % of nodes")
+    ax.plot(levels, q[:, 1], "-", color="0.35", lw=1.2, label="theory, median per hop")
+
+
+def _fit(ax, c, color, style, label) -> None:
+    """The fitted decay A exp(−r/ℓ) + c over the hops."""
+    if not (np.isfinite(float(c.amplitude)) and np.isfinite(c.distance_mean).any()):
+        return
+    fit_r = np.linspace(0, float(np.nanmax(c.distance_mean)), 100)
+    ell = float(c.decay_length)
+    k = 0.0 if not np.isfinite(ell) or ell == 0 else 1.0 / ell
+    ax.plot(
+        fit_r,
+        float(c.amplitude) * np.exp(-k * fit_r) + float(c.offset),
+        style,
+        color=color,
+        lw=1.6,
+        label=f"{label} fit, ℓ = {fmt(ell, 2)} hops",
+    )

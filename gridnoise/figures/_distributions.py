@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from ._common import draw_map, first_job, fmt, has_map
+from ._common import LEGEND_FONTSIZE, draw_map, first_job, fmt, has_map, tau_label
 
 __all__ = ["normalized_density", "distribution_figure", "suggest_observers"]
 
@@ -91,7 +91,7 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
                 linewidths=0.5,
                 label=f"bus {obs[k]}",
             )
-        ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.02, 0.5))
+        ax.legend(fontsize=LEGEND_FONTSIZE, loc="center left", bbox_to_anchor=(1.02, 0.5))
         ax.set_title(
             f"{len(sources)} source{'s' if len(sources) != 1 else ''} (pink) and the "
             "observation buses",
@@ -118,12 +118,12 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
                 f"bus {b} ({role})\nskew {fmt(s.skewness.values[p], 2)} "
                 f"(theory {fmt(s.theory_skewness.values[p], 2)}), "
                 f"kurt {fmt(s.kurtosis.values[p], 2)}",
-                fontsize=7,
+                fontsize=9,
             )
             ax.set_xlim(-5, 5)
-            ax.set_xlabel("δθ̄ = δθ/√⟨δθ²⟩ (1)")
+            ax.set_xlabel(r"$\delta\bar\theta = \delta\theta/\sqrt{\langle\delta\theta^2\rangle}$")
             if k == 0:
-                ax.set_ylabel(f"τ0 = {fmt(tau)} s\ndensity (1)")
+                ax.set_ylabel(f"{tau_label(tau)}\nprobability density")
             sign = np.sign(s.theory_skewness.values[p]) or 1.0
             ok = dens > 0
             mirror.plot(
@@ -138,13 +138,13 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
         mirror.set_yscale("log")
         mirror.set_ylim(1e-4, 1.0)
         mirror.set_xlim(-5, 5)
-        mirror.set_xlabel("sign(theory skewness) · δθ̄ (1)")
+        mirror.set_xlabel(r"sign(theory skewness) $\cdot\, \delta\bar\theta$")
         mirror.set_title(
-            "all, mirrored by the sign of the\ntheory skewness (log density)", fontsize=7
+            "all, mirrored by the sign of the\ntheory skewness (log density)", fontsize=9
         )
-        mirror.legend(fontsize=5)
+        mirror.legend(fontsize=LEGEND_FONTSIZE, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     fig.suptitle(
-        f"Normalized angle distributions, M = {m}, inertia: {inertia} ({ds.attrs.get('grid', '')})",
+        f"Normalized angle distributions, $M$ = {m}, inertia {inertia} ({ds.attrs.get('grid', '')})",
         fontsize=10,
     )
     return fig

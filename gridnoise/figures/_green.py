@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from ._common import fmt
+from ._common import TAU0, fmt, hop_summary, outside_legend
 
 __all__ = ["green_ratio_figure", "green_ratios", "short_tau_prefactors"]
 
@@ -84,33 +84,25 @@ def green_ratio_figure(ds: xr.Dataset) -> Figure:
     fig = Figure(figsize=(10.0, 4.6), layout="constrained")
     axes = fig.subplots(1, 2)
     spec = (
-        ("ratio3", "skewness", "|G3 / G2^(3/2)| (pu^(1/2))"),
-        ("ratio4", "kurtosis", "|G4 / G2²| (pu)"),
+        ("ratio3", "skewness", r"$|G_3 / G_2^{3/2}|$ (pu$^{1/2}$)"),
+        ("ratio4", "kurtosis", r"$|G_4 / G_2^2|$ (pu)"),
     )
     pref = short_tau_prefactors(a3, a4, tau, d) if d is not None else None
     jitter = 0.1 * np.random.default_rng(0).standard_normal(hops.size)
     for k, (ax, (name, stat, label)) in enumerate(zip(axes, spec, strict=True)):
         v = ratios[name].values.ravel()
         pos = v > 0
-        ax.plot(
-            (hops + jitter)[pos],
-            v[pos],
-            ".",
-            ms=2.5,
-            alpha=0.35,
-            color="k",
-            label="nodes, G ratio > 0",
-        )
+        hop_summary(ax, hops, np.abs(v), "0.45", label="nodes per hop (box: 25–75 %)")
         ax.plot(
             (hops + jitter)[~pos],
             -v[~pos],
             "o",
             ms=2.5,
             mfc="none",
-            mew=0.4,
-            alpha=0.5,
+            mew=0.5,
+            alpha=0.6,
             color="tab:red",
-            label="nodes, G ratio < 0 (|·| shown)",
+            label="nodes with G ratio < 0 (|·| shown)",
         )
         lv, med = _per_hop(hops, np.abs(v))
         ax.plot(lv, med, "-", color="tab:blue", lw=1.5, label="median per hop")
@@ -124,22 +116,27 @@ def green_ratio_figure(ds: xr.Dataset) -> Figure:
                 "--",
                 color="tab:orange",
                 lw=1.5,
-                label=f"exact theory at τ0 = {fmt(tau)} s / prefactor (median)",
+                label=f"exact theory at {TAU0} = {fmt(tau)} s / prefactor (median)",
             )
         ax.set_yscale("log")
         ax.set_xlabel("hops to the source")
         ax.set_ylabel(label)
-        ax.legend(fontsize=6)
-    axes[0].set_title("skewness → (3/2^(3/2)) a3 (τ0/d)^(1/2) · G3/G2^(3/2)", fontsize=9)
-    axes[1].set_title("excess kurtosis → a4 (τ0/d) · G4/G2²", fontsize=9)
+    outside_legend(axes[-1])
+    axes[0].set_title(
+        r"skewness $\to (3/2^{3/2})\, a_3 (\tau_0/d)^{1/2}\, G_3/G_2^{3/2}$", fontsize=10
+    )
+    axes[1].set_title(r"excess kurtosis $\to a_4 (\tau_0/d)\, G_4/G_2^2$", fontsize=10)
     note = (
-        f"m = 0, Lévy-driven OU feed-in, τ0 → 0: κ_p → p a_p σ^p τ0^(p−1) d^(1−p) G_p.\n"
-        f"This store: a3 = {fmt(a3)}, a4 = {fmt(a4)}"
+        r"$m = 0$, Lévy-driven OU feed-in, $\tau_0 \to 0$: "
+        r"$\kappa_p \to p\, a_p \sigma^p \tau_0^{p-1} d^{1-p} G_p$." + "\n"
+        f"This store: $a_3$ = {fmt(a3)}, $a_4$ = {fmt(a4)}"
     )
     if d is not None:
         note += (
-            f", d = {fmt(d)} pu s, τ0 = {fmt(tau)} s:\nskewness = {fmt(pref[0])} × G3/G2^(3/2), "
-            f"excess kurtosis = {fmt(pref[1])} × G4/G2²"
+            f", $d$ = {fmt(d)} pu s, {TAU0} = {fmt(tau)} s:\nskewness = {fmt(pref[0])} "
+            r"$\times G_3/G_2^{3/2}$, "
+            + f"excess kurtosis = {fmt(pref[1])} "
+            + r"$\times G_4/G_2^2$"
         )
     fig.suptitle(
         f"Green's function ratios on {ds.attrs.get('grid', '')} "

@@ -6,7 +6,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from ._common import fmt, tau_colours
+from ._common import fmt, tau_colours, tau_label
 
 __all__ = ["noise_series_figure"]
 
@@ -31,9 +31,12 @@ def noise_series_figure(ds: xr.Dataset) -> Figure:
         ax.axhline(0.0, color="0.6", lw=0.5)
         meas = ""
         if "noise_skewness" in s and np.isfinite(float(s.noise_skewness)):
-            meas = f"; whole run: a3 = {fmt(s.noise_skewness, 2)}, a4 = {fmt(s.noise_kurtosis, 2)}"
-        ax.set_title(f"τ0 = {fmt(tau)} s{meas}", fontsize=8)
+            meas = (
+                f"; whole run: $a_3$ = {fmt(s.noise_skewness, 2)}, "
+                f"$a_4$ = {fmt(s.noise_kurtosis, 2)}"
+            )
+        ax.set_title(f"{tau_label(tau)}{meas}")
         ax.set_ylabel("δP (pu)")
     axes[-1].set_xlabel("time (s)")
-    fig.suptitle(f"Sample noise sequences ({model} model, held step values)", fontsize=10)
+    fig.suptitle(f"Sample noise sequences ({model} model, held step values)")
     return fig

@@ -14,7 +14,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
-from ._common import first_job, has_map, map_of, tau_colours
+from ._common import TAU0, first_job, has_map, map_of, outside_legend, tau_colours
 
 __all__ = ["flow_map_figure", "frequency_exceedance_figure"]
 
@@ -81,10 +81,10 @@ def flow_map_figure(ds: xr.Dataset, inertia, tau0=None, n_sources=None) -> Figur
         if src is not None:
             xy, _branches = map_of(ds)
             ax.plot(xy[src, 0], xy[src, 1], "k*", ms=9, label="source")
-            ax.legend(loc="lower right", fontsize=8)
+            ax.legend(loc="lower right", fontsize=9)
         label = "skewness" if stat == "skewness" else "excess kurtosis"
         fig.colorbar(lines, ax=ax, shrink=0.8, label=f"flow {label}")
-        ax.set_title(f"flow {label}\n{inertia}, τ₀ = {tau0:g} s, M = {n_sources}")
+        ax.set_title(f"flow {label}\n{inertia}, {TAU0} = {tau0:g} s, $M$ = {n_sources}")
     return fig
 
 
@@ -99,7 +99,7 @@ def frequency_exceedance_figure(ds: xr.Dataset, inertia) -> Figure:
     threshold = ds.attrs.get("frequency_threshold")
     sub = ds.sel(inertia=inertia)
     taus = np.asarray(sub.tau0.values, dtype=float)
-    fig = Figure(figsize=(6.4, 4.4), layout="constrained")
+    fig = Figure(figsize=(8.0, 4.4), layout="constrained")
     ax = fig.subplots()
     colours = tau_colours(sub.n_sources.values)
     for m in sub.n_sources.values:
@@ -107,7 +107,7 @@ def frequency_exceedance_figure(ds: xr.Dataset, inertia) -> Figure:
         colour = colours[m]
         if "theory_frequency_exceedance" in one:
             th = one.theory_frequency_exceedance.mean(["node", "placement"]).values
-            ax.plot(taus, th, "-", color=colour, label=f"M = {int(m)} theory")
+            ax.plot(taus, th, "-", color=colour, label=f"$M$ = {int(m)}, theory")
         if "frequency_exceedance" in one:
             ok = one.done if "done" in one else True
             sim = one.frequency_exceedance.where(ok)
@@ -119,12 +119,12 @@ def frequency_exceedance_figure(ds: xr.Dataset, inertia) -> Figure:
                 fmt="o",
                 color=colour,
                 capsize=3,
-                label=f"M = {int(m)} simulated",
+                label=f"$M$ = {int(m)}, simulation",
             )
     ax.set_xscale("log")
-    ax.set_xlabel("τ0 (s)")
+    ax.set_xlabel(f"{TAU0} (s)")
     unit = f"{threshold:g} Hz" if threshold is not None else "the threshold"
-    ax.set_ylabel(f"fraction of time with |δf| > {unit}")
+    ax.set_ylabel(f"fraction of time with $|\\delta f|$ > {unit}")
     ax.set_title(f"frequency exceedance, mean over nodes\n{inertia}")
-    ax.legend(fontsize=8)
+    outside_legend(ax)
     return fig

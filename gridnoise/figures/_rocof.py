@@ -9,7 +9,17 @@ from matplotlib.figure import Figure
 
 from gridnoise.analysis import ols
 
-from ._common import draw_map, first_job, fmt, has_map, slug, table
+from ._common import (
+    draw_map,
+    first_job,
+    fmt,
+    has_map,
+    hop_summary,
+    inertia_colours,
+    outside_legend,
+    slug,
+    table,
+)
 
 __all__ = ["rocof_maps", "arrival_figure", "disturbance_figures"]
 
@@ -44,8 +54,10 @@ def rocof_maps(ds: xr.Dataset, inertia) -> Figure:
         )
         ax.set_title(f"{fmt(w)}–{fmt(w + width)} s")
     if sc is not None:
-        fig.colorbar(sc, ax=list(axes), shrink=0.85, label="max |RoCoF| = max |d²θ/dt²| (rad/s²)")
-    axes[0].legend(fontsize=6, loc="lower left")
+        fig.colorbar(
+            sc, ax=list(axes), shrink=0.85, label=r"max |RoCoF| = max $|\ddot\theta|$ (rad/s$^2$)"
+        )
+    axes[0].legend(fontsize=9, loc="lower left")
     fig.suptitle(
         f"{fmt(ds.attrs['delta_p_mw'])} MW lost at bus {ds.attrs['disturbance_bus']} "
         f"(t = {fmt(ds.attrs.get('disturbance_at', 0.0))} s) on {ds.attrs.get('grid', '')}; "
@@ -57,22 +69,33 @@ def rocof_maps(ds: xr.Dataset, inertia) -> Figure:
 def arrival_figure(ds: xr.Dataset) -> Figure:
     """Arrival time of the wave against hops from the disturbed bus, per inertia profile."""
     hops = first_job(ds.distance).values
-    fig = Figure(figsize=(5.5, 4.0), layout="constrained")
+    fig = Figure(figsize=(7.5, 4.0), layout="constrained")
     ax = fig.subplots()
-    jitter = 0.1 * np.random.default_rng(0).standard_normal(hops.size)
+    colours = inertia_colours(ds.inertia.values)
+    n = len(ds.inertia.values)
     for k, inertia in enumerate(ds.inertia.values):
         t = ds.arrival_time.sel(inertia=inertia).values
-        ax.plot(hops + jitter, t, ".", ms=3, alpha=0.4, color=f"C{k}")
+        col = colours[str(inertia)]
+        offset = (k - (n - 1) / 2) * 0.7 / max(n, 1)
+        hop_summary(
+            ax,
+            hops,
+            t,
+            col,
+            offset=offset,
+            width=0.6 / max(n, 1),
+            label=f"{inertia}, nodes per hop",
+        )
         levels = np.unique(hops)
         mean = [
             np.nanmean(t[hops == h]) if np.isfinite(t[hops == h]).any() else np.nan for h in levels
         ]
-        ax.plot(levels, mean, "-o", ms=3, color=f"C{k}", label=f"{inertia} (mean per hop)")
+        ax.plot(levels + offset, mean, "-", lw=1.2, color=col, label=f"{inertia}, mean per hop")
     ax.set_xlabel("hops from the disturbed bus")
     ax.set_ylabel("arrival time after the step (s)")
     frac = ds.attrs.get("arrival_fraction", 0.1)
-    ax.set_title(f"Arrival: |RoCoF| first reaches {fmt(frac)} of the node's maximum", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_title(f"Arrival: |RoCoF| first reaches {fmt(frac)} of the node's maximum")
+    outside_legend(ax)
     return fig
 
 
