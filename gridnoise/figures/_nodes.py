@@ -60,9 +60,10 @@ def node_panels(ds: xr.Dataset, inertia) -> Figure | None:
     Columns: numbers of sources M (placement 0). Rows: a map with the sources (when the
     store holds one); then per statistic the measured values and the common-mode-
     corrected ones (:func:`gridnoise.analysis.corrected_cumulants`), each node a marker
-    with its error bar (every node's), the theory a line. Nodes are ranked by their theory
-    value along x, so the theory is a rising curve and the universality at long τ0 (every
-    node at ±a_p) is a plateau. Colours: τ0 (:func:`tau_colours`: long blue, short red).
+    with its error bar (every node's), the theory a line beneath them. Nodes are ranked by
+    their theory value along x, so the theory is a rising curve and the universality at long
+    τ0 (every node at ±a_p) is a plateau. Colours: τ0 (:func:`tau_colours`: long blue,
+    short red).
     Returns None (with a log line) when the store holds no finished job for ``inertia``.
     """
     theory = ds[[f"theory_{s}" for s in _STATS]].sel(inertia=inertia)
@@ -141,11 +142,10 @@ def _panel(ax, ds, stat: str, theory: xr.Dataset, sim: xr.Dataset | None, m, tau
                 color=col,
                 ecolor=col,
                 alpha=0.6,
-                zorder=2,
+                zorder=4,
                 label=f"simulation, {tau_label(tau)} ({a})",
             )
-        ax.plot(rank, th[order], "-", color="white", lw=2.8, zorder=3)  # a halo over the bars
         ax.plot(
-            rank, th[order], "-", color=col, lw=1.4, zorder=4, label=f"theory, {tau_label(tau)}"
+            rank, th[order], "-", color=col, lw=1.4, zorder=3, label=f"theory, {tau_label(tau)}"
         )
     ax.axhline(0.0, color="0.6", lw=0.5, zorder=1)
