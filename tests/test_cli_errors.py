@@ -491,6 +491,7 @@ def test_report_on_a_store_without_a_finished_job_is_one_line(tmp_path, capsys):
     line = _one_error_line(capsys)
     assert rc == 2
     assert "failed.zarr: no job has finished (1 failed, 0 not run): nothing to report" in line
+    assert not (tmp_path / "rep").exists()  # nothing half-written: no empty figures or tables
     assert not (tmp_path / "rep").exists()
     # the same store from another config: a short line naming the keys, and the CLI's flag
     cfg.write_text(SIGMA_FAILS.replace("seed: 7", "seed: 8"))
