@@ -1,5 +1,6 @@
 # Berry–Esseen convergence on the IEEE 300-bus grid, reduced (issue 6; paper Sec. III E):
-# 4.6 min on 2 cores (276 s, measured).
+# 4.6 min on 2 cores (276 s, measured on a quiet machine; redrawn by python -m gridnoise.docs
+# with --workers 1: 666 s user time, 32 min wall under a load of ~10, the same numbers).
 #
 #   gridnoise run configs/berry-esseen-small.yaml && gridnoise report berry-esseen-small.zarr
 #
