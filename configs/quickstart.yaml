@@ -68,8 +68,8 @@ simulation:               # `simulation: false` maps the space with the theory a
   # observe: [12, 40]     # buses whose angle is histogrammed (variables histogram,
   # histogram_bins: 60    #   histogram_edges; paper Figs. 4-6)
   # record_noise: 2000    # store this many held steps of dP per job (noise_series; Fig. S2)
-  # block: 16            # realisations per cache block of the kernels (default: from the
-  #                       #   cache sizes read at run time); same bits whatever it is, so not
+  # block: 16            # realisations per block of the kernels (default: at most 64,
+  #                       #   split evenly); same bits whatever it is, so not
   #                       #   part of the store's identity: a store resumes with another block
 
 # observables: [angle]     # the default; add `frequency` (frequency deviation theta'/2pi

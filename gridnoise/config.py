@@ -173,18 +173,20 @@ class InertiaConfig(_Frozen):
             )
         if (self.m_v is None) != (self.d_v is None):
             raise ValueError("give both 'm_v' and 'd_v' (grid-forming inverters) or neither")
+        if self.profile in _DROOP_PROFILES and self.droop is None:
+            # the effective droop, so that a dumped config parses back to an equal one
+            object.__setattr__(self, "droop", DEFAULT_DROOP)
         return self
 
     @model_serializer(mode="wrap")
     def _dump(self, handler):
-        """Leave the new keys out where unset, but droop where it acts: realistic stores
-        before primary control have another fingerprint than those with it."""
+        """Leave the new keys out where unset; droop, where it acts, is always set (the
+        default filled in by validation): realistic stores before primary control have
+        another fingerprint than those with it."""
         out = handler(self)
         for key in ("droop", "m_v", "d_v"):
             if out.get(key) is None:
                 out.pop(key, None)
-        if self.profile in _DROOP_PROFILES and self.droop is None:
-            out["droop"] = DEFAULT_DROOP
         return out
 
     def params(self) -> dict[str, Any]:
@@ -402,7 +404,8 @@ class SimulationConfig(_Frozen):
     observe: list[Integer] = Field(default_factory=list)
     histogram_bins: Annotated[Integer, Field(ge=2, le=10_000)] = 60
     record_noise: Annotated[Integer, Field(ge=0, le=1_000_000)] = 0
-    # realisations per cache block of the kernels (default: from the cache sizes); an
+    # realisations per block of the kernels (default: at most 64, evened out; see
+    # gridnoise.dynamics._blocking for the measurements that set it); an
     # execution setting: results are bitwise the same, and the fingerprint ignores it
     block: Annotated[Integer, Field(ge=1, le=100_000)] | None = None
 

@@ -420,7 +420,9 @@ def test_droop_and_grid_forming_keys_of_inertia_entries(entry, label):
         assert inertia.name == label
     else:
         assert inertia.name == "low_inertia(fraction=0.5,m_v=4.0,d_v=20.0)"
-        assert inertia.params() == {"fraction": 0.5, "m_v": 4.0, "d_v": 20.0}
+        # the effective droop is filled in (the machines' 5 % default), so a dumped
+        # config parses back to an equal one
+        assert inertia.params() == {"fraction": 0.5, "droop": 0.05, "m_v": 4.0, "d_v": 20.0}
 
 
 @pytest.mark.parametrize(
