@@ -1,10 +1,10 @@
-# Paper Fig. 5, reduced (about 6 min, 357 s measured on 2 cores on a quiet machine; 494 s
-# user time, 8.6 min wall with --workers 1 under a load of ~2): configs/fig4-small.yaml with the
-# realistic inertia profile (pegase2869, ROS34PW2), 16 realisations of 1500 s.
+# Paper Fig. 5, reduced (about 8 min: 474 s wall for its one job with --workers 1, with
+# the test suite running beside it): configs/fig4-small.yaml with the realistic inertia
+# profile (pegase2869, ROS34PW2, the machines' default 5 % droop), 16 realisations of 1500 s.
 #
-# Measured (seed 20229; realised a3 = 1.69, a4 = 4.0): skewness corrected 1.526 +- 0.004
-# at the source (theory 1.524), -1.610 +- 0.017 at 20 hops (-1.603); raw 1.72 +- 0.20 and
-# -1.81 +- 0.20; excess kurtosis corrected 4.24 +- 0.06 (theory 4.20).
+# Measured (seed 20229; realised a3 = 1.51, a4 = 4.28): skewness corrected 1.501 +- 0.001
+# at the source (theory 1.501), -1.496 +- 0.001 at 20 hops (-1.495); raw 1.51 +- 0.21 and
+# -1.50 +- 0.21; excess kurtosis corrected 4.013 +- 0.003 (theory 4.014).
 #
 #   gridnoise run configs/fig5-small.yaml
 #   gridnoise report fig5-small.zarr -o fig5-small-report
