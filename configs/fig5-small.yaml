@@ -1,5 +1,5 @@
-# Paper Fig. 5, reduced (about 8 min: 474 s wall for its one job with --workers 1, with
-# the test suite running beside it): configs/fig4-small.yaml with the realistic inertia
+# Paper Fig. 5, reduced (about 8 min on 2 cores, measured: 474 s wall for its one job, with
+# --workers 1 and the test suite beside it): configs/fig4-small.yaml with the realistic inertia
 # profile (pegase2869, ROS34PW2, the machines' default 5 % droop), 16 realisations of 1500 s.
 #
 # Measured (seed 20229; realised a3 = 1.51, a4 = 4.28): skewness corrected 1.501 +- 0.001
