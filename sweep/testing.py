@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ._driver import SweepResult, run_sweep
 from ._errors import JobFailed, TemplateError
 from ._layout import extract_result, make_schema
 from ._space import Axis, ParameterSpace, RandomAxis
@@ -33,6 +34,7 @@ __all__ = [
     "example_space",
     "example_template",
     "example_weight",
+    "run_example",
     "trivial_job",
     "trivial_template",
 ]
@@ -289,3 +291,26 @@ def busy_job(
     for _ in range(iterations):
         x = np.sin(x) + 0.5 * np.cos(3.0 * x)
     return {"value": float(x.mean())}
+
+
+def run_example(
+    store: str | os.PathLike[str], job_fn: Any = example_job, **kwargs: Any
+) -> SweepResult:
+    """:func:`~sweep.run_sweep` of the example sweep into `store`.
+
+    The space (:func:`example_space`), template (:func:`example_template`), fingerprint
+    ``"cfg-1"`` and ``depends_on`` (:data:`EXAMPLE_DEPENDS_ON`) are the example's unless
+    given as keywords (``space``, ``template``, ``fingerprint``, ``depends_on``); every
+    other keyword goes to :func:`~sweep.run_sweep` (``scheduler``, ``client``, ...).
+    """
+    space = kwargs.pop("space", None)
+    template = kwargs.pop("template", None)
+    kwargs.setdefault("fingerprint", "cfg-1")
+    kwargs.setdefault("depends_on", EXAMPLE_DEPENDS_ON)
+    return run_sweep(
+        example_space() if space is None else space,
+        job_fn,
+        store,
+        example_template() if template is None else template,
+        **kwargs,
+    )

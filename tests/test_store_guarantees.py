@@ -26,14 +26,13 @@ import zarr
 
 import sweep
 from gridnoise.config import ConfigError, parse_config
-from sweep import JobLimits, StoreLockedError, StoreMismatchError, run_sweep, summarize_store
+from sweep import JobLimits, StoreLockedError, StoreMismatchError, summarize_store
 from sweep._integrity import verify_store
 from sweep.testing import (
-    EXAMPLE_DEPENDS_ON,
     assert_stores_equal,
     example_job,
     example_space,
-    example_template,
+    run_example,
 )
 
 REPO = Path(sweep.__file__).resolve().parents[1]
@@ -52,16 +51,7 @@ QUICK = textwrap.dedent("""\
 
 
 def _run(store, address, **kwargs):
-    return run_sweep(
-        example_space(),
-        kwargs.pop("job_fn", example_job),
-        store,
-        example_template(),
-        fingerprint="cfg-1",
-        depends_on=EXAMPLE_DEPENDS_ON,
-        scheduler=address,
-        **kwargs,
-    )
+    return run_example(store, kwargs.pop("job_fn", example_job), scheduler=address, **kwargs)
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:

@@ -26,13 +26,12 @@ import zarr
 from distributed import Client
 
 import sweep
-from sweep import read_runs, run_sweep
+from sweep import read_runs
 from sweep.testing import (
-    EXAMPLE_DEPENDS_ON,
     assert_stores_equal,
     example_job,
     example_space,
-    example_template,
+    run_example,
 )
 
 REPO = Path(sweep.__file__).resolve().parents[1]
@@ -45,16 +44,7 @@ ENV = {
 
 
 def _run(store, job_fn=example_job, **kwargs):
-    return run_sweep(
-        example_space(),
-        job_fn,
-        store,
-        example_template(),
-        attrs=ATTRS,
-        fingerprint="cfg-1",
-        depends_on=EXAMPLE_DEPENDS_ON,
-        **kwargs,
-    )
+    return run_example(store, job_fn, attrs=ATTRS, **kwargs)
 
 
 def _executions(log_dir: Path) -> list[tuple[int, ...]]:

@@ -23,24 +23,19 @@ from distributed import Client, LocalCluster
 
 import sweep
 import sweep._driver as driver
-from sweep import SweepError, read_runs, run_sweep
-from sweep.testing import EXAMPLE_DEPENDS_ON, example_job, example_space, example_template
+from sweep import SweepError, read_runs
+from sweep.testing import (
+    example_job,
+    example_space,
+    run_example,
+)
 
 REPO = Path(sweep.__file__).resolve().parents[1]
 N_JOBS = example_space().size
 
 
 def _run(store, job_fn=example_job, **kwargs):
-    return run_sweep(
-        example_space(),
-        job_fn,
-        store,
-        example_template(),
-        attrs={"config": "name: example\n"},
-        fingerprint="cfg-1",
-        depends_on=EXAMPLE_DEPENDS_ON,
-        **kwargs,
-    )
+    return run_example(store, job_fn, attrs={"config": "name: example\n"}, **kwargs)
 
 
 def _done(store: Path) -> int:

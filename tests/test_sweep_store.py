@@ -28,7 +28,6 @@ from sweep import (
     StoreMismatchError,
     TqdmProgress,
     read_runs,
-    run_sweep,
     summarize_store,
 )
 from sweep.testing import (
@@ -38,6 +37,7 @@ from sweep.testing import (
     example_space,
     example_template,
     example_weight,
+    run_example,
     trivial_job,
 )
 
@@ -48,19 +48,7 @@ LABEL_Y = 1  # position of label "y"
 
 
 def _run(store, address, job_fn=example_job, **kwargs):
-    kwargs.setdefault("fingerprint", "cfg-1")
-    space = kwargs.pop("space", example_space())
-    template = kwargs.pop("template", example_template())
-    return run_sweep(
-        space,
-        job_fn,
-        store,
-        template,
-        attrs=ATTRS,
-        depends_on=kwargs.pop("depends_on", EXAMPLE_DEPENDS_ON),
-        scheduler=address,
-        **kwargs,
-    )
+    return run_example(store, job_fn, attrs=ATTRS, scheduler=address, **kwargs)
 
 
 @pytest.fixture(scope="module")

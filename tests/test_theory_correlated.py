@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
-from theory_helpers import A3, A4, SIGMA, levy_rates, random_laplacian
+from theory_helpers import A3, A4, SIGMA, levy_rates, random_laplacian, swing_state_space
 
 import gridnoise.theory as th
 
@@ -39,24 +39,12 @@ def correlated_system(L, m, d, sources, tau0, rho):
     ``delta P_j = sum_s [j = s] (sqrt(rho) C + sqrt(1 - rho) I_s)``; ``inputs`` are the
     state indices of the S + 1 independent OU components.
     """
-    n = L.shape[0]
-    inertial, first = np.flatnonzero(m > 0), np.flatnonzero(m == 0)
-    n_i, n_s = inertial.size, len(sources)
-    size = n + n_i + 1 + n_s
-    E = np.zeros((n, 1 + n_s))  # feed-in at each node per unit of each component
+    E = np.zeros((L.shape[0], 1 + len(sources)))  # feed-in per unit of each component
     for k, s in enumerate(sources):
         E[s, 0] += np.sqrt(rho)
         E[s, 1 + k] += np.sqrt(1 - rho)
-    om, comp = n + np.arange(n_i), n + n_i + np.arange(1 + n_s)
-    A = np.zeros((size, size))
-    A[np.ix_(first, range(n))] = -L[first] / d[first, None]
-    A[np.ix_(first, comp)] = E[first] / d[first, None]
-    A[inertial, om] = 1.0
-    A[np.ix_(om, range(n))] = -L[inertial] / m[inertial, None]
-    A[om, om] = -d[inertial] / m[inertial]
-    A[np.ix_(om, comp)] = E[inertial] / m[inertial, None]
-    A[comp, comp] = -1.0 / tau0
-    return A, comp, n
+    A, comp = swing_state_space(L, m, d, E, tau0)
+    return A, comp, L.shape[0]
 
 
 def brute_force(L, m, d, sources, tau0, rho, outputs, t_end=40.0, panels=120):

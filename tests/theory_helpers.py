@@ -29,23 +29,34 @@ def levy_rates(tau0: float) -> dict[int, float]:
     return {2: 2 * SIGMA**2 / tau0, 3: 3 * A3 * SIGMA**3 / tau0, 4: 4 * A4 * SIGMA**4 / tau0}
 
 
-def augmented(L, m, d, sources, tau0):
-    """``(A, B)``: states (theta, omega of inertial nodes, delta P of each source)."""
+def swing_state_space(L, m, d, E, tau0):
+    """``(A, inputs)``: the linear swing equations driven by independent OU components.
+
+    States: theta (all nodes), omega of the inertial nodes (m > 0), then one OU state per
+    column of ``E`` (``E[j, k]``: feed-in at node j per unit of component k); loads
+    (m = 0) are first order, ``d theta = (-L theta + E c) / d``. ``inputs`` are the state
+    indices of the components.
+    """
     n = L.shape[0]
     inertial, first = np.flatnonzero(m > 0), np.flatnonzero(m == 0)
-    n_i, n_s = inertial.size, len(sources)
-    size = n + n_i + n_s
-    A = np.zeros((size, size))
-    E = np.zeros((n, n_s))
-    E[sources, np.arange(n_s)] = 1.0
-    om, dp = n + np.arange(n_i), n + n_i + np.arange(n_s)
+    n_i, n_c = inertial.size, E.shape[1]
+    A = np.zeros((n + n_i + n_c, n + n_i + n_c))
+    om, comp = n + np.arange(n_i), n + n_i + np.arange(n_c)
     A[np.ix_(first, range(n))] = -L[first] / d[first, None]
-    A[np.ix_(first, dp)] = E[first] / d[first, None]
+    A[np.ix_(first, comp)] = E[first] / d[first, None]
     A[inertial, om] = 1.0
     A[np.ix_(om, range(n))] = -L[inertial] / m[inertial, None]
     A[om, om] = -d[inertial] / m[inertial]
-    A[np.ix_(om, dp)] = E[inertial] / m[inertial, None]
-    A[dp, dp] = -1.0 / tau0
-    B = np.zeros((size, n_s))
-    B[dp, np.arange(n_s)] = 1.0
+    A[np.ix_(om, comp)] = E[inertial] / m[inertial, None]
+    A[comp, comp] = -1.0 / tau0
+    return A, comp
+
+
+def augmented(L, m, d, sources, tau0):
+    """``(A, B)``: states (theta, omega of inertial nodes, delta P of each source)."""
+    E = np.zeros((L.shape[0], len(sources)))
+    E[sources, np.arange(len(sources))] = 1.0
+    A, comp = swing_state_space(L, m, d, E, tau0)
+    B = np.zeros((A.shape[0], len(sources)))
+    B[comp, np.arange(len(sources))] = 1.0
     return A, B
