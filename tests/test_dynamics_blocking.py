@@ -9,6 +9,7 @@ and the histograms on.
 
 from __future__ import annotations
 
+import doctest
 import os
 import subprocess
 import sys
@@ -21,8 +22,8 @@ import zarr
 
 import gridnoise
 from gridnoise.config import parse_config
-from gridnoise.dynamics import SwingSystem, simulate
-from gridnoise.dynamics._blocking import block_size, cache_budget, column_ranges
+from gridnoise.dynamics import SwingSystem, _blocking, simulate
+from gridnoise.dynamics._blocking import block_size, column_ranges
 from gridnoise.grids import load_grid
 from gridnoise.inertia import inertia_profile
 from gridnoise.jobs import fingerprint
@@ -164,31 +165,15 @@ def test_wrong_threads_or_chunk_are_refused(case118):
         simulate(case118, noise, [0], chunk=0, **kw)
 
 
-def test_the_block_fits_the_cache_budget_within_its_bounds():
-    per_real = 12 * 8 * 2869  # RK4 on pegase2869: 275 kB per realisation
-    # at least MIN_BLOCK = 64: shorter blocks ran slower on both machines measured
-    assert block_size(per_real, 64, budget=2 * 2**20) == 64
-    assert block_size(per_real, 64, budget=10 * 2**20) == 64
-    assert block_size(per_real, 64, budget=2**30) == 64  # at most MAX_BLOCK
-    assert block_size(per_real, 100, budget=2**30) == 56  # 56 + 44, not 64 + 36
-    assert block_size(per_real, 130, budget=2**30) == 48  # 48 + 48 + 34, not 64 + 64 + 2
-    assert block_size(per_real, 64, threads=2, budget=2**30) == 32  # a block per thread
-    assert block_size(per_real, 3, budget=2**30) == 3
+def test_the_automatic_block_is_at_most_64_columns_of_one_size():
+    # 64 columns: shorter blocks ran slower on both machines measured (_blocking's docs)
+    assert block_size(64) == 64
+    assert block_size(65) == 40  # 40 + 25, not 64 + 1
+    assert block_size(100) == 56  # 56 + 44, not 64 + 36
+    assert block_size(130) == 48  # 48 + 48 + 34, not 64 + 64 + 2
+    assert block_size(64, threads=2) == 32  # a block per thread
+    assert block_size(3) == 3
     assert column_ranges(64, 16, 2) == [(0, 32), (32, 64)]
     assert column_ranges(10, 4, 4) == [(0, 4), (4, 8), (8, 10)]
-
-
-def test_the_cache_budget_is_read_from_sysfs(tmp_path):
-    caches = {
-        "index0": ("1", "Data", "48K", "0"),
-        "index1": ("1", "Instruction", "32K", "0"),
-        "index2": ("2", "Unified", "2048K", "0"),
-        "index3": ("3", "Unified", "32768K", "0-3,8-11"),
-    }
-    for name, values in caches.items():
-        entry = tmp_path / name
-        entry.mkdir()
-        for key, value in zip(("level", "type", "size", "shared_cpu_list"), values, strict=True):
-            (entry / key).write_text(value + "\n")
-    assert cache_budget.__wrapped__(str(tmp_path)) == 2 * 2**20 + 4 * 2**20  # L2 + L3/8
-    assert cache_budget.__wrapped__(str(tmp_path / "absent")) > 0  # the fallback
+    result = doctest.testmod(_blocking)
+    assert result.attempted >= 7 and result.failed == 0

@@ -180,9 +180,9 @@ def simulate(
         Keep every ``series_every``-th sample of x at the observation nodes.
     chunk : int, optional
         Realisations advanced together through all the steps of a block (the cache
-        block); default from the working set per realisation and the cache sizes read
-        at run time (:func:`gridnoise.dynamics._blocking.block_size`). Results do not
-        depend on it (bit for bit).
+        block); default at most 64, evened out
+        (:func:`gridnoise.dynamics._blocking.block_size`, which says why it is not sized
+        from the caches). Results do not depend on it (bit for bit).
     threads : int
         Threads that share the realisation blocks (>= 1; the kernels release the GIL).
         Results do not depend on it (bit for bit). A sweep runs one single-threaded
@@ -423,7 +423,7 @@ def _resolve(
         sample_every=int(sample_every),
         n_real=int(realisations),
         seed=seed,
-        chunk=_chunk(system, scheme, observables, chunk, int(realisations), int(threads)),
+        chunk=_chunk(chunk, int(realisations), int(threads)),
         parameters=params,
         threads=int(threads),
         noise_substeps=int(noise_substeps),
@@ -435,16 +435,9 @@ def _resolve(
     )
 
 
-def _chunk(system, scheme: Scheme, observables, chunk, n_real: int, threads: int) -> int:
-    """The block size: ``chunk`` if given, else the most realisations that fit the cache."""
-    if chunk is not None:
-        return int(chunk)
-    n, e = system.n_nodes, system.n_edges
-    # doubles per realisation: state, stages and forces (RK4 7 N, ROS34PW2 15 N),
-    # the angle sums (5 N) and the observables' sums and counts
-    words = (7 if scheme is Scheme.RK4 else 15) * n + 5 * n
-    words += (8 * n if "frequency" in observables else 0) + (6 * e if "flow" in observables else 0)
-    return _blocking.block_size(8 * words, n_real, threads)
+def _chunk(chunk, n_real: int, threads: int) -> int:
+    """The block size: ``chunk`` if given, else :func:`~gridnoise.dynamics._blocking.block_size`."""
+    return int(chunk) if chunk is not None else _blocking.block_size(n_real, threads)
 
 
 def _seed_sequence(seed) -> np.random.SeedSequence:
