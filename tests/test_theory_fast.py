@@ -141,3 +141,72 @@ def test_each_source_on_its_own_rule_gives_the_shared_rules_cumulants(
             assert np.all(
                 np.abs(got[p] - ref[p]) <= tol * np.maximum(np.abs(ref[p]), 1e-3 * scale)
             ), p
+
+
+@pytest.mark.parametrize("tau0", [0.2, 100.0])
+def test_octave_bands_of_slower_modes_sampled_at_fewer_points_change_nothing(
+    operating_point, monkeypatch, tau0
+):
+    """case118, homogeneous inertia: the banded sampling equals one band to far below tol.
+
+    Modes slower than a block's fastest are evaluated at the fewer Chebyshev points their
+    own poles need (the same interpolation bound) and resampled to the block's points,
+    which carries their polynomial exactly; angles and frequencies agree with the
+    unbanded quadrature to 1e-2 tol of every node's scale, and the GEMMs do fewer flops.
+    """
+    L = operating_point("case118").laplacian
+    modes = th.laplacian_modes(L)
+    tol, sources = 1e-8, [0, 7, 40]
+    rates = levy_rates(tau0)
+    kw = dict(modes=modes, tol=tol)
+    flops = []
+    original = _exact._combine
+
+    def spy(phi, X, out, k):
+        flops.append(phi.shape[0] * X.shape[1] * k)
+        return original(phi, X, out, k)
+
+    monkeypatch.setattr(_exact, "_combine", spy)
+    banded = th.stationary_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    banded_f = th.frequency_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    banded_flops = sum(flops)
+    flops.clear()
+    monkeypatch.setattr(_exact, "_BANDS", 1)
+    one = th.stationary_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    one_f = th.frequency_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
+    assert banded_flops < 0.9 * sum(flops)
+    for got, ref in ((banded, one), (banded_f, one_f)):
+        for p in (2, 3, 4):
+            scale = np.abs(ref[p]).max()
+            assert np.all(
+                np.abs(got[p] - ref[p]) <= 1e-2 * tol * np.maximum(np.abs(ref[p]), 1e-3 * scale)
+            ), p
+
+
+def test_compiled_cosines_power_sums_and_amplitudes_match_numpy():
+    """The compiled loops of the quadrature compute what their numpy forms do, to rounding.
+
+    ``cos(omega t + phase)`` up to |x| = 1e5 rad (14 000 turns) within 1e-14 (the
+    argument's own rounding there is 1.5e-11); the weighted power sums and the modes'
+    node-relative amplitude bounds (real and complex output weights) to 1e-13 relative.
+    """
+    from gridnoise.theory import _kernels
+
+    rng = np.random.default_rng(5)
+    t = np.sort(rng.uniform(0.0, 400.0, 37))
+    omega, phase = rng.uniform(0.0, 250.0, 301), rng.uniform(-np.pi, np.pi, 301)
+    amplitude = rng.uniform(0.5, 2.0, 301)
+    out = np.empty((t.size, omega.size))
+    _kernels.cosines(t, omega, phase, amplitude, out)
+    assert np.abs(out - amplitude * np.cos(np.outer(t, omega) + phase)).max() <= 1e-14
+    h, w = rng.standard_normal((23, 70)), rng.uniform(size=(2, 23))
+    sums = np.zeros((3, 2, 70))
+    _kernels.power_sums(h, w, sums)
+    for p in (2, 3, 4):
+        np.testing.assert_allclose(sums[p - 2], w @ h**p, rtol=1e-13, atol=1e-13)
+    for Y in (rng.standard_normal((40, 30)), rng.standard_normal((40, 30)) * (1 + 1j)):
+        weight, g0 = rng.uniform(size=30), rng.uniform(size=40) * 0.1
+        g0[3] = 0.0
+        scale = np.maximum(g0, (np.abs(Y) * weight).max(axis=1))
+        amp = weight * (np.abs(Y) / scale[:, None]).max(axis=0)
+        np.testing.assert_allclose(_kernels.mode_amplitudes(Y, weight, g0.copy()), amp, rtol=1e-13)

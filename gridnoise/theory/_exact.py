@@ -24,15 +24,19 @@ import scipy.sparse.linalg as spla
 
 from ._cache import cached
 from ._correlation import check_correlation, correlated_problem
+from ._kernels import mode_amplitudes, power_sums
 from ._modes import Modes, as_laplacian, laplacian_modes
 from ._quadrature import (
     GL_NODES,
     MAX_PHASE,
     QuadratureCostError,
     SampleBlock,
+    chebyshev_points,
+    chebyshev_resampling,
     gauss_legendre_panels,
     log_trapezoid,
     oscillatory_breaks,
+    points_for_reach,
     sampling_blocks,
     trapezoid_step,
 )
@@ -65,6 +69,14 @@ _MAX_OSCILLATION = 1.0 / math.tan(_RESPONSE_STRIP)
 #: that nodes with ~1e3 smaller cumulants still get ``tol`` (costs ~30% more nodes).
 _TRAPEZOID_SAFETY = 1e-3
 _BLOCK_ELEMENTS = 2**22
+#: Fewest rows (sampled times x sources) of one response product where they fit: a
+#: ``(64, K) @ (K, N)`` product ran at 0.85 of the rate of a ``(1024, K)`` one on GB
+#: (single-threaded OpenBLAS), 256 rows at 0.97.
+_GEMM_ROWS = 256
+#: Octave bands of the modes' pole moduli, each sampled at as few Chebyshev points as it
+#: needs (:func:`_integrate_group`): on GB at tau0 = 0.2 s, 8 bands cut the GEMMs' flops
+#: to 0.50 of one band (4 bands: 0.80; 12: 0.51).
+_BANDS = 8
 #: Elements of one slice of interpolated values and their powers (kept in a core's cache).
 _CACHE_ELEMENTS = 2**17
 #: Interpolation error of the sampled response, relative to ``tol`` (node-relative scale).
@@ -428,22 +440,12 @@ def _amplitudes(family, direct=None):
     instantaneous part of a frequency response, :mod:`._functionals`).
     """
     Y, X = family.Y, family.X
-    n, k = Y.shape
     weight = np.abs(X).max(axis=1) * family.bound  # (K,)
     g0 = (Y @ (family.r0_residue[:, None] * X)).real  # (N, S): OU part of h
     if direct is not None:
         g0 = g0 + direct
-    rows = max(1, _BLOCK_ELEMENTS // max(k, 1))
     scale = np.abs(g0).max(axis=1)
-    for i in range(0, n, rows):
-        scale[i : i + rows] = np.maximum(
-            scale[i : i + rows], (np.abs(Y[i : i + rows]) * weight).max(axis=1)
-        )
-    amp = np.zeros(k)
-    inv = 1.0 / np.where(scale > 0, scale, np.inf)
-    for i in range(0, n, rows):
-        amp = np.maximum(amp, (np.abs(Y[i : i + rows]) * inv[i : i + rows, None]).max(axis=0))
-    return amp * weight, g0
+    return mode_amplitudes(np.ascontiguousarray(Y), weight, scale), g0
 
 
 def _rule(family, amp, orders, tol, start=1.0 / 3.0):
@@ -564,25 +566,32 @@ def _integrate_group(family, orders, tol, *, direct=None, start=1.0 / 3.0):
     """:func:`_integrate_powers` of all of ``family``'s sources on one shared rule.
 
     ``h(t) = exp(-t/tau0) g0 + sum_{live k} Re[phi_k(t) X_ks] Y_ik + specials``: the split
-    modes are sorted by death time, so the live ones at time t are a prefix and the
-    product is one GEMM per block of times with the sources stacked along its rows. On
-    oscillatory rules the response is sampled at Chebyshev points of blocks of panels and
-    interpolated to the panels' nodes (:func:`~._quadrature.sampling_blocks`), so the
-    GEMM's rows follow the bandwidth of ``h``, not the ``p`` times larger one of ``h^p``.
+    modes are grouped into octave bands of their poles' moduli (:func:`_mode_bands`) and
+    sorted by death time within a band, so the live ones at time t are a prefix of each
+    band, and each band's product is one GEMM per run of blocks of times
+    (:func:`_gemm_chunks`) with the sources stacked along its rows. On oscillatory rules
+    the response is sampled at Chebyshev points of blocks of panels and interpolated to
+    the panels' nodes (:func:`~._quadrature.sampling_blocks`), so the GEMM's rows follow
+    the bandwidth of ``h``, not the ``p`` times larger one of ``h^p``; a band whose modes
+    are slower than the block's fastest is sampled at fewer Chebyshev points of the same
+    interval (as many as its own fastest pole needs, by the same interpolation bound)
+    and resampled to the block's points, which carries its polynomial exactly.
     """
     amp, g0 = _amplitudes(family, direct)
     nodes, weights, coarse, death, blocks = _rule(family, amp, orders, tol, start)
-    split = np.flatnonzero(~family.special)
-    split = split[np.argsort(-death[split])]
+    banded = any(b.span is not None for b in blocks)
+    bands = _mode_bands(family, death, _BANDS if banded else 1)
+    cols = np.concatenate([band.cols for band in bands]) if bands else np.zeros(0, np.intp)
     special = np.flatnonzero(family.special)
-    sorted_death = death[split]
-    out_split = _real_pair(family.Y[:, split])  # (N, K) or (N, 2K), contiguous
-    out_special = _real_pair(family.Y[:, special])
-    X_split, X_special = family.X[split], family.X[special]
+    out_split = _real_pair(np.take(family.Y, cols, axis=1))  # (N, K) or (N, 2K), contiguous
+    out_special = _real_pair(np.take(family.Y, special, axis=1))
+    X_split, X_special = family.X[cols], family.X[special]
     n, n_src = family.Y.shape[0], family.X.shape[1]
     acc = {p: np.zeros((n_src, n)) for p in orders}
     est = {p: np.zeros((n_src, n)) for p in orders} if coarse is not None else None
     width = max(n, family.Y.shape[1], 1)
+    g0_rows = np.ascontiguousarray(g0.T)  # (S, N)
+    eps = tol * _INTERPOLATION_SAFETY
     logger.debug(
         "exact cumulants: %s, %d nodes, %d samples, t in [%.3g, %.3g] s, %d modes (%d special)",
         type(family).__name__,
@@ -593,27 +602,27 @@ def _integrate_group(family, orders, tol, *, direct=None, start=1.0 / 3.0):
         family.Y.shape[1],
         special.size,
     )
-    for block in blocks:
-        t = nodes[block.lo : block.hi] if block.times is None else block.times
-        n_live = int(np.count_nonzero(sorted_death > t[0]))
-        phi = family.modal_part(t, split[:n_live]) if n_live else None
+    for chunk in _gemm_chunks(blocks, nodes, n_src, width):
+        times = [nodes[b.lo : b.hi] if b.times is None else b.times for b in chunk]
+        t = np.concatenate(times)
+        offsets = np.cumsum([0] + [tb.size for tb in times])
         phi_special = family.full(t, special) if special.size else None
         ou = np.exp(-family.r0 * t)
         rows = max(1, _BLOCK_ELEMENTS // (width * t.size))
         for s0 in range(0, n_src, rows):
             sl = slice(s0, min(s0 + rows, n_src))
             # h[j, s, i], sources stacked along the rows of one product
-            if n_live:
-                h = _combine(phi, X_split[:n_live, sl], out_split, n_live).reshape(t.size, -1, n)
-                for j in range(t.size):  # row by row: no temporary of h's size
-                    h[j] += ou[j] * g0.T[sl]
-            else:
-                h = ou[:, None, None] * g0.T[None, sl, :]
+            h = np.empty((t.size, sl.stop - sl.start, n))
+            np.multiply(ou[:, None, None], g0_rows[None, sl, :], out=h)
             if special.size:
                 h += _combine(phi_special, X_special[:, sl], out_special, special.size).reshape(
                     h.shape
                 )
-            _accumulate(acc, est, h.reshape(t.size, -1), block, weights, coarse, sl)
+            for band in bands:
+                _add_band(h, family, band, chunk, times, offsets, X_split[:, sl], out_split, eps)
+            for j, block in enumerate(chunk):
+                part = h[offsets[j] : offsets[j + 1]]
+                _accumulate(acc, est, part.reshape(part.shape[0], -1), block, weights, coarse, sl)
     if est is not None:
         for p in orders:
             scale = np.max(np.abs(acc[p]))
@@ -622,14 +631,109 @@ def _integrate_group(family, orders, tol, *, direct=None, start=1.0 / 3.0):
     return acc
 
 
+@dataclasses.dataclass(frozen=True, eq=False)
+class _Band:
+    """Split modes ``cols`` of one band, by death time (descending); they are the columns
+    ``lo:lo + cols.size`` of the band-ordered output weights; ``pole`` is the running
+    maximum of their poles' moduli (1/s)."""
+
+    lo: int
+    cols: np.ndarray
+    death: np.ndarray
+    pole: np.ndarray
+
+
+def _mode_bands(family, death, n_bands):
+    """The split modes in ``n_bands`` octave bands of ``|pole|`` (fastest first; the last
+    band takes all slower ones), each sorted by death time, longest-lived first."""
+    split = np.flatnonzero(~family.special)
+    poles = np.hypot(family.fastest, family.frequency)[split]
+    top = float(poles.max(initial=0.0))
+    band = np.zeros(split.size, dtype=np.intp)
+    if top > 0.0 and n_bands > 1:
+        ratio = top / np.maximum(poles, top * 2.0 ** (-n_bands))
+        band = np.minimum(np.floor(np.log2(ratio)).astype(np.intp), n_bands - 1)
+    out, lo = [], 0
+    for b in range(n_bands):
+        members = np.flatnonzero(band == b)
+        if members.size == 0:
+            continue
+        members = members[np.argsort(-death[split[members]], kind="stable")]
+        cols = split[members]
+        out.append(_Band(lo, cols, death[cols], np.maximum.accumulate(poles[members])))
+        lo += cols.size
+    return out
+
+
+def _add_band(h, family, band, chunk, times, offsets, X, out, eps):
+    """Add one band's modal part to ``h`` (t, S', N) on the blocks of ``chunk``.
+
+    Each block evaluates the band's modes live at its first time, at its own times or,
+    where the band's fastest live pole needs fewer Chebyshev points of the block's
+    interval (:func:`~._quadrature.points_for_reach`), at those, resampled to its own.
+    """
+    live = [int(np.count_nonzero(band.death > tb[0])) for tb in times]  # non-increasing
+    k = live[0]
+    if k == 0:
+        return
+    points, resample = [], []
+    for block, tb, kb in zip(chunk, times, live, strict=True):
+        m = 0
+        if kb and block.span is not None:
+            a, b = block.span
+            m = points_for_reach(0.5 * (b - a) * float(band.pole[kb - 1]), eps)
+        if 0 < m < tb.size:
+            points.append(chebyshev_points(m, *block.span))
+            resample.append(chebyshev_resampling(m, tb.size))
+        else:
+            points.append(tb if kb else tb[:0])
+            resample.append(None)
+    t = np.concatenate(points)
+    phi = family.modal_part(t, band.cols[:k])
+    first = np.cumsum([0] + [p.size for p in points])
+    for j, kb in enumerate(live):  # each block keeps exactly its own live modes
+        if kb < k:
+            phi[first[j] : first[j + 1], kb:] = 0.0
+    cols = tuple(o[:, band.lo : band.lo + k] for o in out)
+    n_s = X.shape[1]
+    g = _combine(phi, X[band.lo : band.lo + k], cols, k).reshape(t.size, n_s * h.shape[2])
+    flat = h.reshape(h.shape[0], -1)
+    for j, mat in enumerate(resample):
+        part = g[first[j] : first[j + 1]]
+        if part.shape[0] == 0:
+            continue
+        target = flat[offsets[j] : offsets[j + 1]]
+        if mat is None:
+            target += part
+        else:
+            target += mat @ part
+
+
+def _gemm_chunks(blocks, nodes, n_src, width):
+    """Consecutive sample blocks grouped into one product of at least :data:`_GEMM_ROWS`
+    rows (times x sources) where that fits :data:`_BLOCK_ELEMENTS` of ``width`` columns."""
+    chunk: list[SampleBlock] = []
+    times = 0
+    for block in blocks:
+        size = block.hi - block.lo if block.times is None else block.times.size
+        if chunk and (times * n_src >= _GEMM_ROWS or (times + size) * width > _BLOCK_ELEMENTS):
+            yield chunk
+            chunk, times = [], 0
+        chunk.append(block)
+        times += size
+    if chunk:
+        yield chunk
+
+
 def _accumulate(acc, est, values, block, weights, coarse, sources):
     """Add ``sum_j w_j h_j^p`` over one block's nodes to ``acc[p][sources]`` (and ``est``).
 
     ``values`` (n_times, S' * N) are the response at ``block``'s times; interpolated to
-    the nodes and raised to the powers in column slices that stay in cache.
+    the nodes in column slices that stay in cache, whose powers are summed by one
+    compiled pass (:func:`._kernels.power_sums`).
     """
     w = weights[block.lo : block.hi]
-    wc = None if est is None else coarse[block.lo : block.hi]
+    rule = w[None, :] if est is None else np.stack([w, coarse[block.lo : block.hi]])
     p_max = max(acc)
     rows = block.hi - block.lo
     cols = values.shape[1]
@@ -639,13 +743,12 @@ def _accumulate(acc, est, values, block, weights, coarse, sources):
     for c0 in range(0, cols, step):
         cs = slice(c0, min(c0 + step, cols))
         h = values[:, cs] if block.interp is None else block.interp @ values[:, cs]
-        power = h.copy()
-        for p in range(2, p_max + 1):
-            power *= h
-            if p in acc:
-                targets[p][cs] += w @ power
-                if coarse_targets is not None:
-                    coarse_targets[p][cs] += wc @ power
+        sums = np.zeros((p_max - 1, rule.shape[0], h.shape[1]))
+        power_sums(np.ascontiguousarray(h), rule, sums)
+        for p in acc:
+            targets[p][cs] += sums[p - 2, 0]
+            if coarse_targets is not None:
+                coarse_targets[p][cs] += sums[p - 2, 1]
 
 
 def _real_pair(Y):

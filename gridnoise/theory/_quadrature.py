@@ -39,7 +39,9 @@ __all__ = [
     "interpolation_matrix",
     "interpolation_reach",
     "log_trapezoid",
+    "chebyshev_resampling",
     "oscillatory_breaks",
+    "points_for_reach",
     "sampling_blocks",
     "trapezoid_step",
 ]
@@ -208,12 +210,16 @@ class SampleBlock:
         the nodes themselves.
     interp : ndarray (hi - lo, n) or None
         Interpolation matrix from the values at ``times`` to the values at the nodes.
+    span : tuple of float or None
+        The interval ``(a, b)`` (s) whose Chebyshev points ``times`` are; None with
+        ``times``.
     """
 
     lo: int
     hi: int
     times: np.ndarray | None = None
     interp: np.ndarray | None = None
+    span: tuple[float, float] | None = None
 
 
 def chebyshev_points(n: int, a: float, b: float) -> np.ndarray:
@@ -334,8 +340,30 @@ def sampling_blocks(
         else:
             end = float(breaks[stop])
             times = chebyshev_points(n, float(start), end)
-            blocks.append(
-                SampleBlock(lo, hi, times, interpolation_matrix(n, float(start), end, nodes[lo:hi]))
-            )
+            interp = interpolation_matrix(n, float(start), end, nodes[lo:hi])
+            blocks.append(SampleBlock(lo, hi, times, interp, (float(start), end)))
         j = stop
     return blocks
+
+
+def points_for_reach(half: float, eps: float) -> int:
+    """Fewest Chebyshev points (2 .. :data:`MAX_SAMPLES`) whose
+    :func:`interpolation_reach` is ``>= half``; 0 if none."""
+    reach = _reaches(eps)
+    n = int(np.searchsorted(reach, half, side="left")) + 2
+    return n if n <= MAX_SAMPLES else 0
+
+
+@functools.lru_cache(maxsize=16)
+def _reaches(eps: float) -> np.ndarray:
+    """:func:`interpolation_reach` of 2 .. :data:`MAX_SAMPLES` points (non-decreasing)."""
+    return np.maximum.accumulate([interpolation_reach(n, eps) for n in range(2, MAX_SAMPLES + 1)])
+
+
+@functools.lru_cache(maxsize=4096)
+def chebyshev_resampling(n_from: int, n_to: int) -> np.ndarray:
+    """:func:`interpolation_matrix` from ``n_from`` to ``n_to`` Chebyshev points of one
+    interval (the same for every interval: the map is affine-invariant), (n_to, n_from)."""
+    m = interpolation_matrix(n_from, -1.0, 1.0, chebyshev_points(n_to, -1.0, 1.0))
+    m.setflags(write=False)
+    return m

@@ -35,6 +35,7 @@ import scipy.linalg
 import scipy.sparse as sp
 
 from ._expdd import dd2, dd3
+from ._kernels import cosines
 from ._modes import Modes
 
 __all__ = ["FirstOrderModes", "SecondOrderModes", "StateSpaceModes", "state_space_modes"]
@@ -109,10 +110,22 @@ class SecondOrderModes(_Family):
         osc = rp.imag > 0
         out = np.empty((t.size, idx.size))
         if np.any(osc):
-            envelope = np.exp(np.outer(t, rp.real[osc]))
-            phase = np.outer(t, rp.imag[osc])
+            # Re[c exp(rho t)] = |c| exp(Re rho t) cos(Im rho t + arg c): one cosine, and
+            # one exponential per time where all oscillating modes decay alike (m/d uniform)
+            rate = rp.real[osc]
+            if np.all(rate == rate[0]):
+                envelope = np.exp(t * rate[0])[:, None]
+            else:
+                envelope = np.exp(np.outer(t, rate))
             c = 2.0 * cp[osc]
-            out[:, osc] = envelope * (c.real * np.cos(phase) - c.imag * np.sin(phase))
+            wave = np.empty((t.size, rate.size))
+            cosines(
+                np.ascontiguousarray(t, dtype=float), rp.imag[osc], np.angle(c), np.abs(c), wave
+            )
+            wave *= envelope
+            if np.all(osc):
+                return wave
+            out[:, osc] = wave
         if not np.all(osc):
             real = ~osc
             out[:, real] = (
