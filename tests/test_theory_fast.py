@@ -153,6 +153,7 @@ def test_octave_bands_of_slower_modes_sampled_at_fewer_points_change_nothing(
     own poles need (the same interpolation bound) and resampled to the block's points,
     which carries their polynomial exactly; angles and frequencies agree with the
     unbanded quadrature to 1e-2 tol of every node's scale, and the GEMMs do fewer flops.
+    Every band that can is resampled (on 117 modes the flop rule alone rarely pays).
     """
     L = operating_point("case118").laplacian
     modes = th.laplacian_modes(L)
@@ -167,6 +168,7 @@ def test_octave_bands_of_slower_modes_sampled_at_fewer_points_change_nothing(
         return original(phi, X, out, k)
 
     monkeypatch.setattr(_exact, "_combine", spy)
+    monkeypatch.setattr(_exact, "_RESAMPLE_COST", 0.0)
     banded = th.stationary_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
     banded_f = th.frequency_cumulants(L, 1.0, 0.5, sources, tau0, rates, **kw)
     banded_flops = sum(flops)

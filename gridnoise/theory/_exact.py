@@ -77,6 +77,12 @@ _GEMM_ROWS = 256
 #: needs (:func:`_integrate_group`): on GB at tau0 = 0.2 s, 8 bands cut the GEMMs' flops
 #: to 0.50 of one band (4 bands: 0.80; 12: 0.51).
 _BANDS = 8
+#: A band is sampled at ``m < n`` points of a block only if that saves more than this
+#: many times the flops of its resampling, ``(n - m) k > _RESAMPLE_COST n m`` (k live
+#: modes). On GB at tau0 = 0.2 s (10 sources, one run) 0.5, 1, 2 and 4 gave 0.463,
+#: 0.459, 0.482 and 0.502 matmuls per source: the resampling's thin products (inner
+#: dimension m) run slower than the GEMMs, the GEMMs' flops grow as it rises.
+_RESAMPLE_COST = 1.0
 #: Elements of one slice of interpolated values and their powers (kept in a core's cache).
 _CACHE_ELEMENTS = 2**17
 #: Interpolation error of the sampled response, relative to ``tol`` (node-relative scale).
@@ -618,8 +624,12 @@ def _integrate_group(family, orders, tol, *, direct=None, start=1.0 / 3.0):
                 h += _combine(phi_special, X_special[:, sl], out_special, special.size).reshape(
                     h.shape
                 )
+            later = []
             for band in bands:
-                _add_band(h, family, band, chunk, times, offsets, X_split[:, sl], out_split, eps)
+                later += _add_band(
+                    h, family, band, chunk, times, offsets, X_split[:, sl], out_split, eps
+                )
+            _add_resampled(h, offsets, later)
             for j, block in enumerate(chunk):
                 part = h[offsets[j] : offsets[j + 1]]
                 _accumulate(acc, est, part.reshape(part.shape[0], -1), block, weights, coarse, sl)
@@ -670,19 +680,22 @@ def _add_band(h, family, band, chunk, times, offsets, X, out, eps):
 
     Each block evaluates the band's modes live at its first time, at its own times or,
     where the band's fastest live pole needs fewer Chebyshev points of the block's
-    interval (:func:`~._quadrature.points_for_reach`), at those, resampled to its own.
+    interval (:func:`~._quadrature.points_for_reach`) and that saves more GEMM flops
+    than the resampling to its own points costs (:data:`_RESAMPLE_COST`), at those.
+    Returns the resampled parts, ``[(block index, matrix, values)]``, for the caller
+    to add in one product per block (:func:`_add_resampled`).
     """
     live = [int(np.count_nonzero(band.death > tb[0])) for tb in times]  # non-increasing
     k = live[0]
     if k == 0:
-        return
+        return []
     points, resample = [], []
     for block, tb, kb in zip(chunk, times, live, strict=True):
         m = 0
         if kb and block.span is not None:
             a, b = block.span
             m = points_for_reach(0.5 * (b - a) * float(band.pole[kb - 1]), eps)
-        if 0 < m < tb.size:
+        if 0 < m < tb.size and (tb.size - m) * kb > _RESAMPLE_COST * tb.size * m:
             points.append(chebyshev_points(m, *block.span))
             resample.append(chebyshev_resampling(m, tb.size))
         else:
@@ -698,15 +711,29 @@ def _add_band(h, family, band, chunk, times, offsets, X, out, eps):
     n_s = X.shape[1]
     g = _combine(phi, X[band.lo : band.lo + k], cols, k).reshape(t.size, n_s * h.shape[2])
     flat = h.reshape(h.shape[0], -1)
+    later = []
     for j, mat in enumerate(resample):
         part = g[first[j] : first[j + 1]]
         if part.shape[0] == 0:
             continue
-        target = flat[offsets[j] : offsets[j + 1]]
         if mat is None:
-            target += part
+            flat[offsets[j] : offsets[j + 1]] += part
         else:
-            target += mat @ part
+            later.append((j, mat, part))
+    return later
+
+
+def _add_resampled(h, offsets, parts):
+    """Add the resampled band parts of :func:`_add_band` to ``h``, one product per block
+    (the bands' matrices side by side, their values stacked)."""
+    flat = h.reshape(h.shape[0], -1)
+    by_block: dict[int, list] = {}
+    for j, mat, part in parts:
+        by_block.setdefault(j, []).append((mat, part))
+    for j, pairs in by_block.items():
+        mat = np.hstack([m for m, _ in pairs]) if len(pairs) > 1 else pairs[0][0]
+        values = np.vstack([v for _, v in pairs]) if len(pairs) > 1 else pairs[0][1]
+        flat[offsets[j] : offsets[j + 1]] += mat @ values
 
 
 def _gemm_chunks(blocks, nodes, n_src, width):
