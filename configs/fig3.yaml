@@ -21,8 +21,9 @@
 # by |x| < 1e-4 pu are merged (0.0116 s; unmerged 0.0045 s). Nested random placements:
 # the source of M = 1 is among the 40, which are among the 120; the map row shows them.
 # Runtime, estimated from short runs: 6 jobs x 1e6 RK4 steps x 2.9 ms (2155 nodes x 64
-# realisations, measured over 400 steps) = 4.8 h of CPU, plus ~13 min of theory (120
-# sources cost ~2.5 s each), on 2 workers: about 2.5 h. The reduced variant: 11 min.
+# realisations, measured over 400 steps) = 4.8 h of CPU, plus ~2 min of theory (161
+# sources per tau0, 0.26-0.50 s each, measured), on 2 workers: about 2.5 h. The reduced
+# variant: 11 min.
 name: fig3
 seed: 20223
 grid: {case: gb, merge_below: 1.0e-4}
