@@ -501,7 +501,9 @@ def test_report_on_a_store_without_a_finished_job_is_one_line(tmp_path, capsys):
     assert (
         "failed.zarr holds a sweep of another config (seed: 7 -> 8); rerun with --overwrite" in line
     )
-    assert len(line) < 200
+    # short: under 200 characters with the 61 of the serial run's tmp folder that this
+    # bound was set with, i.e. < 139 without the folder (pytest-xdist's folders are longer)
+    assert len(line.replace(str(tmp_path), "")) < 139
 
 
 def test_the_console_script_gives_one_line_for_an_unreachable_scheduler(inputs):
