@@ -8,7 +8,9 @@ rad). Here they become densities of the normalized deviation
 long τ0 every node's standardized cumulants are a_p · sign(G1(s, i))^p (paper
 `eq_moments`, `eq:grth`): the distributions are the same up to δθ̄ → −δθ̄ where the
 Green's function G1 changes sign; the last panel mirrors each node by the sign of its
-theory skewness, so that they collapse onto the source's.
+theory skewness, so that they collapse onto the source's. Each panel's title gives the
+node's measured skewness and excess kurtosis with their standard errors
+(``skewness_stderr``, ``kurtosis_stderr``) beside the theory's.
 """
 
 from __future__ import annotations
@@ -40,6 +42,15 @@ def normalized_density(counts, edges, mean: float, variance: float):
     return (centres - mean) / std, density
 
 
+def _estimate(value, stderr) -> str:
+    """``0.30 ± 0.20``: the value to the decimals of its standard error (2 significant)."""
+    value, stderr = float(value), float(stderr)
+    if not (np.isfinite(value) and np.isfinite(stderr) and stderr > 0):
+        return fmt(value, 2)
+    decimals = max(0, 1 - int(np.floor(np.log10(stderr))))
+    return f"{value:.{decimals}f} ± {stderr:.{decimals}f}"
+
+
 def _gaussian(x):
     return np.exp(-0.5 * x * x) / np.sqrt(2.0 * np.pi)
 
@@ -53,7 +64,7 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
     ncol = len(obs) + 1
     nrow = len(taus) + int(mapped)
     heights = ([2.2] if mapped else []) + [1.0] * len(taus)
-    fig = Figure(figsize=(2.6 * ncol, 2.5 * sum(heights) + 0.3), layout="constrained")
+    fig = Figure(figsize=(2.9 * ncol, 2.5 * sum(heights) + 0.6), layout="constrained")
     grid = fig.add_gridspec(nrow, ncol, height_ratios=heights)
     names = [
         v
@@ -64,6 +75,8 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
             "variance",
             "skewness",
             "kurtosis",
+            "skewness_stderr",
+            "kurtosis_stderr",
             "theory_skewness",
             "theory_kurtosis",
         )
@@ -114,12 +127,14 @@ def distribution_figure(ds: xr.Dataset, inertia, m) -> Figure:
             ax.step(c, dens, where="mid", color=f"C{k}", lw=1.2)
             hops = int(layout.distance.values[p])
             role = "source" if hops == 0 else f"{hops} hop{'' if hops == 1 else 's'} to a source"
-            ax.set_title(
-                f"bus {b} ({role})\nskew {fmt(s.skewness.values[p], 2)} "
-                f"(theory {fmt(s.theory_skewness.values[p], 2)}), "
-                f"kurt {fmt(s.kurtosis.values[p], 2)}",
-                fontsize=9,
-            )
+            lines = [f"bus {b} ({role})"]
+            for name, short in (("skewness", "skew"), ("kurtosis", "kurt")):
+                err = s[f"{name}_stderr"].values[p] if f"{name}_stderr" in s else np.nan
+                line = f"{short} {_estimate(s[name].values[p], err)}"
+                if f"theory_{name}" in s:
+                    line += f" (theory {fmt(s[f'theory_{name}'].values[p], 2)})"
+                lines.append(line)
+            ax.set_title("\n".join(lines).replace("-", "−"), fontsize=9)
             ax.set_xlim(-5, 5)
             ax.set_xlabel(r"$\delta\bar\theta = \delta\theta/\sqrt{\langle\delta\theta^2\rangle}$")
             if k == 0:
