@@ -4,6 +4,8 @@
 # Runtime measured: 25 min 56 s wall with --workers 1 (1524 s for the 12 jobs, 446 CPU s) on
 # 2 cores shared with other work (load average 9-13; another sweep ran beside it for 20
 # of the 26 min); about 37 CPU s per job.
+# Redrawn (python -m gridnoise.docs, --workers 1, load 5-9 beside two other runs): 738 s for
+# the 12 jobs, 13 min 18 s in all, the same numbers as below.
 # Result (README, "Sources at renewable buses, with primary control"): droop cuts the
 # slowest relaxation from 6.65 s to 0.87 s (`gridnoise grid pegase1354 --inertia
 # realistic`), below tau0 = 1 s, so the angles follow the feed-in's non-Gaussianity:
