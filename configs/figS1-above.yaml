@@ -1,10 +1,10 @@
 # Supplement Fig. S1, right panel (2.4 min of CPU, 133 s user time, measured on 2 cores
 # with --workers 1; 8.4 min wall, 444 s for its job, under a load of 6-9): as
 # figS1-inside.yaml but with 1/tau0 above the spectrum, lambda_N < 1/tau0 (merged GB:
-# lambda_N = 6.0e4 pu; tau0 = 1e-5 s, i.e. 1/tau0 = 1e5). The step dt = 0.01 s is much longer than tau0: the
-# integrator holds the exact step average of the Levy-driven OU noise, which is exact in
-# this white-noise limit to O(dt^2) (dt is set by hand: the accuracy rule would ask for
-# tau0/20).
+# lambda_N = 6.0e4 pu; tau0 = 1e-5 s, i.e. 1/tau0 = 1e5). The step dt = 0.01 s is much
+# longer than tau0: the integrator holds the exact step average of the Levy-driven OU
+# noise, which is exact in this white-noise limit to O(dt^2) (dt is set by hand: the
+# accuracy rule would ask for tau0/20).
 #
 #   gridnoise run configs/figS1-above.yaml
 #   gridnoise report figS1-above.zarr -o figS1-above-report   # theory_vs_simulation.png
