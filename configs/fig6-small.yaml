@@ -12,10 +12,10 @@
 #   bus 51 (2 hops)                skew  0.090 +- 0.095 (0.19)  kurt 0.052 +- 0.094 (0.37)
 #   bus 5107 (15 hops)             skew  0.007 +- 0.099 (0.07)  kurt 0.086 +- 0.081 (0.28)
 # Over the 2869 nodes: theory median |skewness| 0.21 and kurtosis 0.22 (Berry-Esseen:
-# 1.5/sqrt(30) = 0.27, 4/30 = 0.13 for equal weights); within 2 sigma: variance 1.0, skewness 1.0, kurtosis
-# 0.817 (flagged; common-mode-corrected 0.991). The observers' kurtosis sits off the theory by
-# 1.8 sigma (high, 1-2 hops from a source) to 3.4 sigma (low, bus 51); the skewness is within
-# 1.1 sigma at all five.
+# 1.5/sqrt(30) = 0.27, 4/30 = 0.13 for equal weights); within 2 sigma: variance 1.0,
+# skewness 1.0, kurtosis 0.817 (flagged; common-mode-corrected 0.991). The observers'
+# kurtosis sits off the theory by 1.8 sigma (high, 1-2 hops from a source) to 3.4 sigma
+# (low, bus 51); the skewness is within 1.1 sigma at all five.
 #
 #   gridnoise run configs/fig6-small.yaml
 #   gridnoise report fig6-small.zarr -o fig6-small-report   # ..._M30.png
