@@ -45,3 +45,22 @@ def address():
         n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
     ) as cluster:
         yield cluster.scheduler_address
+
+
+#: Test files that run longest, started first: pytest-xdist (``--dist loadfile``) hands
+#: out whole files in collection order, and the SLURM file alone took 8.3 of the 16 min
+#: of the last CI run when it started near the end (a real SLURM, three reference
+#: sweeps, a walltime kill); begun first, it runs beside the rest.
+FIRST = (
+    "test_sweep_slurm.py",
+    "test_store_guarantees.py",
+    "test_types.py",
+    "test_fuzz_cli.py",
+    "test_cli_conventions.py",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    """Move the files of :data:`FIRST` to the front (in that order; the rest as collected)."""
+    rank = {name: i for i, name in enumerate(FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(FIRST)))
