@@ -1,7 +1,8 @@
-# Paper Fig. 3 (full size; takes hours: about 2.5 h on 2 cores, estimated below): skewness and
-# excess kurtosis of the voltage angle per node of the GB transmission grid for 1, 40 and
-# 120 independent noise sources, at a long and at a short noise correlation time, with the
-# paper's noise: a3 = -0.15, a4 = 0.4 at long tau0; a3 = -1.4, a4 = 18.9 at short tau0.
+# Paper Fig. 3 (full size; takes hours: 2.2-6.7 h on 2 cores, estimated from measured costs
+# below): skewness and excess kurtosis of the voltage angle per node of the GB transmission
+# grid for 1, 40 and 120 independent noise sources, at a long and at a short noise
+# correlation time, with the paper's noise: a3 = -0.15, a4 = 0.4 at long tau0; a3 = -1.4,
+# a4 = 18.9 at short tau0.
 #
 #   gridnoise run configs/fig3.yaml            # writes fig3.zarr
 #   gridnoise report fig3.zarr -o fig3-report  # node_panels_<inertia>.png is the figure
@@ -20,10 +21,13 @@
 # accuracy step of both and within RK4's stability limit once the GB case's buses joined
 # by |x| < 1e-4 pu are merged (0.0116 s; unmerged 0.0045 s). Nested random placements:
 # the source of M = 1 is among the 40, which are among the 120; the map row shows them.
-# Runtime, estimated from short runs: 6 jobs x 1e6 RK4 steps x 2.9 ms (2155 nodes x 64
-# realisations, measured over 400 steps) = 4.8 h of CPU, plus ~2 min of theory (161
-# sources per tau0, 0.26-0.50 s each, measured), on 2 workers: about 2.5 h. The reduced
-# variant: 11 min.
+# Runtime, estimated from costs measured end to end (python benchmarks/paper_runtimes.py
+# --only fig3: this config at 40 and 120 simulated seconds, 2 workers, 2026-12-22): 0.80 s
+# per simulated second per job (17.3 M node-steps/s, 88 % of the RK4 kernel's rate on GB in
+# the same session, 19.7 M) plus 75 s per job for the grid, operating point and theory, so
+# 6 jobs x 10000 s on 2 workers take 6.7 h on that machine, an AMD EPYC whose kernel ran at
+# a third of the README's quiet-machine rate (60.3 M on GB); at that rate, about 2.2 h.
+# The reduced variant: 11 min.
 name: fig3
 seed: 20223
 grid: {case: gb, merge_below: 1.0e-4}

@@ -1,9 +1,12 @@
-# Paper Fig. 4 (full size; takes hours: about 2.6 h on 2 cores, one job on one core;
-# estimated from short runs: 1.2e6 RK4 steps x 7.7 ms for 9216 nodes x 32 realisations,
-# plus 2.3 min for the Laplacian modes and the theory): normalized
-# distributions of the voltage angle, dtheta / sqrt(<dtheta^2>), at five buses, for a
-# single non-Gaussian noise source with a long correlation time, homogeneous inertia and
-# damping, on the European PEGASE grid pegase9241 (stand-in for the paper's PanTaGruEl).
+# Paper Fig. 4 (full size; takes hours: 2.7-8.0 h on 2 cores, one job on one core;
+# estimated from costs measured end to end, python benchmarks/paper_runtimes.py --only
+# fig4: this config at 40 and 120 simulated seconds, 2026-12-22: 2.36 s per simulated
+# second, 1.2e6 RK4 steps of 0.01 s for 9216 nodes x 32 realisations at 12.5 M node-steps/s,
+# plus 8.3 min for the grid, the Laplacian modes and the theory: 8.0 h on an AMD EPYC whose
+# RK4 kernel ran at a third of the README's quiet-machine rate, about 2.7 h at that rate):
+# normalized distributions of the voltage angle, dtheta / sqrt(<dtheta^2>), at five buses,
+# for a single non-Gaussian noise source with a long correlation time, homogeneous inertia
+# and damping, on the European PEGASE grid pegase9241 (stand-in for the paper's PanTaGruEl).
 #
 #   gridnoise run configs/fig4.yaml
 #   gridnoise report fig4.zarr -o fig4-report   # angle_distributions_<inertia>_M1.png

@@ -1,7 +1,11 @@
-# Paper Fig. 5 (full size; takes hours: about 3.1 h on 2 cores, one job on one core;
-# estimated from short runs: 1.2e6 ROS34PW2 steps x 8.3 ms for 9216 nodes x 16
-# realisations, plus ~15 min of theory: the state-space eigendecomposition of 10661
-# states, extrapolated as N^2.9 from pegase1354 (2.9 s) and pegase2869 (25 s)): as configs/fig4.yaml
+# Paper Fig. 5 (full size; takes hours: about 6.5 h on 2 cores, one job on one core;
+# estimated from costs measured end to end, python benchmarks/paper_runtimes.py --only
+# fig5: this config at 40 and 120 simulated seconds, the two runs at once, 2026-12-22: 1.70 s
+# per simulated second, 1.2e6 ROS34PW2 steps of 0.01 s for 9216 nodes x 16 realisations at
+# 8.7 M node-steps/s, 5.7 h, plus 52 min for the grid, the theory and the state-space
+# eigendecomposition of 10661 states, a dense geev with the LU and inverse of its
+# eigenvectors, 9 GB; on an AMD EPYC whose RK4 kernel ran at a third of the README's
+# quiet-machine rate): as configs/fig4.yaml
 # (same source, observers and noise) with realistic, inhomogeneous inertia and damping
 # (generators m = 2HS/(w0 S_base), loads m = 0: first-order nodes, integrated by the
 # L-stable ROS34PW2 scheme).

@@ -1,8 +1,11 @@
-# Paper Fig. 6 (full size; takes hours: about 15 h on 2 cores, one job on one core;
-# estimated from short runs: 1.2e6 ROS34PW2 steps x 10.1 ms with 381 sources (3.4 h),
-# plus the theory: ~13 min of state-space eigendecomposition and ~107 s per source for
-# 381 sources (11 h; per-source cost extrapolated as N^2.7 from pegase1354, 0.64 s, and
-# pegase2869, 4.7 s) -- the theory dominates): as configs/fig5.yaml
+# Paper Fig. 6 (full size; takes hours: about 7-8 h on 2 cores, one job on one core;
+# estimated from costs measured end to end by python benchmarks/paper_runtimes.py on an AMD
+# EPYC whose RK4 kernel ran at a third of the README's quiet-machine rate, 2026-12-22:
+# configs/fig5.yaml's 1.70 s per simulated second, 5.7 h for the 1.2e6 ROS34PW2 steps, and
+# its 52 min for the grid and the state-space eigendecomposition, plus the theory of 381
+# sources at 5.7-12 s each, 0.6-1.3 h, extrapolated as N^1.35 or N^2 from 0.43 s per source
+# on pegase1354 and 1.18 s on pegase2869 measured in the same session; the integration
+# dominates): as configs/fig5.yaml
 # (realistic inertia, same observation buses and noise) with 381 independent sources at
 # random buses instead of one.
 #

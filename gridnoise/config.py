@@ -525,8 +525,9 @@ class LimitsConfig(_Frozen):
     A job past either is stopped (its process killed), recorded failed with a message
     naming the limit, and the sweep goes on. Execution-only: not part of the store's
     identity, so a store can be resumed with other limits. The defaults are far above
-    any shipped config's jobs (the largest, ``configs/fig6.yaml``, ~15 h per job on one
-    core) so that only a runaway job meets them.
+    any shipped config's jobs (the longest, ``configs/fig4.yaml``'s and ``fig6.yaml``'s,
+    ~8 h per job on one core of the slowest machine measured) so that only a runaway job
+    meets them.
     """
 
     job_seconds: PositiveFloat = 172_800.0  # s (48 h)
