@@ -4,8 +4,8 @@
 # configs/fig5.yaml's 1.70 s per simulated second, 5.7 h for the 1.2e6 ROS34PW2 steps, and
 # its 52 min for the grid and the state-space eigendecomposition, plus the theory of 381
 # sources at 5.7-12 s each, 0.6-1.3 h, extrapolated as N^1.35 or N^2 from 0.43 s per source
-# on pegase1354 and 1.18 s on pegase2869 measured in the same session; the integration
-# dominates): as configs/fig5.yaml
+# on pegase1354 and 1.18 s on pegase2869 (python benchmarks/state_space_theory.py, the same
+# session); the integration dominates): as configs/fig5.yaml
 # (realistic inertia, same observation buses and noise) with 381 independent sources at
 # random buses instead of one.
 #
