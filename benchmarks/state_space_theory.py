@@ -24,6 +24,7 @@ from threadpoolctl import threadpool_limits
 
 from gridnoise.grids import load_grid
 from gridnoise.inertia import inertia_profile
+from gridnoise.noise import LevyNoise
 from gridnoise.operating_point import solve_operating_point
 from gridnoise.theory import state_space_modes, stationary_cumulants
 
@@ -32,8 +33,8 @@ _machine = importlib.util.module_from_spec(_spec)  # by path, as the other bench
 _spec.loader.exec_module(_machine)
 cpu = _machine.cpu
 
-SIGMA, A3, A4, TAU0, TOL = 0.1, 1.5, 4.0, 300.0, 1e-6
-RATES = {2: 2 * SIGMA**2 / TAU0, 3: 3 * A3 * SIGMA**3 / TAU0, 4: 4 * A4 * SIGMA**4 / TAU0}
+NOISE = LevyNoise(sigma=0.1, skewness=1.5, kurtosis=4.0, tau0=300.0)  # Figs. 5 and 6
+TOL = 1e-6  # the jobs' (gridnoise.jobs.noise.THEORY_TOL)
 
 
 def main(argv=None) -> None:
@@ -53,7 +54,9 @@ def main(argv=None) -> None:
             times = []
             for src in (sources[:1], sources):
                 t = time.perf_counter()
-                stationary_cumulants(op.laplacian, m, d, src, TAU0, RATES, system=system, tol=TOL)
+                stationary_cumulants(
+                    op.laplacian, m, d, src, NOISE.tau0, NOISE.rates, system=system, tol=TOL
+                )
                 times.append(time.perf_counter() - t)
             states = grid.n_buses + int(np.sum(m > 0))
             print(
