@@ -7,7 +7,12 @@ Run ``python benchmarks/sweep.py`` (``--help`` for options). Prints
   adaptive batching (target <= 20 ms per job), without and with per-job limits
   (each job in a child process of its worker thread); one chunk per job for comparison;
 - the cost of the integrity check of a resume (every chunk read once), per chunk;
-- the speedup of 2 workers over 1 on a CPU-bound sweep (target >= 1.8).
+- the speedup of 2 workers over 1 on a CPU-bound sweep (target >= 1.8);
+- dask's housekeeping: the CPU share of an idle cluster's 2 workers and of the client
+  process (scheduler, nannies) with dask's defaults and with the settings of the workers
+  a sweep with per-job limits starts (``sweep._cluster.connect``: no profiler, the event
+  loop's tick every second). While a job runs in its child process the worker is idle
+  like this, apart from the limits' wait loop.
 
 Clusters are started before timing; each figure is the median of ``--repeats``
 runs, each into a fresh store. Timings depend on how loaded the machine is.
@@ -16,13 +21,17 @@ runs, each into a fresh store. Timings depend on how loaded the machine is.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
+import os
 import statistics
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
+import psutil
 from distributed import Client, LocalCluster
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -30,6 +39,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from _machine import cpu  # noqa: E402
 
 from sweep import Axis, JobLimits, ParameterSpace, read_runs, run_sweep  # noqa: E402
+from sweep._cluster import connect  # noqa: E402
 from sweep._integrity import verify_store  # noqa: E402
 from sweep.testing import busy_job, trivial_job, trivial_template  # noqa: E402
 
@@ -84,6 +94,42 @@ def _iterations_for(seconds: float) -> int:
     return max(1, round(seconds / per_iteration))
 
 
+def _cpu_seconds(proc: psutil.Process) -> float:
+    times = proc.cpu_times()
+    return times.user + times.system
+
+
+def _defaults() -> Iterator[Client]:
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0"
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        yield client
+
+
+def housekeeping(seconds: float, profile: bool | None) -> str:
+    """CPU shares of an idle 2-worker cluster over ``seconds``: dask's defaults (``profile``
+    None) or :func:`sweep._cluster.connect`'s workers (with or without the profiler)."""
+    me = psutil.Process()
+    opened = (
+        contextlib.contextmanager(_defaults)()
+        if profile is None
+        else connect(workers=2, profile=profile)
+    )
+    with opened as client:
+        client.run(lambda: None)
+        pids = set(client.run(os.getpid).values())
+        workers = [p for p in me.children(recursive=True) if p.pid in pids]
+        time.sleep(2.0)  # let start-up settle
+        before = [_cpu_seconds(p) for p in (me, *workers)]
+        time.sleep(seconds)
+        after = [_cpu_seconds(p) for p in (me, *workers)]
+    share = [100.0 * (a - b) / seconds for a, b in zip(after, before, strict=True)]
+    return f"workers {statistics.mean(share[1:]):.2f} % of a core each, client {share[0]:.2f} %"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--jobs", type=int, default=2000, help="trivial jobs (default 2000)")
@@ -92,8 +138,19 @@ def main() -> None:
         "--job-seconds", type=float, default=0.1, help="compute per CPU-bound job (s, default 0.1)"
     )
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--idle-seconds", type=float, default=30.0, help="housekeeping window (s, default 30)"
+    )
     args = parser.parse_args()
     print(f"CPU: {cpu()}")
+
+    print(f"dask housekeeping, idle 2-worker cluster over {args.idle_seconds:g} s:")
+    for label, profile in (
+        ("dask defaults              ", None),
+        ("sweep, profiler kept       ", True),
+        ("sweep with job limits      ", False),
+    ):
+        print(f"  {label}", housekeeping(args.idle_seconds, profile))
 
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)

@@ -159,7 +159,9 @@ def check_jobqueue_spec(
     return cls, spec, jobs, adapt
 
 
-def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
+def make_jobqueue_cluster(
+    spec: Mapping[str, Any], worker_config: Mapping[str, Any] | None = None
+) -> Any:
     """Start a dask-jobqueue cluster from a ``cluster:`` config section.
 
     Parameters
@@ -172,6 +174,10 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
         dask-jobqueue class (``cores``, ``memory``, ``walltime``, ``queue``,
         ``account``, ``job_extra_directives``, ``job_script_prologue``, ...).
         ``processes`` defaults to ``cores``: one single-threaded worker per core.
+    worker_config : mapping, optional
+        Dask settings for the workers (``{"distributed.admin.tick.interval": "1s"}``),
+        exported as ``DASK_*`` variables at the top of each batch job's script, before
+        the spec's own ``job_script_prologue``.
 
     Returns
     -------
@@ -194,6 +200,11 @@ def make_jobqueue_cluster(spec: Mapping[str, Any]) -> Any:
             kwargs.get("processes"),
             kwargs.get("cores"),
         )
+    if worker_config:
+        kwargs["job_script_prologue"] = [
+            *(f"export {_dask_variable(k)}={v}" for k, v in worker_config.items()),
+            *(kwargs.get("job_script_prologue") or []),
+        ]
     cluster = cls(**kwargs)
     if adapt is not None:
         cluster.adapt(**adapt)
@@ -301,6 +312,7 @@ def connect(
     scheduler: str | None = None,
     cluster: Mapping[str, Any] | None = None,
     client: Client | None = None,
+    profile: bool = True,
 ) -> Iterator[Client]:
     """A client for the sweep: the given one, or one on a cluster started for it.
 
@@ -314,29 +326,52 @@ def connect(
         A dask-jobqueue spec (see :func:`make_jobqueue_cluster`).
     client : distributed.Client, optional
         An existing client, used as is and left open.
+    profile : bool, default True
+        Keep dask's statistical profiler on the workers started here (the dashboard's
+        Profile page). Off where jobs run in child processes of the workers (per-job
+        limits), which it cannot see. Workers started here tick their event loop once a
+        second, not every 20 ms (:data:`_TICK`).
 
-    At most one of these may be given. Clusters and clients started here are
-    closed on exit.
+    At most one of `workers`, `scheduler`, `cluster` and `client` may be given.
+    Clusters and clients started here are closed on exit.
     """
     check_placement(workers=workers, scheduler=scheduler, cluster=cluster, client=client)
-    with dask.config.set(_LOG_LENGTH):
-        yield from _connect(workers, scheduler, cluster, client)
+    started = {**_TICK, **({} if profile else _NO_PROFILE)}
+    with dask.config.set({**_LOG_LENGTH, **started}):
+        yield from _connect(workers, scheduler, cluster, client, started)
+
+
+def _dask_variable(key: str) -> str:
+    """The environment variable of a dask setting: ``a.b-c`` -> ``DASK_A__B_C``."""
+    return "DASK_" + key.upper().replace(".", "__").replace("-", "_")
 
 
 #: distributed keeps the last messages of each connection for debugging (1000 by default):
 #: with hundreds of jobs' parameters in one message, that held every job of a 10^5-job
 #: sweep in the client, where a LocalCluster's or dask-jobqueue's scheduler runs. Keep few.
 _LOG_LENGTH = {"distributed.admin.low-level-log-length": 16}
+#: Dask's housekeeping on the processes a sweep starts (its scheduler, nannies and
+#: workers). Idle for 30 s (``python benchmarks/sweep.py``, 2-core AMD EPYC, medians of
+#: three runs) a LocalCluster worker used 5.6 % of a core with dask's defaults and 1.3 %
+#: with the event loop's tick every second instead of every 20 ms and no profiler; the
+#: client process (scheduler and nannies) 8.6 % and 3.7 %. The tick only watches for a
+#: blocked event loop (a warning past ``distributed.admin.tick.limit``, 3 s), which a
+#: tick every second still sees.
+_TICK = {"distributed.admin.tick.interval": "1s"}
+#: With per-job limits every job runs in a child process of its worker
+#: (:mod:`sweep._limits`), where the worker's statistical profiler (a sample every 10 ms)
+#: cannot see it: it only samples the thread that waits for the child.
+_NO_PROFILE = {"distributed.worker.profile.enabled": False}
 
 
-def _connect(workers, scheduler, cluster, client) -> Iterator[Client]:
+def _connect(workers, scheduler, cluster, client, started) -> Iterator[Client]:
     if client is not None:
         yield client
     elif scheduler is not None:
         with Client(scheduler) as own:
             yield own
     elif cluster is not None:
-        with make_jobqueue_cluster(cluster) as jq, Client(jq) as own:
+        with make_jobqueue_cluster(cluster, started) as jq, Client(jq) as own:
             yield own
     else:
         n = default_workers() if workers is None else workers

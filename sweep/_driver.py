@@ -421,7 +421,9 @@ def run_sweep(
     limits : JobLimits, optional
         Wall time and memory of one job, enforced on the workers: each job then runs
         in a child process of its worker thread, killed past a limit; the job is
-        recorded failed (its message names the limit) and the sweep goes on.
+        recorded failed (its message names the limit) and the sweep goes on. The
+        workers the sweep starts then run without dask's profiler, which cannot see
+        into the children (:func:`sweep._cluster.connect`).
 
     Returns
     -------
@@ -489,7 +491,11 @@ def run_sweep(
             status, index, address, placement = "interrupted", None, None, None
             try:
                 with connect(
-                    workers=workers, scheduler=scheduler, cluster=cluster, client=client
+                    workers=workers,
+                    scheduler=scheduler,
+                    cluster=cluster,
+                    client=client,
+                    profile=limits is None,  # limited jobs run in children it cannot see
                 ) as live:
                     link, address = dashboard_link(live), live.scheduler.address
                     placement = Placement(live)

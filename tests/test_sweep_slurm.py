@@ -10,7 +10,9 @@ store compared bitwise (every data variable) with the same config run on a Local
 two batch jobs finish the sweep; a job cancelled with scancel and one that hits its walltime
 are replaced and nothing is lost or duplicated; a store moves from a local run to SLURM and
 back; ``cluster.adapt`` grows the number of batch jobs with the queue and shrinks it when
-the queue is empty.
+the queue is empty. The cancellation and the move between placements take 3-4 minutes
+each and are marked ``slow`` (``pytest -m slow``); the default suite moves stores between
+placements without SLURM (``tests/test_sweep_placement.py``).
 """
 
 from __future__ import annotations
@@ -146,15 +148,27 @@ def _run(text: str, store: Path, *extra: str, timeout: float = 300) -> str:
     return out
 
 
+class _References:
+    """The sweeps ``small``, ``medium`` and ``slow`` on a LocalCluster of two workers,
+    each run the first time a test asks for it (the default suite needs only ``small``)."""
+
+    TEXTS = {"small": SMALL, "medium": MEDIUM, "slow": SLOW}
+
+    def __init__(self, where: Path):
+        self.where = where
+
+    def run(self, name: str) -> Path:
+        store = self.where / f"{name}.zarr"
+        if not store.exists():
+            _run(self.TEXTS[name], store, "--workers", "2")
+        return store
+
+    __getitem__ = run
+
+
 @pytest.fixture(scope="session")
 def reference(tmp_path_factory):
-    """The small and the slow sweep on a LocalCluster of two workers."""
-    where = tmp_path_factory.mktemp("reference")
-    texts = {"small": SMALL, "medium": MEDIUM, "slow": SLOW}
-    stores = {name: where / f"{name}.zarr" for name in texts}
-    for name, text in texts.items():
-        _run(text, stores[name], "--workers", "2")
-    return stores
+    return _References(tmp_path_factory.mktemp("reference"))
 
 
 def _jobs() -> dict[str, str]:
@@ -198,9 +212,11 @@ def test_two_batch_jobs_finish_the_sweep_bitwise_equal_to_local(slurm, reference
     assert list(tmp_path.glob("slurm-logs/*.err")), "the batch jobs wrote no logs"
 
 
+@pytest.mark.slow  # 3-4 min: SLURM checks time limits every 30 s, then replaces the jobs
 def test_cancelled_job_and_walltime_are_replaced_nothing_lost_or_duplicated(
     slurm, reference, tmp_path
 ):
+    reference.run("slow")  # before the clock of the waits below starts
     store, cfg = tmp_path / "slow.zarr", tmp_path / "slow.yaml"
     cfg.write_text(_with_cluster(SLOW, tmp_path, jobs=2))
     proc = _gridnoise("run", str(cfg), "-o", str(store), "--no-progress", cwd=tmp_path)
@@ -241,7 +257,9 @@ def _interrupt_midway(text: str, store: Path, *extra: str) -> None:
     assert 1 <= _done(store) < 32
 
 
+@pytest.mark.slow  # 3 min; the default suite resumes across placements without SLURM
 def test_store_begun_locally_resumes_on_slurm_and_back(slurm, reference, tmp_path):
+    reference.run("medium")
     on_slurm = _with_cluster(MEDIUM, tmp_path, jobs=2)
     local_first = tmp_path / "local-first.zarr"
     _interrupt_midway(MEDIUM, local_first, "--workers", "1")
