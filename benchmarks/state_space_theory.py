@@ -24,6 +24,7 @@ from threadpoolctl import threadpool_limits
 
 from gridnoise.grids import load_grid
 from gridnoise.inertia import inertia_profile
+from gridnoise.jobs.noise import THEORY_TOL as TOL  # the jobs' accuracy
 from gridnoise.noise import LevyNoise
 from gridnoise.operating_point import solve_operating_point
 from gridnoise.theory import state_space_modes, stationary_cumulants
@@ -34,7 +35,6 @@ _spec.loader.exec_module(_machine)
 cpu = _machine.cpu
 
 NOISE = LevyNoise(sigma=0.1, skewness=1.5, kurtosis=4.0, tau0=300.0)  # Figs. 5 and 6
-TOL = 1e-6  # the jobs' (gridnoise.jobs.noise.THEORY_TOL)
 
 
 def main(argv=None) -> None:

@@ -99,6 +99,7 @@ def _cpu_seconds(proc: psutil.Process) -> float:
     return times.user + times.system
 
 
+@contextlib.contextmanager
 def _defaults() -> Iterator[Client]:
     with (
         LocalCluster(
@@ -113,12 +114,7 @@ def housekeeping(seconds: float, profile: bool | None) -> str:
     """CPU shares of an idle 2-worker cluster over ``seconds``: dask's defaults (``profile``
     None) or :func:`sweep._cluster.connect`'s workers (with or without the profiler)."""
     me = psutil.Process()
-    opened = (
-        contextlib.contextmanager(_defaults)()
-        if profile is None
-        else connect(workers=2, profile=profile)
-    )
-    with opened as client:
+    with _defaults() if profile is None else connect(workers=2, profile=profile) as client:
         client.run(lambda: None)
         pids = set(client.run(os.getpid).values())
         workers = [p for p in me.children(recursive=True) if p.pid in pids]

@@ -156,14 +156,14 @@ class _References:
 
     def __init__(self, where: Path):
         self.where = where
+        self.finished: set[str] = set()  # a run that failed leaves no reference behind
 
-    def run(self, name: str) -> Path:
+    def __getitem__(self, name: str) -> Path:
         store = self.where / f"{name}.zarr"
-        if not store.exists():
-            _run(self.TEXTS[name], store, "--workers", "2")
+        if name not in self.finished:
+            _run(self.TEXTS[name], store, "--workers", "2", "--overwrite")
+            self.finished.add(name)
         return store
-
-    __getitem__ = run
 
 
 @pytest.fixture(scope="session")
@@ -216,7 +216,7 @@ def test_two_batch_jobs_finish_the_sweep_bitwise_equal_to_local(slurm, reference
 def test_cancelled_job_and_walltime_are_replaced_nothing_lost_or_duplicated(
     slurm, reference, tmp_path
 ):
-    reference.run("slow")  # before the clock of the waits below starts
+    reference["slow"]  # run now, before the clock of the waits below starts
     store, cfg = tmp_path / "slow.zarr", tmp_path / "slow.yaml"
     cfg.write_text(_with_cluster(SLOW, tmp_path, jobs=2))
     proc = _gridnoise("run", str(cfg), "-o", str(store), "--no-progress", cwd=tmp_path)
@@ -259,7 +259,7 @@ def _interrupt_midway(text: str, store: Path, *extra: str) -> None:
 
 @pytest.mark.slow  # 3 min; the default suite resumes across placements without SLURM
 def test_store_begun_locally_resumes_on_slurm_and_back(slurm, reference, tmp_path):
-    reference.run("medium")
+    reference["medium"]  # run now, before the sweeps it is compared with
     on_slurm = _with_cluster(MEDIUM, tmp_path, jobs=2)
     local_first = tmp_path / "local-first.zarr"
     _interrupt_midway(MEDIUM, local_first, "--workers", "1")
