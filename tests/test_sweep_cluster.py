@@ -26,6 +26,9 @@ def test_sample_slurm_section_builds_a_job_script(tmp_path, monkeypatch):
     spec = yaml.safe_load(SAMPLE.read_text())["cluster"]
     assert spec["kind"] == "slurm"
     spec["jobs"] = 0  # build, do not submit
+    # a free port: another test file's scheduler may hold dask's default 8787 (dask then
+    # warns, and the suite's warnings are errors)
+    spec["scheduler_options"] = {"dashboard_address": ":0"}
     cluster = make_jobqueue_cluster(spec)
     try:
         script = cluster.job_script()

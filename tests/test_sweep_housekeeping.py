@@ -44,6 +44,8 @@ def test_batch_jobs_export_the_settings_under_names_dask_reads(tmp_path, monkeyp
         "memory": "1GB",
         "jobs": 0,
         "job_script_prologue": ["source ~/venv/bin/activate"],
+        # a free port: another test file's scheduler may hold dask's default 8787
+        "scheduler_options": {"dashboard_address": ":0"},
     }
     cluster = make_jobqueue_cluster(spec, {PROFILE: False, TICK: "1s"})
     try:
