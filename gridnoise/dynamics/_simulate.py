@@ -486,8 +486,9 @@ class _Kernel:
         sysm = permuted(job.system, self.order)
         n, r = sysm.n_nodes, job.n_real
         self.job = job
-        self.d = np.zeros((n, r))
-        self.w = np.zeros((n, r))
+        zeros = _blocking.line_aligned_zeros  # threads share no cache line
+        self.d = zeros((n, r))
+        self.w = zeros((n, r))
         linear = job.dynamics is Dynamics.LINEAR
         self.observed = None
         weights = None if job.angle_weights is None else job.angle_weights[self.order]
@@ -517,24 +518,24 @@ class _Kernel:
         p_base = np.zeros(n) if linear else np.array(sysm.power, dtype=np.float64)
         order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
         m, dmp = np.array(sysm.inertia), np.array(sysm.damping)
-        self.buf = np.zeros((n_slots, n, r))
-        self.moments = np.zeros((5, n, r))
-        mbar = np.zeros(r)
+        self.buf = zeros((n_slots, n, r))
+        self.moments = zeros((5, n, r))
+        mbar = zeros(r)
         if job.scheme is Scheme.RK4:
             minv = np.where(order2, 1.0 / np.where(order2, m, 1.0), 0.0)
             self.nodes = (p_base, dmp, minv, 1.0 / dmp, order2)
-            self.work = tuple(np.zeros((n, r)) for _ in range(5)) + (mbar,)
+            self.work = tuple(zeros((n, r)) for _ in range(5)) + (mbar,)
             self.extra = ()
         else:
             self.nodes = (p_base, dmp, m, order2)
             self.work = (
-                np.zeros((n, r)),
-                np.zeros((n, r)),
-                np.zeros((4, n, r)),
-                np.zeros((4, n, r)),
-                np.zeros((n, r)),
-                np.zeros((n, r)),
-                np.zeros((n, r)),
+                zeros((n, r)),
+                zeros((n, r)),
+                zeros((4, n, r)),
+                zeros((4, n, r)),
+                zeros((n, r)),
+                zeros((n, r)),
+                zeros((n, r)),
                 mbar,
             )
             factor = factorise(sysm, job.dt)
