@@ -179,13 +179,13 @@ def test_the_automatic_block_is_at_most_64_columns_of_one_size():
     assert result.attempted >= 7 and result.failed == 0
 
 
+
 @pytest.mark.parametrize("scheme", ["rk4", "ros34pw2"])
-def test_threads_write_no_shared_cache_line(case118, scheme):
-    # Two threads write columns 0:8 and 8:16 of every (..., N, R) array. Each array
-    # must start a 64-byte line, so that with R a multiple of 8 every row and every split
-    # between threads start one too: a line holding both threads' columns moves between
-    # the cores on each write (two threads ran 4.5x slower than one on an AMD EPYC).
-    from gridnoise.dynamics._simulate import _Kernel, _resolve
+def test_threads_write_no_shared_memory(case118, scheme):
+    # Each thread advances its realisations in arrays of its own: threads that wrote
+    # disjoint columns of the same rows (neighbouring cache lines) ran at 0.24-1.25x one
+    # thread, from run to run, on an AMD EPYC; separate arrays at 1.4-1.6x.
+    from gridnoise.dynamics._simulate import _kernel, _resolve, _ThreadedKernel
 
     noise = LevyNoise(sigma=0.02, skewness=-0.5, kurtosis=2.0, tau0=0.5)
     job = _resolve(
@@ -195,7 +195,7 @@ def test_threads_write_no_shared_cache_line(case118, scheme):
         dt=0.01,
         duration=1.0,
         burn_in=0.0,
-        realisations=16,
+        realisations=20,
         seed=5,
         dynamics="nonlinear",
         scheme=scheme,
@@ -206,11 +206,15 @@ def test_threads_write_no_shared_cache_line(case118, scheme):
         noise_substeps=1,
         observables=("frequency", "flow"),
     )
-    assert column_ranges(16, job.chunk, job.threads) == [(0, 8), (8, 16)]
-    kernel = _Kernel(job, n_slots=4, batch=2)
-    arrays = [kernel.d, kernel.w, kernel.buf, kernel.moments, *kernel.work]
-    arrays += [a for a in kernel.obs[3:7] if not isinstance(a, tuple)] + list(kernel.obs[5])
-    written = [a for a in arrays if a.ndim >= 1 and a.shape[-1] == 16]
-    assert len(written) >= 14
-    for a in written:
-        assert a.flags.c_contiguous and a.ctypes.data % _blocking.CACHE_LINE == 0, a.shape
+    kernel = _kernel(job, n_slots=4, batch=2)
+    assert isinstance(kernel, _ThreadedKernel)
+    assert kernel.ranges == [(0, 16), (16, 20)]
+    one, two = kernel.parts
+    assert (one.job.n_real, two.job.n_real) == (16, 4)
+
+    def written(part):
+        obs = [a for a in part.obs[3:7] if not isinstance(a, tuple)] + list(part.obs[5])
+        return [part.d, part.w, part.buf, part.moments, *part.work, *obs]
+
+    for a in written(one):
+        assert not any(np.shares_memory(a, b) for b in written(two))

@@ -28,12 +28,8 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 __all__: list[str] = []
 
-#: Bytes of a cache line on the x86-64 machines this runs on (Intel and AMD).
-CACHE_LINE = 64
 #: Largest automatic block (columns): measured best on N = 2000–2869, R = 64.
 MAX_BLOCK = 64
 #: Blocks are multiples of this many columns (one AVX-512 vector of doubles).
@@ -87,23 +83,3 @@ def column_ranges(n_real: int, block: int, threads: int) -> list[tuple[int, int]
     parts = min(max(threads, 1), n_blocks)
     edges = [min(n_real, block * ((n_blocks * t) // parts)) for t in range(parts + 1)]
     return [(lo, hi) for lo, hi in zip(edges[:-1], edges[1:], strict=True) if hi > lo]
-
-
-def line_aligned_zeros(shape, dtype=np.float64) -> np.ndarray:
-    """Zeros, C-contiguous, whose first element starts a cache line (:data:`CACHE_LINE`).
-
-    The threads of ``simulate(threads=...)`` write disjoint column ranges of the same
-    ``(..., N, R)`` arrays, split at multiples of :data:`ALIGN` columns (64 bytes of
-    float64). With the array's start on a line boundary and R a multiple of
-    :data:`ALIGN`, every row and every split then fall on line boundaries too, so no two
-    threads ever write the same cache line. numpy's own allocations start 16 bytes into a
-    line: the line at each split then holds both threads' columns, and passing it between
-    the cores on every write made two threads 4.5× slower than one on an AMD EPYC
-    (pegase2869, R = 64: 45.5 against 205.7 M node-steps/s).
-    """
-    dtype = np.dtype(dtype)
-    shape = (shape,) if isinstance(shape, int) else tuple(shape)
-    nbytes = math.prod(shape) * dtype.itemsize
-    raw = np.zeros(nbytes + CACHE_LINE, dtype=np.uint8)
-    start = -raw.ctypes.data % CACHE_LINE
-    return raw[start : start + nbytes].view(dtype).reshape(shape)

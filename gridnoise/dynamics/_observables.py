@@ -25,7 +25,6 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._blocking import line_aligned_zeros
 from ._kernels import HALF_PI, fast_sin
 
 __all__: list[str] = []
@@ -287,17 +286,16 @@ class ObservableStats:
             np.array([frequency_threshold]),
         )
         lines = (orient, f0, np.zeros(e) if linear else f0.copy(), limit)
-        zeros = line_aligned_zeros  # the threads of simulate() share no cache line
-        self.freq_mom = zeros((5, n, r) if self.frequency else (5, 0, 0))
-        self.flow_mom = zeros((5, e, r) if self.flow else (5, 0, 0))
+        self.freq_mom = np.zeros((5, n, r) if self.frequency else (5, 0, 0))
+        self.flow_mom = np.zeros((5, e, r) if self.flow else (5, 0, 0))
         zn = (n, r) if self.frequency else (0, 0)
         ze = (e, r) if self.flow else (0, 0)
         # event counts in float32 (exact to 2**24 per batch): less memory traffic
         self.counts = (
-            zeros(zn, np.float32),
-            zeros(zn, np.float32),
-            zeros(zn),
-            zeros(ze, np.float32),
+            np.zeros(zn, np.float32),
+            np.zeros(zn, np.float32),
+            np.zeros(zn),
+            np.zeros(ze, np.float32),
         )
         flags = np.array([self.frequency, self.flow], dtype=np.int64)
         self.obs = (
@@ -307,7 +305,7 @@ class ObservableStats:
             self.freq_mom,
             self.flow_mom,
             self.counts,
-            zeros(r),
+            np.zeros(r),
             np.zeros(0),
         )
         self.batch = batch

@@ -33,7 +33,7 @@ import math
 import time
 from collections.abc import Sequence
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -486,9 +486,8 @@ class _Kernel:
         sysm = permuted(job.system, self.order)
         n, r = sysm.n_nodes, job.n_real
         self.job = job
-        zeros = _blocking.line_aligned_zeros  # threads share no cache line
-        self.d = zeros((n, r))
-        self.w = zeros((n, r))
+        self.d = np.zeros((n, r))
+        self.w = np.zeros((n, r))
         linear = job.dynamics is Dynamics.LINEAR
         self.observed = None
         weights = None if job.angle_weights is None else job.angle_weights[self.order]
@@ -518,24 +517,24 @@ class _Kernel:
         p_base = np.zeros(n) if linear else np.array(sysm.power, dtype=np.float64)
         order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
         m, dmp = np.array(sysm.inertia), np.array(sysm.damping)
-        self.buf = zeros((n_slots, n, r))
-        self.moments = zeros((5, n, r))
-        mbar = zeros(r)
+        self.buf = np.zeros((n_slots, n, r))
+        self.moments = np.zeros((5, n, r))
+        mbar = np.zeros(r)
         if job.scheme is Scheme.RK4:
             minv = np.where(order2, 1.0 / np.where(order2, m, 1.0), 0.0)
             self.nodes = (p_base, dmp, minv, 1.0 / dmp, order2)
-            self.work = tuple(zeros((n, r)) for _ in range(5)) + (mbar,)
+            self.work = tuple(np.zeros((n, r)) for _ in range(5)) + (mbar,)
             self.extra = ()
         else:
             self.nodes = (p_base, dmp, m, order2)
             self.work = (
-                zeros((n, r)),
-                zeros((n, r)),
-                zeros((4, n, r)),
-                zeros((4, n, r)),
-                zeros((n, r)),
-                zeros((n, r)),
-                zeros((n, r)),
+                np.zeros((n, r)),
+                np.zeros((n, r)),
+                np.zeros((4, n, r)),
+                np.zeros((4, n, r)),
+                np.zeros((n, r)),
+                np.zeros((n, r)),
+                np.zeros((n, r)),
                 mbar,
             )
             factor = factorise(sysm, job.dt)
@@ -551,43 +550,128 @@ class _Kernel:
         store = np.int64(1 if self.buf.shape[0] > 0 else 0)
         sampling = (np.int64(burn), np.int64(job.sample_every), np.int64(slot0), store)
         fn = rk4_block if job.scheme is Scheme.RK4 else ros_block
+        return fn(
+            self.d,
+            self.w,
+            job.dt,
+            n_steps,
+            step0,
+            self.graph,
+            self.nodes,
+            src,
+            noise,
+            sampling,
+            self.buf,
+            self.moments,
+            (np.int64(job.chunk), np.int64(0), np.int64(job.n_real)),
+            self.work,
+            *self.extra,
+            self.obs,
+        )
 
-        def columns(lo_hi: tuple[int, int]) -> int:
-            cols = (np.int64(job.chunk), np.int64(lo_hi[0]), np.int64(lo_hi[1]))
-            return fn(
-                self.d,
-                self.w,
-                job.dt,
-                n_steps,
-                step0,
-                self.graph,
-                self.nodes,
-                src,
-                noise,
-                sampling,
-                self.buf,
-                self.moments,
-                cols,
-                self.work,
-                *self.extra,
-                self.obs,
+    def flush(self, count: int, stats: BatchStatistics) -> None:
+        """Hand the sums of a batch of ``count`` samples to ``stats`` (and the observables')."""
+        _flush_batch(self.moments, count, stats)
+        if self.observed is not None:
+            self.observed.flush(count)
+
+    def samples(self, count: int) -> np.ndarray:
+        """The first ``count`` samples of the last :meth:`advance`, (count, N, R)."""
+        return self.buf[:count]
+
+
+class _ThreadedKernel:
+    """``simulate(threads=T)``: one :class:`_Kernel` per thread, on disjoint realisations.
+
+    Each thread's kernel has arrays of its own (its columns contiguous), so the threads
+    share no memory they write. Threads that wrote disjoint columns of the same rows ran
+    at 0.24–1.25x one thread on an AMD EPYC, from run to run (pegase2869, R = 64; a row's
+    columns are neighbouring cache lines); separate arrays ran at 1.4–1.6x. A batch's
+    sums are gathered into (…, R) arrays for the statistics and the restarted sums
+    scattered back; every column sees the operations of one thread, so the bits do not
+    change.
+    """
+
+    def __init__(self, job: _Job, n_slots: int, batch: int, ranges) -> None:
+        self.job = job
+        self.ranges = ranges
+        self.parts = [
+            _Kernel(replace(job, n_real=hi - lo, threads=1), n_slots, batch)
+            for lo, hi in ranges
+        ]
+        self.inv = self.parts[0].inv
+        r = job.n_real
+        first = self.parts[0]
+        self.moments = np.zeros(first.moments.shape[:-1] + (r,))
+        self.observed = None
+        if first.observed is not None:
+            # the statistics of all R columns, fed from the parts' sums at every flush
+            self.observed = _observables.ObservableStats(
+                job.system,
+                permuted(job.system, first.order),
+                first.order,
+                job.observables,
+                job.sources,
+                linear=job.dynamics is Dynamics.LINEAR,
+                n_real=r,
+                batch=batch,
+                frequency_threshold=job.frequency_threshold,
+                loading_limit=job.loading_limit,
             )
 
-        ranges = _blocking.column_ranges(job.n_real, job.chunk, job.threads)
-        if len(ranges) == 1:
-            return columns(ranges[0])
-        # disjoint column ranges of the same arrays; the kernels release the GIL
-        with ThreadPoolExecutor(max_workers=len(ranges)) as pool:
-            failed = list(pool.map(columns, ranges))
+    def _pairs(self):
+        """(gathered, [the parts' arrays]) for every (…, R) array a flush changes."""
+        yield self.moments, [p.moments for p in self.parts]
+        if self.observed is not None:
+            parts = [p.observed for p in self.parts]
+            yield self.observed.freq_mom, [o.freq_mom for o in parts]
+            yield self.observed.flow_mom, [o.flow_mom for o in parts]
+            for k in (0, 1, 3):  # exceedances, upcrossings, loading (not the last sample)
+                yield self.observed.counts[k], [o.counts[k] for o in parts]
+
+    def advance(
+        self, n_steps: int, step0: int, src: np.ndarray, noise: np.ndarray, slot0: int, record: bool
+    ) -> int:
+        def part(k: int) -> int:
+            lo, hi = self.ranges[k]
+            block = np.ascontiguousarray(noise[..., lo:hi])
+            return self.parts[k].advance(n_steps, step0, src, block, slot0, record)
+
+        # the kernels release the GIL
+        with ThreadPoolExecutor(max_workers=len(self.parts)) as pool:
+            failed = list(pool.map(part, range(len(self.parts))))
         # the first failing range in column order: what one thread would have returned
         return next((f for f in failed if f >= 0), -1)
+
+    def flush(self, count: int, stats: BatchStatistics) -> None:
+        pairs = list(self._pairs())
+        for whole, parts in pairs:
+            if whole.size:
+                np.concatenate(parts, axis=-1, out=whole)
+        _flush_batch(self.moments, count, stats)
+        if self.observed is not None:
+            self.observed.flush(count)
+        for whole, parts in pairs:
+            for (lo, hi), a in zip(self.ranges, parts, strict=True):
+                a[...] = whole[..., lo:hi]
+
+    def samples(self, count: int) -> np.ndarray:
+        return np.concatenate([p.buf[:count] for p in self.parts], axis=-1)
+
+
+def _kernel(job: _Job, n_slots: int, batch: int):
+    """The job's kernel: a :class:`_ThreadedKernel` where its threads get columns."""
+    ranges = _blocking.column_ranges(job.n_real, job.chunk, job.threads)
+    if len(ranges) == 1:
+        return _Kernel(job, n_slots, batch)
+    return _ThreadedKernel(job, n_slots, batch, ranges)
 
 
 def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
     n, r, m = job.system.n_nodes, job.n_real, len(job.sources)
     store = bool(histogram_bins or series_every)
     n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n * r), 4, 256)) if store else 0
-    kernel = _Kernel(job, n_slots, batch)
+    kernel = _kernel(job, n_slots, batch)
     noise_stream = NoiseStream(
         job.processes, job.seed, r, job.dt, job.noise_substeps, common=job.common
     )
@@ -618,12 +702,10 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
             done = (step + size - job.burn_steps) // job.sample_every
             pending = done - flushed
             if pending == batch or (step + size >= job.n_steps and pending > 0):
-                _flush_batch(kernel.moments, pending, stats)
-                if kernel.observed is not None:
-                    kernel.observed.flush(pending)
+                kernel.flush(pending, stats)
                 flushed = done
             if store:
-                block = kernel.buf[: done - slot0]
+                block = kernel.samples(done - slot0)
                 if hist is not None:
                     hist.update(block)
                 if series is not None:
