@@ -1,5 +1,5 @@
-# Paper Fig. 3 (full size; takes hours: 2.2-6.7 h on 2 cores, estimated from measured costs
-# below): skewness and excess kurtosis of the voltage angle per node of the GB transmission
+# Paper Fig. 3 (full size: 37.7 min measured end to end on 2 cores, below): skewness and
+# excess kurtosis of the voltage angle per node of the GB transmission
 # grid for 1, 40 and 120 independent noise sources, at a long and at a short noise
 # correlation time, with the paper's noise: a3 = -0.15, a4 = 0.4 at long tau0; a3 = -1.4,
 # a4 = 18.9 at short tau0.
@@ -8,7 +8,8 @@
 #   gridnoise report fig3.zarr -o fig3-report  # node_panels_<inertia>.png is the figure
 #
 # What the figure should show (node_panels_*.png; blue: long tau0, red: short tau0;
-# crosses: simulation, circles: exact theory of the linearised dynamics): with one source
+# points with their standard errors: simulation, lines: exact theory of the linearised
+# dynamics): with one source
 # and long tau0 every node's skewness and kurtosis are close to the injected a3, a4 up to
 # the sign of the Green's function G1 (odd cumulants flip far from the source); at short
 # tau0 they are much smaller and fall off away from the source; with 40 and 120 sources
@@ -21,12 +22,15 @@
 # accuracy step of both and within RK4's stability limit once the GB case's buses joined
 # by |x| < 1e-4 pu are merged (0.0116 s; unmerged 0.0045 s). Nested random placements:
 # the source of M = 1 is among the 40, which are among the 120; the map row shows them.
-# Runtime, estimated from costs measured end to end (python benchmarks/paper_runtimes.py
-# --only fig3: this config at 40 and 120 simulated seconds, 2 workers, 2026-12-22): 0.80 s
-# per simulated second per job (17.3 M node-steps/s, 88 % of the RK4 kernel's rate on GB in
-# the same session, 19.7 M) plus 75 s per job for the grid, operating point and theory, so
-# 6 jobs x 10000 s on 2 workers take 6.7 h on that machine, an AMD EPYC whose kernel ran at
-# a third of the README's quiet-machine rate (60.3 M on GB); at that rate, about 2.2 h.
+# Runtime, measured end to end: `gridnoise run configs/fig3.yaml` (2 local workers, the
+# default) took 2260.8 s (37.7 min; 6 jobs, 4452 CPU-s; the largest process 547 MB) on an
+# AMD EPYC (Zen 5, AVX-512, 2 cores, 1 MB L2 each, 32 MB L3), 2026-12-24, whose RK4
+# kernel ran at 236 M node-steps/s per core on GB in the same session
+# (python benchmarks/integrator.py --quick); a few short test runs shared the machine
+# for some minutes. On the slower AMD EPYC of 2026-12-22 (its
+# kernel at 19.7 M on GB) the same config was estimated at 6.7 h from its costs measured
+# at 40 and 120 simulated seconds (python benchmarks/paper_runtimes.py --only fig3: 0.80 s
+# per simulated second per job plus 75 s per job), about 2.2 h at 60 M.
 # The reduced variant: 11 min.
 name: fig3
 seed: 20223

@@ -64,6 +64,7 @@ FIGURES: tuple[DocFigure, ...] = (
         "Fig. 1 (homogeneous beside it)",
     ),
     DocFigure("fig3-small-node-panels.png", "fig3-small", "node_panels_*.png", "Fig. 3"),
+    DocFigure("fig3-node-panels.png", "fig3", "node_panels_*.png", "Fig. 3 (full size)"),
     DocFigure(
         "fig4-small-angle-distributions.png", "fig4-small", "angle_distributions_*.png", "Fig. 4"
     ),

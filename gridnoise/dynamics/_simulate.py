@@ -184,9 +184,10 @@ def simulate(
         (:func:`gridnoise.dynamics._blocking.block_size`, which says why it is not sized
         from the caches). Results do not depend on it (bit for bit).
     threads : int
-        Threads that share the realisation blocks (>= 1; the kernels release the GIL).
-        Results do not depend on it (bit for bit). A sweep runs one single-threaded
-        job per core, which is faster for many jobs than threads within a job.
+        Threads (>= 1; the kernels release the GIL). Each takes a contiguous range of
+        whole blocks, in arrays of its own. Results do not depend on it (bit for bit).
+        A sweep runs one single-threaded job per core, which is faster for many jobs
+        than threads within a job.
     noise_substeps : int
         Sample the noise at ``dt/noise_substeps`` and hold each step's exact average.
         The noise path depends only on (seed, dt/noise_substeps, sources, R), so runs
