@@ -179,7 +179,6 @@ def test_the_automatic_block_is_at_most_64_columns_of_one_size():
     assert result.attempted >= 7 and result.failed == 0
 
 
-
 @pytest.mark.parametrize("scheme", ["rk4", "ros34pw2"])
 def test_threads_write_no_shared_memory(case118, scheme):
     # Each thread advances its realisations in arrays of its own: threads that wrote

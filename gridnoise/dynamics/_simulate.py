@@ -597,8 +597,7 @@ class _ThreadedKernel:
         self.job = job
         self.ranges = ranges
         self.parts = [
-            _Kernel(replace(job, n_real=hi - lo, threads=1), n_slots, batch)
-            for lo, hi in ranges
+            _Kernel(replace(job, n_real=hi - lo, threads=1), n_slots, batch) for lo, hi in ranges
         ]
         self.inv = self.parts[0].inv
         r = job.n_real
