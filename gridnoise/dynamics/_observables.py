@@ -32,23 +32,14 @@ __all__: list[str] = []
 TWO_PI_INV = 0.15915494309189535  # 1 / 2π
 
 
-@nb.njit(cache=True, inline="always")
-def _add(c, s1, s2, s3, s4, r, x):
-    """Add the sample x to the sums about the centre c of column r."""
-    dd = x - c[r]
-    d2 = dd * dd
-    s1[r] += dd
-    s2[r] += d2
-    s3[r] += d2 * dd
-    s4[r] += d2 * d2
-
-
 @nb.njit(cache=True)
 def _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, row, first):
     """Scatter the flows of state d into ``force``, add their samples; count bad lines.
 
     The scatter is :func:`~gridnoise.dynamics._kernels.line_forces` (check, no zeroing):
-    the same operations, so a kernel can reuse ``force`` for its next step.
+    the same operations, so a kernel can reuse ``force`` for its next step. Arrays are
+    indexed in place, never sliced into rows (here and in :func:`sample_observables`):
+    the row views per line and per node made the frequency statistics cost 3x more.
     """
     heads, tails, weight, delta0, linear = graph
     orient, flow0, offset, limit = lines
@@ -59,25 +50,21 @@ def _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, row, first)
         j = tails[e]
         b = weight[e]
         d0 = delta0[e]
-        di = d[i]
-        dj = d[j]
-        fi = force[i]
-        fj = force[j]
         if linear:
             for r in range(r0, r1):
-                x = d0 + (di[r] - dj[r])
+                x = d0 + (d[i, r] - d[j, r])
                 bad += 0 if abs(x) <= HALF_PI else 1
-                v = b * (di[r] - dj[r])
-                fi[r] += v
-                fj[r] -= v
+                v = b * (d[i, r] - d[j, r])
+                force[i, r] += v
+                force[j, r] -= v
                 row[r] = v
         else:
             for r in range(r0, r1):
-                x = d0 + (di[r] - dj[r])
+                x = d0 + (d[i, r] - d[j, r])
                 bad += 0 if abs(x) <= HALF_PI else 1
                 v = b * fast_sin(x)
-                fi[r] += v
-                fj[r] -= v
+                force[i, r] += v
+                force[j, r] -= v
                 row[r] = v
         if not moments:
             continue
@@ -85,44 +72,41 @@ def _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, row, first)
         f0 = flow0[e]
         off = offset[e]
         lim = limit[e]
-        lo = loading[e]
-        c = flow_mom[0, e]
-        s1 = flow_mom[1, e]
-        s2 = flow_mom[2, e]
-        s3 = flow_mom[3, e]
-        s4 = flow_mom[4, e]
         if first:
             for r in range(r0, r1):
-                c[r] = sg * (row[r] - off)
+                flow_mom[0, e, r] = sg * (row[r] - off)
         for r in range(r0, r1):
             dev = row[r] - off
-            lo[r] += np.float32(1.0) if abs(f0 + dev) > lim else np.float32(0.0)
-            _add(c, s1, s2, s3, s4, r, sg * dev)
+            loading[e, r] += np.float32(1.0) if abs(f0 + dev) > lim else np.float32(0.0)
+            # the sample sg * dev about the centre: its sums of d, d², d³, d⁴
+            dd = sg * dev - flow_mom[0, e, r]
+            d2 = dd * dd
+            flow_mom[1, e, r] += dd
+            flow_mom[2, e, r] += d2
+            flow_mom[3, e, r] += d2 * dd
+            flow_mom[4, e, r] += d2 * d2
     return bad
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _frequency_row(mom, counts, i, row, thr, r0, r1, first):
     """Add the frequencies row[r0:r1] (Hz) of node i: moments, exceedances, upcrossings."""
     exceed, upcross, previous, _loading = counts
-    c = mom[0, i]
-    s1 = mom[1, i]
-    s2 = mom[2, i]
-    s3 = mom[3, i]
-    s4 = mom[4, i]
-    ex = exceed[i]
-    up = upcross[i]
-    prev = previous[i]
     if first:
         for r in range(r0, r1):
-            c[r] = row[r]
-            prev[r] = row[r]
+            mom[0, i, r] = row[r]
+            previous[i, r] = row[r]
     for r in range(r0, r1):
         f = row[r]
-        _add(c, s1, s2, s3, s4, r, f)
-        ex[r] += np.float32(1.0) if abs(f) > thr else np.float32(0.0)
-        up[r] += np.float32(1.0) if prev[r] <= thr < f else np.float32(0.0)
-        prev[r] = f
+        dd = f - mom[0, i, r]
+        d2 = dd * dd
+        mom[1, i, r] += dd
+        mom[2, i, r] += d2
+        mom[3, i, r] += d2 * dd
+        mom[4, i, r] += d2 * d2
+        exceed[i, r] += np.float32(1.0) if abs(f) > thr else np.float32(0.0)
+        upcross[i, r] += np.float32(1.0) if previous[i, r] <= thr < f else np.float32(0.0)
+        previous[i, r] = f
 
 
 @nb.njit(cache=True)
@@ -164,15 +148,13 @@ def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, force, first):
     thr = threshold[0]
     for i in range(d.shape[0]):
         if order2[i]:
-            wi = w[i]
             for r in range(r0, r1):
-                row[r] = wi[r] * TWO_PI_INV
+                row[r] = w[i, r] * TWO_PI_INV
         elif not forced[i]:
             pb = p_base[i]
             di = dinv[i]
-            fi = force[i]
             for r in range(r0, r1):
-                row[r] = (pb - fi[r]) * di * TWO_PI_INV
+                row[r] = (pb - force[i, r]) * di * TWO_PI_INV
         else:
             continue
         _frequency_row(freq_mom, counts, i, row, thr, r0, r1, first)
@@ -181,10 +163,8 @@ def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, force, first):
         if forced[i]:
             pb = p_base[i]
             di = dinv[i]
-            nq = noise_k[q]
-            fi = force[i]
             for r in range(r0, r1):
-                row[r] = (pb - (fi[r] - nq[r])) * di * TWO_PI_INV
+                row[r] = (pb - (force[i, r] - noise_k[q, r])) * di * TWO_PI_INV
             _frequency_row(freq_mom, counts, i, row, thr, r0, r1, first)
     return bad
 
