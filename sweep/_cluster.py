@@ -13,7 +13,8 @@ from contextlib import contextmanager
 from typing import Any
 
 import dask
-from distributed import Client, LocalCluster
+from distributed import Client, LocalCluster, WorkerPlugin
+from distributed.core import Status
 
 from ._errors import SweepError
 
@@ -364,6 +365,39 @@ _TICK = {"distributed.admin.tick.interval": "1s"}
 _NO_PROFILE = {"distributed.worker.profile.enabled": False}
 
 
+class _ClosingHeartbeat(logging.Filter):
+    """Drops a worker's "Failed to communicate with scheduler during heartbeat." record
+    once the worker is closing.
+
+    A heartbeat in flight when a worker closes its connections fails, and distributed logs
+    that at ERROR with a traceback (dask/distributed#5371): at the end of a finished sweep,
+    now and then, on a fast machine. A heartbeat that fails while the worker runs (the
+    scheduler gone) is still shown.
+    """
+
+    MESSAGE = "Failed to communicate with scheduler during heartbeat"
+    CLOSING = (Status.closing, Status.closed, Status.closing_gracefully)
+
+    def __init__(self, worker) -> None:
+        super().__init__()
+        self.worker = worker
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        closing = getattr(self.worker, "status", None) in self.CLOSING
+        return not (closing and record.getMessage().startswith(self.MESSAGE))
+
+
+class _QuietClose(WorkerPlugin):
+    """Installs :class:`_ClosingHeartbeat` in each worker of a cluster started here."""
+
+    name = "sweep-quiet-close"
+
+    def setup(self, worker) -> None:
+        log = logging.getLogger("distributed.worker")
+        if not any(isinstance(f, _ClosingHeartbeat) for f in log.filters):
+            log.addFilter(_ClosingHeartbeat(worker))
+
+
 def _connect(workers, scheduler, cluster, client, started) -> Iterator[Client]:
     if client is not None:
         yield client
@@ -372,6 +406,7 @@ def _connect(workers, scheduler, cluster, client, started) -> Iterator[Client]:
             yield own
     elif cluster is not None:
         with make_jobqueue_cluster(cluster, started) as jq, Client(jq) as own:
+            own.register_plugin(_QuietClose())
             yield own
     else:
         n = default_workers() if workers is None else workers
@@ -386,4 +421,5 @@ def _connect(workers, scheduler, cluster, client, started) -> Iterator[Client]:
                 " (the worker log above says why)"
             ) from exc
         with local, Client(local) as own:
+            own.register_plugin(_QuietClose())
             yield own

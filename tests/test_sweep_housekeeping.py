@@ -4,20 +4,24 @@ What is checked: workers started by :func:`sweep.connect` tick their event loop 
 second and run dask's statistical profiler only when asked (a sweep with per-job limits
 runs its jobs in child processes the profiler cannot see); batch jobs get the same
 settings as ``DASK_*`` variables ahead of the spec's own prologue, under names that
-dask reads back as those settings.
+dask reads back as those settings; a worker that closes does not log the heartbeat error
+that distributed logs, with a traceback, when a heartbeat is in flight as it closes.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import dask
 import pytest
+from distributed.core import Status
 
 from sweep import make_jobqueue_cluster
-from sweep._cluster import connect
+from sweep._cluster import _ClosingHeartbeat, connect
 
 PROFILE = "distributed.worker.profile.enabled"
 TICK = "distributed.admin.tick.interval"
@@ -65,3 +69,25 @@ def test_batch_jobs_export_the_settings_under_names_dask_reads(tmp_path, monkeyp
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
     )
     assert out.stdout.split() == ["False", "1s"]
+
+
+def _heartbeat_filter_installed() -> bool:
+    return any(
+        isinstance(f, _ClosingHeartbeat) for f in logging.getLogger("distributed.worker").filters
+    )
+
+
+def test_local_workers_drop_the_heartbeat_error_only_while_closing():
+    with connect(workers=2) as client:
+        assert list(client.run(_heartbeat_filter_installed).values()) == [True, True]
+    worker = SimpleNamespace(status=Status.running)
+    keep = _ClosingHeartbeat(worker)
+    log = logging.getLogger("distributed.worker")
+    heartbeat = log.makeRecord(
+        log.name, logging.ERROR, __file__, 1, _ClosingHeartbeat.MESSAGE + ".", (), None
+    )
+    other = log.makeRecord(log.name, logging.ERROR, __file__, 1, "Compute Failed", (), None)
+    assert keep.filter(heartbeat) and keep.filter(other)  # running: the scheduler is gone
+    for status in (Status.closing, Status.closing_gracefully, Status.closed):
+        worker.status = status
+        assert not keep.filter(heartbeat) and keep.filter(other)
