@@ -473,6 +473,22 @@ def _batch_length(job: _Job, batch_length: int | None, n_per_real: int) -> int:
     return int(min(max(want, 2), n_per_real))
 
 
+def _observable_stats(job: _Job, sysm: SwingSystem, order: np.ndarray, n_real: int, batch: int):
+    """The frequency and flow statistics of ``n_real`` columns (``sysm``: in kernel order)."""
+    return _observables.ObservableStats(
+        job.system,
+        sysm,
+        order,
+        job.observables,
+        job.sources,
+        linear=job.dynamics is Dynamics.LINEAR,
+        n_real=n_real,
+        batch=batch,
+        frequency_threshold=job.frequency_threshold,
+        loading_limit=job.loading_limit,
+    )
+
+
 class _Kernel:
     """State, buffers and the compiled block kernel of one scheme.
 
@@ -487,6 +503,7 @@ class _Kernel:
         sysm = permuted(job.system, self.order)
         n, r = sysm.n_nodes, job.n_real
         self.job = job
+        self.system = sysm  # in kernel order
         self.d = np.zeros((n, r))
         self.w = np.zeros((n, r))
         linear = job.dynamics is Dynamics.LINEAR
@@ -494,18 +511,7 @@ class _Kernel:
         weights = None if job.angle_weights is None else job.angle_weights[self.order]
         self.obs = _observables.disabled(n, r, weights)
         if job.observables:
-            self.observed = _observables.ObservableStats(
-                job.system,
-                sysm,
-                self.order,
-                job.observables,
-                job.sources,
-                linear=linear,
-                n_real=r,
-                batch=batch,
-                frequency_threshold=job.frequency_threshold,
-                loading_limit=job.loading_limit,
-            )
+            self.observed = _observable_stats(job, sysm, self.order, r, batch)
             self.obs = self.observed.obs[:7] + self.obs[7:]
         weight = sysm.edge_weight if linear else sysm.susceptance
         self.graph = (
@@ -606,18 +612,7 @@ class _ThreadedKernel:
         self.observed = None
         if first.observed is not None:
             # the statistics of all R columns, fed from the parts' sums at every flush
-            self.observed = _observables.ObservableStats(
-                job.system,
-                permuted(job.system, first.order),
-                first.order,
-                job.observables,
-                job.sources,
-                linear=job.dynamics is Dynamics.LINEAR,
-                n_real=r,
-                batch=batch,
-                frequency_threshold=job.frequency_threshold,
-                loading_limit=job.loading_limit,
-            )
+            self.observed = _observable_stats(job, first.system, first.order, r, batch)
 
     def _pairs(self):
         """(gathered, [the parts' arrays]) for every (…, R) array a flush changes."""
