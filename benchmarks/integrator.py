@@ -424,14 +424,17 @@ def threads(repeats: int, quick: bool) -> None:
     steps = 300 if quick else 1000
     job = dict(dt=DT, duration=steps * DT, realisations=R, scheme="rk4")
 
-    def run(k: int, seed: int = 1, th: int = 1):
-        return simulate(system, NOISE, [src], **dict(job, duration=k * DT), seed=seed, threads=th)
+    def run(k: int, seed: int = 1, th: int = 1, chunk: int | None = None):
+        return simulate(
+            system, NOISE, [src], **dict(job, duration=k * DT), seed=seed, threads=th, chunk=chunk
+        )
 
     run(10)
     rate = {}
-    for th in (1, 2):
-        wall = median_time(lambda t=th: run(steps, th=t), repeats)[0]
-        setup = median_time(lambda t=th: run(10, th=t), repeats)[0]
+    for th, chunk in ((1, None), (2, None), ("half", R // 2)):
+        t = 1 if th == "half" else th
+        wall = median_time(lambda t=t, c=chunk: run(steps, th=t, chunk=c), repeats)[0]
+        setup = median_time(lambda t=t, c=chunk: run(10, th=t, chunk=c), repeats)[0]
         rate[th] = n * R * (steps - 10) / (wall - setup)
     n_jobs = 4
     with ProcessPoolExecutor(
@@ -449,6 +452,10 @@ def threads(repeats: int, quick: bool) -> None:
     print(
         f"  1 thread {rate[1] / 1e6:.1f}, 2 threads {rate[2] / 1e6:.1f} M node-steps/s: "
         f"{rate[2] / rate[1]:.2f}x (target >= 1.8x)"
+    )
+    print(
+        f"  the bound: a thread's {R // 2}-column blocks on one thread {rate['half'] / 1e6:.1f} M,"
+        f" {rate['half'] / rate[1]:.2f} of the {R}-column rate"
     )
     print(
         f"  {n_jobs} jobs: 2 processes x 1 thread {two_workers:.1f} s, 1 process x 2 threads "

@@ -182,8 +182,8 @@ def test_the_automatic_block_is_at_most_64_columns_of_one_size():
 @pytest.mark.parametrize("scheme", ["rk4", "ros34pw2"])
 def test_threads_write_no_shared_memory(case118, scheme):
     # Each thread advances its realisations in arrays of its own: threads that wrote
-    # disjoint columns of the same rows (neighbouring cache lines) ran at 0.24-1.25x one
-    # thread, from run to run, on an AMD EPYC; separate arrays at 1.4-1.6x.
+    # disjoint columns of the same rows (neighbouring cache lines) ran at 0.22-1.24x one
+    # thread, from run to run, on an AMD EPYC; separate arrays at 1.49-1.75x.
     from gridnoise.dynamics._simulate import _kernel, _resolve, _ThreadedKernel
 
     noise = LevyNoise(sigma=0.02, skewness=-0.5, kurtosis=2.0, tau0=0.5)

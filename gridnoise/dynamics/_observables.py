@@ -39,7 +39,8 @@ def _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, row, first)
     The scatter is :func:`~gridnoise.dynamics._kernels.line_forces` (check, no zeroing):
     the same operations, so a kernel can reuse ``force`` for its next step. Arrays are
     indexed in place, never sliced into rows (here and in :func:`sample_observables`):
-    the row views per line and per node made the frequency statistics cost 3x more.
+    with a row view per line and per node, the observables cost +133 % per step over the
+    angles alone on case118 instead of +45 % (``python benchmarks/integrator.py``).
     """
     heads, tails, weight, delta0, linear = graph
     orient, flow0, offset, limit = lines
