@@ -424,18 +424,25 @@ def threads(repeats: int, quick: bool) -> None:
     steps = 300 if quick else 1000
     job = dict(dt=DT, duration=steps * DT, realisations=R, scheme="rk4")
 
-    def run(k: int, seed: int = 1, th: int = 1, chunk: int | None = None):
+    def run(k: int, seed: int = 1, th: int = 1, r: int = R):
         return simulate(
-            system, NOISE, [src], **dict(job, duration=k * DT), seed=seed, threads=th, chunk=chunk
+            system,
+            NOISE,
+            [src],
+            **dict(job, duration=k * DT, realisations=r),
+            seed=seed,
+            threads=th,
         )
 
     run(10)
+    run(10, r=R // 2)
     rate = {}
-    for th, chunk in ((1, None), (2, None), ("half", R // 2)):
-        t = 1 if th == "half" else th
-        wall = median_time(lambda t=t, c=chunk: run(steps, th=t, chunk=c), repeats)[0]
-        setup = median_time(lambda t=t, c=chunk: run(10, th=t, chunk=c), repeats)[0]
-        rate[th] = n * R * (steps - 10) / (wall - setup)
+    # "half": one thread's share as simulate(threads=2) runs it, R/2 columns in arrays of
+    # its own, alone on one thread
+    for key, th, r in ((1, 1, R), (2, 2, R), ("half", 1, R // 2)):
+        wall = median_time(lambda t=th, r=r: run(steps, th=t, r=r), repeats)[0]
+        setup = median_time(lambda t=th, r=r: run(10, th=t, r=r), repeats)[0]
+        rate[key] = n * r * (steps - 10) / (wall - setup)
     n_jobs = 4
     with ProcessPoolExecutor(
         2, mp_context=multiprocessing.get_context("spawn")
@@ -454,8 +461,9 @@ def threads(repeats: int, quick: bool) -> None:
         f"{rate[2] / rate[1]:.2f}x (target >= 1.8x)"
     )
     print(
-        f"  the bound: a thread's {R // 2}-column blocks on one thread {rate['half'] / 1e6:.1f} M,"
-        f" {rate['half'] / rate[1]:.2f} of the {R}-column rate"
+        f"  the bound: a thread's share ({R // 2} realisations, its own arrays) alone on one "
+        f"thread {rate['half'] / 1e6:.1f} M, {rate['half'] / rate[1]:.2f} of the {R}-column "
+        f"rate: 2 threads at most {2 * rate['half'] / rate[1]:.2f}x"
     )
     print(
         f"  {n_jobs} jobs: 2 processes x 1 thread {two_workers:.1f} s, 1 process x 2 threads "

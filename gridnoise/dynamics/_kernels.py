@@ -16,6 +16,8 @@ import math
 
 import numba as nb
 
+from ._jit import kernel
+
 __all__: list[str] = []
 
 HALF_PI = 1.5707963267948966
@@ -56,7 +58,7 @@ def fast_sin(x):
     return y + y * (t * p)
 
 
-@nb.njit(cache=True)
+@kernel
 def line_forces(state, r0, r1, heads, tails, weight, delta0, linear, force, check, zero):
     """Scatter the line flows into ``force[:, r0:r1]`` (pu); count bad lines if ``check``.
 
@@ -103,7 +105,7 @@ def line_forces(state, r0, r1, heads, tails, weight, delta0, linear, force, chec
     return bad
 
 
-@nb.njit(cache=True)
+@kernel
 def subtract_noise(force, src, noise_k, r0, r1):
     """force[src[q], r] −= δP[q, r] for the held noise of one step (pu)."""
     for q in range(src.shape[0]):
@@ -112,7 +114,7 @@ def subtract_noise(force, src, noise_k, r0, r1):
             force[i, r] -= noise_k[q, r]
 
 
-@nb.njit(cache=True)
+@kernel
 def network_mean(state, r0, r1, out):
     """out[r] = mean_i state[i, r] (fixed summation order over nodes)."""
     n = state.shape[0]
@@ -126,7 +128,7 @@ def network_mean(state, r0, r1, out):
         out[r] *= inv
 
 
-@nb.njit(cache=True)
+@kernel
 def record_sample(state, r0, r1, mbar, buf, slot):
     """buf[slot, i, r] = x_i = δ_i − mean_j δ_j, the deviation from the network mean."""
     network_mean(state, r0, r1, mbar)
@@ -136,7 +138,7 @@ def record_sample(state, r0, r1, mbar, buf, slot):
             out[i, r] = state[i, r] - mbar[r]
 
 
-@nb.njit(cache=True)
+@kernel
 def accumulate_sample(state, r0, r1, mbar, moments, first):
     """Add the sample x_i = δ_i − mbar (mbar = mean_j δ_j, computed by the caller).
 
@@ -165,7 +167,7 @@ def accumulate_sample(state, r0, r1, mbar, moments, first):
             s4[i, r] += d2 * d2
 
 
-@nb.njit(cache=True)
+@kernel
 def sample_slot(step_count, burn_steps, sample_every):
     """Index of the sample taken after ``step_count`` completed steps, or −1."""
     k = step_count - burn_steps

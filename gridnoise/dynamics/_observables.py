@@ -25,6 +25,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ._jit import kernel
 from ._kernels import HALF_PI, fast_sin
 
 __all__: list[str] = []
@@ -32,7 +33,7 @@ __all__: list[str] = []
 TWO_PI_INV = 0.15915494309189535  # 1 / 2π
 
 
-@nb.njit(cache=True)
+@kernel
 def _sample_flows(d, r0, r1, graph, lines, flow_mom, loading, force, row, first):
     """Scatter the flows of state d into ``force``, add their samples; count bad lines.
 
@@ -110,7 +111,7 @@ def _frequency_row(mom, counts, i, row, thr, r0, r1, first):
         previous[i, r] = f
 
 
-@nb.njit(cache=True)
+@kernel
 def sample_observables(d, w, noise_k, src, r0, r1, graph, obs, force, first):
     """Add the sample of the state (d, w) to the observables' batch sums.
 

@@ -7,12 +7,12 @@ m/Σm) the sampled deviations are x_i = δ_i − Σ_j w_j δ_j.
 
 from __future__ import annotations
 
-import numba as nb
+from ._jit import kernel
 
 __all__: list[str] = []
 
 
-@nb.njit(cache=True)
+@kernel
 def weighted_mean(state, r0, r1, weights, out):
     """out[r] = Σ_i w_i state[i, r] (fixed summation order over nodes)."""
     for r in range(r0, r1):
@@ -23,7 +23,7 @@ def weighted_mean(state, r0, r1, weights, out):
             out[r] += wi * state[i, r]
 
 
-@nb.njit(cache=True)
+@kernel
 def record_relative(state, r0, r1, mbar, buf, slot):
     """buf[slot, i, r] = δ_i − mbar[r] for a reference ``mbar`` computed by the caller."""
     out = buf[slot]

@@ -9,9 +9,9 @@ runs all the block's steps while its columns stay in cache.
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from ._jit import kernel
 from ._kernels import (
     accumulate_sample,
     line_forces,
@@ -25,7 +25,7 @@ from ._reference import record_relative
 __all__: list[str] = []
 
 
-@nb.njit(cache=True)
+@kernel
 def _stage_first(
     h2,
     d,
@@ -91,7 +91,7 @@ def _stage_first(
                 ds[i, r] = d[i, r] + h2 * kd
 
 
-@nb.njit(cache=True)
+@kernel
 def _stage_middle(c, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv, order2, u0, u1):
     for i in range(d.shape[0]):
         pb = p_base[i]
@@ -115,7 +115,7 @@ def _stage_middle(c, d, w, ds, ws, acc_d, acc_w, force, p_base, damp, minv, dinv
                 ds[i, r] = d[i, r] + c * kd
 
 
-@nb.njit(cache=True)
+@kernel
 def _stage_last(
     h6,
     d,
@@ -176,7 +176,7 @@ def _stage_last(
             mbar[r] *= inv
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def rk4_block(
     d, w, h, n_steps, step0, graph, nodes, src, noise, sampling, buf, moments, columns, work, obs
 ):

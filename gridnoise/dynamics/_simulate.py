@@ -593,8 +593,9 @@ class _ThreadedKernel:
     Each thread's kernel has arrays of its own (its columns contiguous), so the threads
     share no memory they write. Threads that wrote disjoint columns of the same rows ran
     at 0.22–1.24x one thread on an AMD EPYC, from run to run (pegase2869, R = 64; a row's
-    columns are neighbouring cache lines); separate arrays run at 1.49–1.75x
-    (``python benchmarks/integrator.py --quick --only threads``). A batch's
+    columns are neighbouring cache lines); separate arrays ran at 1.49–1.75x, and 1.67–1.74x
+    once the kernels' loops vectorised rows of 32 (:mod:`gridnoise.dynamics._jit`;
+    ``python benchmarks/integrator.py --only threads``). A batch's
     sums are gathered into (…, R) arrays for the statistics and the restarted sums
     scattered back; every column sees the operations of one thread, so the bits do not
     change.

@@ -31,11 +31,11 @@ from __future__ import annotations
 import logging
 from dataclasses import dataclass
 
-import numba as nb
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ._jit import kernel
 from ._kernels import (
     accumulate_sample,
     line_forces,
@@ -139,7 +139,7 @@ def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray,
     )
 
 
-@nb.njit(cache=True)
+@kernel
 def lu_solve(rhs, out, tmp, r0, r1, perm_r, perm_c, lp, li, lx, up, ui, ux, uinv):
     """out[:, r0:r1] = K⁻¹ rhs[:, r0:r1] from ``Pr K Pc = L U`` (tmp is scratch)."""
     n = rhs.shape[0]
@@ -168,7 +168,7 @@ def lu_solve(rhs, out, tmp, r0, r1, perm_r, perm_c, lp, li, lx, up, ui, ux, uinv
             out[i, r] = tmp[pc, r]
 
 
-@nb.njit(cache=True)
+@kernel
 def _stage_state(s, d, w, zd, zw, ud, uw, a, order2, r0, r1):
     for i in range(d.shape[0]):
         for r in range(r0, r1):
@@ -186,7 +186,7 @@ def _stage_state(s, d, w, zd, zw, ud, uw, a, order2, r0, r1):
                     zw[i, r] += aj * uw[j, i, r]
 
 
-@nb.njit(cache=True)
+@kernel
 def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, r0, r1):
     """rhs = m r_ω + (m/(hγ) + d) r_δ; uw[s] keeps r_δ on second-order nodes."""
     for i in range(zw.shape[0]):
@@ -215,7 +215,7 @@ def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order
                     rhs[i, r] += dcj * ud[j, i, r]
 
 
-@nb.njit(cache=True)
+@kernel
 def _stage_omega(s, hg, ud, uw, order2, r0, r1):
     inv = 1.0 / hg
     for i in range(order2.shape[0]):
@@ -224,7 +224,7 @@ def _stage_omega(s, hg, ud, uw, order2, r0, r1):
                 uw[s, i, r] = ud[s, i, r] * inv - uw[s, i, r]
 
 
-@nb.njit(cache=True)
+@kernel
 def _complete(d, w, ud, uw, m, order2, r0, r1):
     for i in range(d.shape[0]):
         for j in range(m.shape[0]):
@@ -238,7 +238,7 @@ def _complete(d, w, ud, uw, m, order2, r0, r1):
                     w[i, r] += mj * uw[j, i, r]
 
 
-@nb.njit(cache=True, nogil=True)
+@kernel(nogil=True)
 def ros_block(
     d,
     w,
