@@ -11,6 +11,11 @@ It uses nothing but ``simulate`` (so it runs on older commits too): pegase2869, 
 dt = 0.01 s, RK4 on ``homogeneous`` m = 1, d = 0.5 and ROS34PW2 on ``realistic``; CPU
 seconds of a long run minus a short one (set-up), medians of ``--repeats`` (default 3),
 BLAS on one thread.
+
+``--parts`` (this commit's private kernels, not older ones) adds what one ROS34PW2 step
+is made of on the same system: its four line-force passes, its four sparse triangular
+solve pairs and its stage arithmetic, each timed alone (medians of 7 x 100 calls), and
+the rate the line forces and solves alone would allow.
 """
 
 from __future__ import annotations
@@ -53,9 +58,74 @@ def rate(system: SwingSystem, scheme: str, steps: int, repeats: int) -> float:
     return system.n_nodes * R * (steps - 12) / (full - setup)
 
 
+def ros_parts(system: SwingSystem) -> None:
+    """Time the parts of one ROS34PW2 step (µs) on ``system`` at R realisations."""
+    from gridnoise.dynamics._kernels import line_forces
+    from gridnoise.dynamics._stiff import (
+        _complete,
+        _stage_omega,
+        _stage_rhs,
+        _stage_state,
+        factorise,
+        lu_solve,
+        ros34pw2_transformed,
+    )
+    from gridnoise.dynamics._system import locality_order, permuted
+
+    sysm = permuted(system, locality_order(system))
+    n = sysm.n_nodes
+    factor = factorise(sysm, DT)
+    a, c, m, gamma = ros34pw2_transformed()
+    hg = DT * gamma
+    rng = np.random.default_rng(0)
+    d, w, zd, zw, rhs = (rng.normal(0.0, 0.01, (n, R)) for _ in range(5))
+    ud, uw = (rng.normal(0.0, 1e-3, (4, n, R)) for _ in range(2))
+    tmp, force = np.zeros((n, R)), np.zeros((n, R))
+    edges = (
+        np.ascontiguousarray(sysm.edges[:, 0]),
+        np.ascontiguousarray(sysm.edges[:, 1]),
+        np.ascontiguousarray(sysm.susceptance, dtype=np.float64),
+        np.ascontiguousarray(sysm.edge_delta0, dtype=np.float64),
+    )
+    order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
+    p, dmp, mi = (np.array(x, dtype=np.float64) for x in (sysm.power, sysm.damping, sysm.inertia))
+    u0, u1 = np.uint64(0), np.uint64(R)
+    fac = factor.as_tuple()
+
+    def micro(fn) -> float:
+        fn()
+        times = []
+        for _ in range(7):
+            t0 = time.perf_counter()
+            for _ in range(100):
+                fn()
+            times.append((time.perf_counter() - t0) / 100)
+        return statistics.median(times) * 1e6
+
+    lines = micro(lambda: line_forces(zd, u0, u1, *edges, False, force, False, True))
+    solve = micro(lambda: lu_solve(rhs, ud[1], tmp, u0, u1, *fac))
+    stages = sum(
+        micro(lambda s=s: _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1))
+        + micro(
+            lambda s=s: _stage_rhs(s, DT, hg, zw, ud, uw, rhs, force, c, p, mi, dmp, order2, u0, u1)
+        )
+        + micro(lambda s=s: _stage_omega(s, hg, ud, uw, order2, u0, u1))
+        for s in range(4)
+    ) + micro(lambda: _complete(d, w, ud, uw, m, order2, u0, u1))
+    step = 4 * lines + 4 * solve + stages
+    print(
+        f"ROS34PW2 step parts (pegase2869 realistic, R = {R}; nnz(L + U) = {factor.nnz}, "
+        f"{len(sysm.edges)} lines): 4 line-force passes {4 * lines:.0f} us, 4 solve pairs "
+        f"{4 * solve:.0f} us, stage arithmetic {stages:.0f} us; {step:.0f} us a step "
+        f"({n * R / step:.1f} M node-steps/s); the line forces and solves alone allow "
+        f"{n * R / (4 * lines + 4 * solve):.1f} M"
+    )
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--parts", action="store_true", help="also time the parts of a ROS34PW2 step")
     args = ap.parse_args()
     grid = load_grid("pegase2869")
     theta = solve_operating_point(grid).theta
@@ -71,6 +141,9 @@ def main() -> None:
         f"pegase2869, R = {R}, dt = {DT} s: ROS34PW2 (realistic) {ros / 1e6:.2f} M, "
         f"RK4 (homogeneous) {rk4 / 1e6:.1f} M node-steps/s per core; ratio {ros / rk4:.3f}"
     )
+    if args.parts:
+        with threadpool_limits(limits=1):
+            ros_parts(realistic)
 
 
 if __name__ == "__main__":

@@ -593,7 +593,7 @@ class _ThreadedKernel:
     Each thread's kernel has arrays of its own (its columns contiguous), so the threads
     share no memory they write. Threads that wrote disjoint columns of the same rows ran
     at 0.22–1.24x one thread on an AMD EPYC, from run to run (pegase2869, R = 64; a row's
-    columns are neighbouring cache lines); separate arrays ran at 1.49–1.75x, and 1.67–1.74x
+    columns are neighbouring cache lines); separate arrays ran at 1.49–1.75x, and 1.73–1.88x
     once the kernels' loops vectorised rows of 32 (:mod:`gridnoise.dynamics._jit`;
     ``python benchmarks/integrator.py --only threads``). A batch's
     sums are gathered into (…, R) arrays for the statistics and the restarted sums
@@ -608,6 +608,9 @@ class _ThreadedKernel:
             _Kernel(replace(job, n_real=hi - lo, threads=1), n_slots, batch) for lo, hi in ranges
         ]
         self.inv = self.parts[0].inv
+        # one pool for all blocks (its threads end with it: ThreadPoolExecutor's own
+        # weak reference wakes them when the kernel is dropped)
+        self._pool = ThreadPoolExecutor(max_workers=len(self.parts))
         r = job.n_real
         first = self.parts[0]
         self.moments = np.zeros(first.moments.shape[:-1] + (r,))
@@ -635,8 +638,7 @@ class _ThreadedKernel:
             return self.parts[k].advance(n_steps, step0, src, block, slot0, record)
 
         # the kernels release the GIL
-        with ThreadPoolExecutor(max_workers=len(self.parts)) as pool:
-            failed = list(pool.map(part, range(len(self.parts))))
+        failed = list(self._pool.map(part, range(len(self.parts))))
         # the first failing range in column order: what one thread would have returned
         return next((f for f in failed if f >= 0), -1)
 
