@@ -602,7 +602,6 @@ class _ThreadedKernel:
     """
 
     def __init__(self, job: _Job, n_slots: int, batch: int, ranges) -> None:
-        self.job = job
         self.ranges = ranges
         self.parts = [
             _Kernel(replace(job, n_real=hi - lo, threads=1), n_slots, batch) for lo, hi in ranges
