@@ -455,6 +455,10 @@ def threads(repeats: int, quick: bool) -> None:
     for seed in range(n_jobs):
         run(steps, seed=seed, th=2)
     one_worker = time.perf_counter() - w0
+    w0 = time.perf_counter()
+    for seed in range(n_jobs):
+        run(steps, seed=seed)
+    sequential = time.perf_counter() - w0  # one process, one thread, one job after another
     print(f"\n[threads, pegase2869 homogeneous RK4 + statistics, R={R}, wall clock]")
     print(
         f"  1 thread {rate[1] / 1e6:.1f}, 2 threads {rate[2] / 1e6:.1f} M node-steps/s: "
@@ -470,6 +474,11 @@ def threads(repeats: int, quick: bool) -> None:
         f"{one_worker:.1f} s -> the sweep default (a single-threaded worker per core) "
         f"{'is' if two_workers <= one_worker else 'is NOT'} the faster "
         f"({one_worker / two_workers:.2f}x)"
+    )
+    print(
+        f"  the machine's two-core scaling: the {n_jobs} jobs one after another on one thread "
+        f"{sequential:.1f} s, {sequential / two_workers:.2f}x slower than on 2 processes "
+        f"(independent processes share the L3, memory and clocks that threads share)"
     )
 
 
