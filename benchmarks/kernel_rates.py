@@ -16,6 +16,11 @@ BLAS on one thread.
 is made of on the same system: its four line-force passes, its four sparse triangular
 solve pairs and its stage arithmetic, each timed alone (medians of 7 x 100 calls), and
 the rate the line forces and solves alone would allow.
+
+``--histogram`` adds the RK4 rate with a 60-bin histogram of the angle at five
+observation nodes, as the figure configs keep, against the rate without, on pegase2869
+(R = 64) and on pegase9241 (R = 32, ``configs/fig4.yaml``'s job): the cost of the
+sample buffer that histograms and series read.
 """
 
 from __future__ import annotations
@@ -40,14 +45,24 @@ DT = 0.01
 NOISE = LevyNoise(sigma=0.01, skewness=-0.15, kurtosis=0.4, tau0=1.0)
 
 
-def rate(system: SwingSystem, scheme: str, steps: int, repeats: int) -> float:
-    """Node-steps per CPU second of ``simulate`` (N × (steps − 12) × R / CPU seconds)."""
+def rate(
+    system: SwingSystem, scheme: str, steps: int, repeats: int, r: int = R, **options
+) -> float:
+    """Node-steps per CPU second of ``simulate`` (N × (steps − 12) × r / CPU seconds)."""
     src = int(np.argmax(system.power))
 
     def cpu(k: int) -> float:
         c = time.process_time()
         simulate(
-            system, NOISE, [src], dt=DT, duration=k * DT, realisations=R, seed=1, scheme=scheme
+            system,
+            NOISE,
+            [src],
+            dt=DT,
+            duration=k * DT,
+            realisations=r,
+            seed=1,
+            scheme=scheme,
+            **options,
         )
         return time.process_time() - c
 
@@ -55,7 +70,31 @@ def rate(system: SwingSystem, scheme: str, steps: int, repeats: int) -> float:
     with threadpool_limits(limits=1):
         full = statistics.median(cpu(steps) for _ in range(repeats))
         setup = statistics.median(cpu(12) for _ in range(repeats))
-    return system.n_nodes * R * (steps - 12) / (full - setup)
+    return system.n_nodes * r * (steps - 12) / (full - setup)
+
+
+def histogram_cost(repeats: int) -> None:
+    """RK4 rates with and without a histogram at five observation nodes."""
+    for case, r, steps in (("pegase2869", R, 300), ("pegase9241", 32, 150)):
+        grid = load_grid(case)
+        system = SwingSystem.from_grid(
+            grid,
+            solve_operating_point(grid).theta,
+            *inertia_profile(grid, "homogeneous", m=1.0, d=0.5),
+        )
+        src = int(np.argmax(system.power))
+        observe = [src, *(k for k in (0, 1, 2, 3, 4) if k != src)][:5]
+        hist = dict(observe=observe, histogram_bins=60)
+        plain, with_hist = [], []
+        for _ in range(repeats):  # alternating
+            plain.append(rate(system, "rk4", steps, 1, r))
+            with_hist.append(rate(system, "rk4", steps, 1, r, **hist))
+        a, b = statistics.median(plain), statistics.median(with_hist)
+        print(
+            f"{case} (N = {system.n_nodes}), R = {r}, RK4: {a / 1e6:.1f} M node-steps/s, "
+            f"{b / 1e6:.1f} M with a 60-bin histogram at 5 nodes ({100 * (a / b - 1):+.1f} % "
+            f"time; medians of {repeats} alternating runs)"
+        )
 
 
 def ros_parts(system: SwingSystem) -> None:
@@ -126,6 +165,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--parts", action="store_true", help="also time the parts of a ROS34PW2 step")
+    ap.add_argument(
+        "--histogram", action="store_true", help="also time RK4 with a histogram at 5 nodes"
+    )
     args = ap.parse_args()
     grid = load_grid("pegase2869")
     theta = solve_operating_point(grid).theta
@@ -144,6 +186,8 @@ def main() -> None:
     if args.parts:
         with threadpool_limits(limits=1):
             ros_parts(realistic)
+    if args.histogram:
+        histogram_cost(args.repeats)
 
 
 if __name__ == "__main__":

@@ -132,6 +132,41 @@ def test_statistics_histograms_and_series_agree_with_the_samples():
     assert abs(res.noise_cumulants[2][0] / expected - 1.0) < 0.2
 
 
+@pytest.mark.parametrize("profile", ["homogeneous", "realistic"])  # RK4, ROS34PW2
+@pytest.mark.parametrize("reference", ["mean", "weighted"])
+def test_series_at_some_nodes_are_their_rows_of_the_series_at_all(
+    shipped_grid, operating_point, profile, reference
+):
+    # the kernel keeps only the observation nodes' rows of each sample (in its locality
+    # order, not the grid's): a few nodes, unsorted, must get exactly their rows of the
+    # series at every node, with either angle reference and with 2 threads
+    from gridnoise.dynamics import SwingSystem
+    from gridnoise.inertia import inertia_profile
+
+    grid = shipped_grid("case118")
+    kw = dict(m=1.0, d=0.5) if profile == "homogeneous" else {}
+    system = SwingSystem.from_grid(
+        grid, operating_point("case118").theta, *inertia_profile(grid, profile, **kw)
+    )
+    n = system.n_nodes
+    weights = None
+    if reference == "weighted":
+        weights = np.linspace(1.0, 2.0, n) / np.linspace(1.0, 2.0, n).sum()
+    noise = LevyNoise(sigma=0.02, skewness=0.5, kurtosis=1.0, tau0=0.5)
+    kw = dict(dt=0.01, duration=2.0, burn_in=0.5, realisations=16, seed=5, angle_weights=weights)
+    every = simulate(system, noise, [7], observe=np.arange(n), series_every=1, **kw)
+    # node i's series is node i's: pooled, it gives the streamed variance, node by node
+    acc = MomentAccumulator.from_block(every.series.transpose(0, 2, 1).reshape(-1, n))
+    np.testing.assert_allclose(every.variance, acc.cumulants()[2], rtol=1e-10)
+    some = [90, 7, 3, 41]
+    picked = simulate(
+        system, noise, [7], observe=some, series_every=3, threads=2, histogram_bins=8, **kw
+    )
+    np.testing.assert_array_equal(picked.series, every.series[::3][:, some, :])
+    assert picked.series.shape == (50, 4, 16)
+    assert np.all(picked.histogram_counts.sum(axis=1) == picked.n_samples)
+
+
 def test_noise_substeps_share_the_noise_path():
     # dt = 0.02 with 2 noise substeps holds the exact average of the dt = 0.01 path:
     # the linear response of a slow system then differs only by the O(dt²) scheme error

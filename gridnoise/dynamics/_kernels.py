@@ -129,13 +129,18 @@ def network_mean(state, r0, r1, out):
 
 
 @kernel
-def record_sample(state, r0, r1, mbar, buf, slot):
-    """buf[slot, i, r] = x_i = δ_i − mean_j δ_j, the deviation from the network mean."""
-    network_mean(state, r0, r1, mbar)
+def record_rows(state, r0, r1, mbar, rows, buf, slot):
+    """buf[slot, q, r] = x = δ_i − mbar[r] at node i = rows[q] (the observation nodes).
+
+    ``mbar`` is the sample's angle reference, computed by the caller (the network mean
+    of the last stage or :func:`network_mean`, or a weighted one); only the observed
+    rows are written, since histograms and series use nothing else.
+    """
     out = buf[slot]
-    for i in range(state.shape[0]):
+    for q in range(rows.shape[0]):
+        i = rows[q]
         for r in range(r0, r1):
-            out[i, r] = state[i, r] - mbar[r]
+            out[q, r] = state[i, r] - mbar[r]
 
 
 @kernel

@@ -341,7 +341,11 @@ def _observe(kernel: _Kernel, src, forcing: PiecewiseForcing, saved: list, subs)
     local = np.where(slot >= 0, slot % per_chunk, -1)
     bufs = np.zeros((per_chunk, 3, n, r))
     held = np.zeros((HOLD_STEPS, forcing.levels.shape[1], r))
-    sampling = tuple(np.array([np.iinfo(np.int64).max // 2, 1, 0, 0], dtype=np.int64))
+    # no samples: burn-in that never ends, nothing stored
+    sampling = (
+        *np.array([np.iinfo(np.int64).max // 2, 1, 0, 0], dtype=np.int64),
+        np.zeros(0, np.int64),
+    )
     tail = (
         kernel.graph,
         kernel.nodes,

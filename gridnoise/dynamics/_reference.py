@@ -21,12 +21,3 @@ def weighted_mean(state, r0, r1, weights, out):
         wi = weights[i]
         for r in range(r0, r1):
             out[r] += wi * state[i, r]
-
-
-@kernel
-def record_relative(state, r0, r1, mbar, buf, slot):
-    """buf[slot, i, r] = δ_i − mbar[r] for a reference ``mbar`` computed by the caller."""
-    out = buf[slot]
-    for i in range(state.shape[0]):
-        for r in range(r0, r1):
-            out[i, r] = state[i, r] - mbar[r]

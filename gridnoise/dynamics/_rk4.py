@@ -15,12 +15,11 @@ from ._jit import kernel
 from ._kernels import (
     accumulate_sample,
     line_forces,
-    record_sample,
+    record_rows,
     sample_slot,
     subtract_noise,
 )
 from ._observables import sample_observables
-from ._reference import record_relative
 
 __all__: list[str] = []
 
@@ -194,12 +193,14 @@ def rk4_block(
     src, noise : ndarray
         Source node indices (M,) and held step averages δP (n_steps, M, R) (pu).
     sampling : tuple
-        ``(burn_steps, sample_every, slot0, store)``: a sample is taken after each
-        step whose count exceeds ``burn_steps`` by a multiple of ``sample_every``;
+        ``(burn_steps, sample_every, slot0, store, rows)``: a sample is taken after
+        each step whose count exceeds ``burn_steps`` by a multiple of ``sample_every``;
         ``slot0`` is the index of the block's first sample; ``store`` (0 or 1): also
-        write the samples to ``buf``.
-    buf : ndarray (n_slots, N, R)
-        Receives the block's samples x_i = δ_i − mean_j δ_j (rad) if ``store``.
+        write the samples at the kernel rows ``rows`` (int64, the observation nodes)
+        to ``buf``.
+    buf : ndarray (n_slots, len(rows), R)
+        Receives the block's samples x_i = δ_i − mean_j δ_j (rad) at ``rows`` if
+        ``store``.
     moments : ndarray (5, N, R)
         Centre and running sums of the current batch, updated by every sample
         (:func:`~gridnoise.dynamics._kernels.accumulate_sample`; a step's sample is
@@ -223,7 +224,7 @@ def rk4_block(
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, minv, dinv, order2 = nodes
-    burn_steps, sample_every, slot0, store = sampling
+    burn_steps, sample_every, slot0, store, rows = sampling
     ds, ws, acc_d, acc_w, force, mbar = work
     chunk, col0, col1 = columns
     observing = obs[0][0] != 0 or obs[0][1] != 0
@@ -302,10 +303,8 @@ def rk4_block(
                 # added to the moments in the next step's first stage (or below)
                 pending = True
                 pending_first = slot == 0
-                if store and weights.shape[0] > 0:
-                    record_relative(d, u0, u1, mbar, buf, slot - slot0)
-                elif store:
-                    record_sample(d, u0, u1, mbar, buf, slot - slot0)
+                if store:
+                    record_rows(d, u0, u1, mbar, rows, buf, slot - slot0)
                 if observing:  # force is zero here; the next step reuses its line sums
                     bad = sample_observables(
                         d, w, noise[k], src, u0, u1, graph, obs, force, slot == 0

@@ -11,7 +11,10 @@ in the last stage and the sums are updated row by row in the next step's first s
 Blocks end on batch boundaries, where the sums are shifted exactly to the batch's
 central moments (:meth:`gridnoise.statistics.MomentAccumulator.from_sums`) and handed
 to :meth:`gridnoise.statistics.BatchStatistics.add_batch`. A sample buffer is written
-only for histograms and series. Statistics overhead on pegase2869 (R = 64, RK4,
+only for histograms and series, and only at the observation nodes: a 60-bin histogram
+at five nodes costs 0.3–1.7 % of RK4's time on pegase2869 and pegase9241
+(``python benchmarks/kernel_rates.py --histogram``; 15–17 % when every node's sample
+was buffered). Statistics overhead on pegase2869 (R = 64, RK4,
 ``benchmarks/integrator.py``): 30% with a 32 MB sample buffer and a second pass,
 ≈ 12% fused. Memory is O(N·R), never O(T·N).
 
@@ -173,7 +176,9 @@ def simulate(
     histogram_bins : int, optional
         Number of histogram bins at the observation nodes. Without ``histogram_range``
         they span ±6 standard deviations of the node, estimated on the first sample
-        block after burn-in and then fixed.
+        block after burn-in (its R realisations' first 256 samples, or the first batch's
+        if shorter, or fewer where the observation nodes times R exceed 16,384) and
+        then fixed.
     histogram_range : (float, float), optional
         Fixed histogram range (rad) for all observation nodes.
     series_every : int, optional
@@ -524,7 +529,9 @@ class _Kernel:
         p_base = np.zeros(n) if linear else np.array(sysm.power, dtype=np.float64)
         order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
         m, dmp = np.array(sysm.inertia), np.array(sysm.damping)
-        self.buf = np.zeros((n_slots, n, r))
+        # the observation nodes' rows: all that histograms and series read
+        self.rows = np.ascontiguousarray(self.inv[job.observe], dtype=np.int64)
+        self.buf = np.zeros((n_slots, len(self.rows), r))
         self.moments = np.zeros((5, n, r))
         mbar = np.zeros(r)
         if job.scheme is Scheme.RK4:
@@ -555,7 +562,7 @@ class _Kernel:
         src = self.inv[src]
         burn = job.burn_steps if record else np.iinfo(np.int64).max // 2
         store = np.int64(1 if self.buf.shape[0] > 0 else 0)
-        sampling = (np.int64(burn), np.int64(job.sample_every), np.int64(slot0), store)
+        sampling = (np.int64(burn), np.int64(job.sample_every), np.int64(slot0), store, self.rows)
         fn = rk4_block if job.scheme is Scheme.RK4 else ros_block
         return fn(
             self.d,
@@ -583,7 +590,10 @@ class _Kernel:
             self.observed.flush(count)
 
     def samples(self, count: int) -> np.ndarray:
-        """The first ``count`` samples of the last :meth:`advance`, (count, N, R)."""
+        """The first ``count`` samples of the last :meth:`advance` at the observation nodes.
+
+        Shape (count, len(job.observe), R), the nodes in ``job.observe``'s order.
+        """
         return self.buf[:count]
 
 
@@ -668,15 +678,16 @@ def _kernel(job: _Job, n_slots: int, batch: int):
 def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
     n, r, m = job.system.n_nodes, job.n_real, len(job.sources)
     store = bool(histogram_bins or series_every)
-    n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n * r), 4, 256)) if store else 0
+    n_obs = len(job.observe)
+    n_slots = int(np.clip(SAMPLE_BUFFER_BYTES // (8 * n_obs * r), 4, 256)) if store else 0
     kernel = _kernel(job, n_slots, batch)
     noise_stream = NoiseStream(
         job.processes, job.seed, r, job.dt, job.noise_substeps, common=job.common
     )
     stats = BatchStatistics((n, r), batch, realisation_axis=1)
     noise_acc = MomentAccumulator.empty((m, r))
-    observe = kernel.inv[job.observe]
-    hist = Histogram(observe, histogram_bins, histogram_range) if histogram_bins else None
+    # the samples' rows are the observation nodes, in order
+    hist = Histogram(np.arange(n_obs), histogram_bins, histogram_range) if histogram_bins else None
     series = [] if series_every else None
     max_sampling = n_slots * job.sample_every if store else SAMPLE_BLOCK_STEPS
     batch_steps = batch * job.sample_every
@@ -708,7 +719,7 @@ def _run(job: _Job, batch: int, histogram_bins, histogram_range, series_every):
                     hist.update(block)
                 if series is not None:
                     first = (-slot0) % series_every
-                    series.append(block[first::series_every][:, observe, :].copy())
+                    series.append(block[first::series_every].copy())
         step += size
     out_hist = None if hist is None else hist.result()
     out_series = None if series is None else np.concatenate(series, axis=0)

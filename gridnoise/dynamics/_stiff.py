@@ -40,12 +40,12 @@ from ._kernels import (
     accumulate_sample,
     line_forces,
     network_mean,
-    record_sample,
+    record_rows,
     sample_slot,
     subtract_noise,
 )
 from ._observables import sample_observables
-from ._reference import record_relative, weighted_mean
+from ._reference import weighted_mean
 from ._system import SwingSystem
 
 logger = logging.getLogger(__name__)
@@ -268,7 +268,7 @@ def ros_block(
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, inertia, order2 = nodes
-    burn_steps, sample_every, slot0, store = sampling
+    burn_steps, sample_every, slot0, store, rows = sampling
     zd, zw, ud, uw, rhs, tmp, force, mbar = work
     a, c, m, gamma = tableau
     perm_r, perm_c, lp, li, lx, up, ui, ux, uinv = factor
@@ -312,10 +312,8 @@ def ros_block(
                 else:
                     network_mean(d, u0, u1, mbar)
                 accumulate_sample(d, u0, u1, mbar, moments, slot == 0)
-                if store and weighted:
-                    record_relative(d, u0, u1, mbar, buf, slot - slot0)
-                elif store:
-                    record_sample(d, u0, u1, mbar, buf, slot - slot0)
+                if store:
+                    record_rows(d, u0, u1, mbar, rows, buf, slot - slot0)
                 if observing:  # the next step reuses the line sums in force
                     for i in range(force.shape[0]):
                         for r in range(u0, u1):
