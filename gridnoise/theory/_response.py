@@ -263,8 +263,11 @@ class StateSpaceSystem:
 def state_space_modes(L, m: np.ndarray, d: np.ndarray) -> StateSpaceSystem:
     """Eigendecomposition of the linearised swing equations (paper ``eq:swinglin``).
 
-    Dense non-symmetric eigensolver (LAPACK ``geev``) on ``N + n_inertial`` states:
-    O((N + n_I)^3), about 10x a symmetric eigensolve of the same size.
+    Dense non-symmetric eigensolver (LAPACK ``dgeev``) on ``N + n_inertial`` states:
+    O((N + n_I)^3), about 10x a symmetric eigensolve of the same size. The inverse of
+    the eigenvectors is that of ``dgeev``'s real basis (a conjugate pair as its real and
+    imaginary parts), by :func:`_pair_inverse_rows`: a real inverse, a quarter of the
+    flops and half the memory of the complex one.
 
     Parameters
     ----------
@@ -290,7 +293,7 @@ def state_space_modes(L, m: np.ndarray, d: np.ndarray) -> StateSpaceSystem:
     A[inertial, n + np.arange(n_i)] = 1.0
     A[n:, :n] = -L_hat[inertial]
     A[n + np.arange(n_i), n + np.arange(n_i)] = -d[inertial] / m[inertial]
-    rho, V = scipy.linalg.eig(A, check_finite=False, overwrite_a=True)
+    rho, W = _real_eig(A)
     zero = int(np.argmin(np.abs(rho)))
     rest = np.delete(np.arange(rho.size), zero)
     gap = np.min(np.abs(rho[rest]))
@@ -299,10 +302,14 @@ def state_space_modes(L, m: np.ndarray, d: np.ndarray) -> StateSpaceSystem:
             f"state-space system: no isolated zero eigenvalue (|rho| = {abs(rho[zero]):.3g}, "
             f"next {gap:.3g}); is the network connected?"
         )
-    lu = scipy.linalg.lu_factor(V, check_finite=False)
-    Vinv = scipy.linalg.lu_solve(lu, np.eye(V.shape[0]), check_finite=False)
     keep = rest[rho[rest].imag >= 0]
-    cond = float(np.max(np.linalg.norm(V[:, keep], axis=0) * np.linalg.norm(Vinv[keep], axis=1)))
+    vk = _pair_vectors(W[:n], rho, keep)  # (N, K) the kept eigenvectors' angle rows
+    col_norm = _pair_norms(W, rho, keep, axis=0)  # |v_k|
+    Winv = scipy.linalg.inv(W, overwrite_a=True, check_finite=False)
+    del W
+    # |row k of V^{-1}|: a pair's row is (W^{-1}[j] - i W^{-1}[j + 1]) / 2
+    row_norm = _pair_norms(Winv, rho, keep, axis=1) * np.where(rho[keep].imag > 0, 0.5, 1.0)
+    cond = float(np.max(col_norm * row_norm))
     if cond > CONDITION_WARN:
         logger.warning(
             "state-space eigenvectors are ill-conditioned (%.2g): expect relative "
@@ -311,14 +318,69 @@ def state_space_modes(L, m: np.ndarray, d: np.ndarray) -> StateSpaceSystem:
             cond * 1e-16,
         )
     pair = np.where(rho[keep].imag > 0, 2.0, 1.0)
-    Y = V[:n, keep] * inv_sq[:, None] * pair[None, :]
+    Y = vk * inv_sq[:, None] * pair[None, :]
     mean_row = Y.mean(axis=0)
     Y = Y - mean_row  # angles relative to the network mean
     # input coordinate of node j: theta-row for first order, omega-row for inertial
     row = np.arange(n).copy()
     row[inertial] = n + np.arange(n_i)
-    Vin = Vinv[np.ix_(keep, row)] * inv_sq[None, :]
+    Vin = _pair_inverse_rows(Winv[:, row], rho, keep) * inv_sq[None, :]
     return StateSpaceSystem(rho=rho[keep], Y=Y, Vinv_input=Vin, condition=cond, mean_row=mean_row)
+
+
+def _real_eig(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and ``dgeev``'s real eigenvector basis of a real matrix (overwritten).
+
+    The calls of :func:`scipy.linalg.eig` (its workspace query, then ``dgeev``), so the
+    same eigenpairs: a real eigenvalue's vector is its column of ``W``; for a conjugate
+    pair ``rho_j``, ``rho_{j+1} = conj(rho_j)`` (``Im rho_j > 0``) the eigenvector of
+    ``rho_j`` is ``W[:, j] + i W[:, j + 1]``.
+    """
+    lapack = scipy.linalg.lapack
+    n = A.shape[0]
+    lwork, info = lapack.dgeev_lwork(n, compute_vl=0, compute_vr=1)
+    if info != 0:
+        raise ValueError(f"dgeev workspace query failed (info {info})")
+    wr, wi, _vl, W, info = lapack.dgeev(
+        A, compute_vl=0, compute_vr=1, lwork=int(lwork.real), overwrite_a=1
+    )
+    if info != 0:
+        raise ValueError(f"state-space eigensolver failed to converge (dgeev info {info})")
+    return wr + 1j * wi, W
+
+
+def _pair_vectors(W: np.ndarray, rho: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Columns ``keep`` of the complex eigenvectors, from rows of ``W`` (:func:`_real_eig`)."""
+    out = W[:, keep].astype(complex)
+    pair = rho[keep].imag > 0
+    out[:, pair] += 1j * W[:, keep[pair] + 1]
+    return out
+
+
+def _pair_inverse_rows(Winv: np.ndarray, rho: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Rows ``keep`` of ``V^{-1}`` from (columns of) ``W^{-1}``.
+
+    With ``v_j = a + i b`` and ``W = [.. a b ..]``, ``x = W alpha`` has
+    ``c_j v_j + conj(c_j v_j)`` with ``alpha_j = 2 Re c_j``, ``alpha_{j+1} = -2 Im c_j``,
+    so row j of ``V^{-1}`` is ``(W^{-1}[j] - i W^{-1}[j + 1]) / 2``; a real eigenvalue's
+    row is its row of ``W^{-1}``.
+    """
+    out = Winv[keep].astype(complex)
+    pair = rho[keep].imag > 0
+    out[pair] = 0.5 * (Winv[keep[pair]] - 1j * Winv[keep[pair] + 1])
+    return out
+
+
+def _pair_norms(M: np.ndarray, rho: np.ndarray, keep: np.ndarray, axis: int) -> np.ndarray:
+    """Euclidean norms of the columns (``axis=0``) or rows (1) ``keep`` of a real basis.
+
+    A pair's norm is that of its two real vectors together (``|a + i b|``).
+    """
+    sq = np.sum(M * M, axis=axis)
+    out = sq[keep].copy()
+    pair = rho[keep].imag > 0
+    out[pair] += sq[keep[pair] + 1]
+    return np.sqrt(out)
 
 
 def state_space_family(system: StateSpaceSystem, tau0: float, sources) -> StateSpaceModes:
