@@ -2,8 +2,9 @@
 
 Run ``python benchmarks/paper_runtimes.py`` (``--only fig3 fig4``: some of them;
 ``--workers``: the local workers, default 2). Each full-size config in ``configs/`` is run
-end to end by ``gridnoise run`` (grid, operating point, theory, integration, store) twice
-(at once where the config has one job, a core each), with every key as shipped except a
+end to end by ``gridnoise run`` (grid, operating point, theory, integration, store) twice,
+one run after the other, as a user runs it on ``--workers`` cores (a one-job config: one
+worker, its integration on ``--workers`` threads), with every key as shipped except a
 short ``simulation.duration`` and ``burn_in`` (``--durations``, simulated seconds; fig6
 with fewer sources, below). The store's run record gives the wall time and every job's
 seconds, and per job
@@ -19,7 +20,7 @@ theory). The full size is then
 
 for J jobs of equal length, and the CPU time J·a + J·b·D_full. Fig. 6 is Fig. 5's job
 with 381 sources instead of one, and its theory is the largest term: it is run at
-``--fig6-sources`` (default 8 and 24) sources, both at the shorter duration, at once; the
+``--fig6-sources`` (default 8 and 24) sources, both at the shorter duration; the
 per-source cost of the theory (the difference over the difference of sources; the
 eigendecomposition is in both and cancels) is scaled to 381, and the cost per simulated
 second is fig5's (the 381 sources' noise increments, 381 × 16 draws a step against the
@@ -56,7 +57,7 @@ cpu = _machine.cpu
 
 CONFIGS = Path(__file__).resolve().parent.parent / "configs"
 FULL = ("fig3", "fig4", "fig5", "fig6")
-SINGLE_JOB = frozenset({"fig4", "fig5", "fig6"})  # one job each: one core, whatever the workers
+SINGLE_JOB = frozenset({"fig4", "fig5", "fig6"})  # one job each: one worker, on all its threads
 
 
 @dataclass(frozen=True)
@@ -101,8 +102,8 @@ def run_configs(
 ) -> list[Run]:
     """``gridnoise run`` on ``config`` at each (duration, sources); their run records.
 
-    With ``workers`` = 1 per run the points run at once, one process each (a one-job
-    config uses one core whatever the workers); otherwise one after another.
+    With ``workers`` = 1 the points run at once, one process each; otherwise one after
+    another (a one-job config's job on ``workers`` threads).
     """
     stores = [out / f"{config.stem}-{d:g}-{s or 0}.zarr" for d, s in points]
     cmds = [
@@ -169,8 +170,8 @@ def main(argv=None) -> None:
             full = cfg.simulation.duration
             print(f"{name}: full duration {full:g} s (burn-in {cfg.simulation.burn_in:g} s)")
             t0 = time.perf_counter()
-            single = name in SINGLE_JOB  # one job: the points run at once, a core each
-            workers = 1 if single else args.workers
+            single = name in SINGLE_JOB  # one job: one worker, --workers threads
+            workers = args.workers
             if name == "fig6":  # the same job as fig5's but for its sources: two counts
                 s1, s2 = args.fig6_sources
                 r1, r2 = run_configs(path, [(d1, s1), (d1, s2)], args.burn_in, workers, out)
@@ -181,7 +182,7 @@ def main(argv=None) -> None:
             if single and r1.jobs != 1:
                 raise SystemExit(f"{name}: {r1.jobs} jobs, expected one")
             jobs = r2.jobs
-            rounds = math.ceil(jobs / workers)
+            rounds = 1 if single else math.ceil(jobs / workers)
             if name == "fig6":
                 b = steps["fig5"]
                 per_source = (r2.job_total - r1.job_total) / (s2 - s1)
@@ -204,8 +205,9 @@ def main(argv=None) -> None:
                 f"({b * full / 3600:.2f} h per job at full size); {how}"
             )
             print(
-                f"  {name}: full size ≈ {wall / 3600:.2f} h wall on {workers} "
-                f"worker(s), {cpu_s / 3600:.2f} h CPU (measured in {time.perf_counter() - t0:.0f} s)"
+                f"  {name}: full size ≈ {wall / 3600:.2f} h wall on {workers} cores "
+                f"({'one worker, ' + str(workers) + ' threads' if single else str(workers) + ' workers'}), "
+                f"{cpu_s / 3600:.2f} h of job time (measured in {time.perf_counter() - t0:.0f} s)"
             )
 
 

@@ -384,7 +384,11 @@ def _add_sweep_commands(sub) -> None:
     )
     s.add_argument("-o", "--output", help="Zarr store (default: NAME.zarr from the config)")
     s.add_argument(
-        "--workers", type=int, default=None, help="local worker processes (default: cores)"
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: cores); with fewer jobs, one per job and "
+        "the other cores as threads of each job's integration",
     )
     s.add_argument(
         "--scheduler",

@@ -37,6 +37,7 @@ from ._progress import ProgressHook, TqdmProgress
 from ._space import Axis, Job, ParameterSpace, RandomAxis
 from ._store import read_runs
 from ._summary import AxisSummary, StoreSummary, open_store, summarize_store
+from ._threads import job_threads
 
 __all__ = [
     "JOBQUEUE_KINDS",
@@ -61,6 +62,7 @@ __all__ = [
     "check_jobqueue_spec",
     "choose_chunks",
     "extract_result",
+    "job_threads",
     "make_jobqueue_cluster",
     "make_schema",
     "open_store",

@@ -17,6 +17,7 @@ from distributed import Client, LocalCluster, WorkerPlugin
 from distributed.core import Status
 
 from ._errors import SweepError
+from ._threads import ENV as THREADS_ENV
 
 __all__ = [
     "JOBQUEUE_KINDS",
@@ -261,6 +262,8 @@ class Placement:
         self._cluster = getattr(client, "cluster", None)
         self._job_ids: set[str] = set()
         self._workers = len(getattr(self._cluster, "workers", ()))
+        #: threads each job of a local cluster was given (:mod:`sweep._threads`)
+        self.threads_per_job = 1
         self.observe()
 
     @property
@@ -291,6 +294,7 @@ class Placement:
         out: dict[str, Any] = {"kind": kind, "address": self._address}
         if kind == "local":
             out["workers"] = self._workers
+            out["threads_per_job"] = self.threads_per_job
         if kind in JOBQUEUE_KINDS:
             out["job_ids"] = sorted(self._job_ids, key=lambda j: (len(j), j))
         return out
@@ -314,6 +318,7 @@ def connect(
     cluster: Mapping[str, Any] | None = None,
     client: Client | None = None,
     profile: bool = True,
+    job_threads: int = 1,
 ) -> Iterator[Client]:
     """A client for the sweep: the given one, or one on a cluster started for it.
 
@@ -332,6 +337,9 @@ def connect(
         Profile page). Off where jobs run in child processes of the workers (per-job
         limits), which it cannot see. Workers started here tick their event loop once a
         second, not every 20 ms (:data:`_TICK`).
+    job_threads : int, default 1
+        Threads each job of a ``LocalCluster`` started here may use
+        (:func:`sweep._threads.job_threads`, set in its workers' environment).
 
     At most one of `workers`, `scheduler`, `cluster` and `client` may be given.
     Clusters and clients started here are closed on exit.
@@ -339,7 +347,7 @@ def connect(
     check_placement(workers=workers, scheduler=scheduler, cluster=cluster, client=client)
     started = {**_TICK, **({} if profile else _NO_PROFILE)}
     with dask.config.set({**_LOG_LENGTH, **started}):
-        yield from _connect(workers, scheduler, cluster, client, started)
+        yield from _connect(workers, scheduler, cluster, client, started, job_threads)
 
 
 def _dask_variable(key: str) -> str:
@@ -398,7 +406,7 @@ class _QuietClose(WorkerPlugin):
             log.addFilter(_ClosingHeartbeat(worker))
 
 
-def _connect(workers, scheduler, cluster, client, started) -> Iterator[Client]:
+def _connect(workers, scheduler, cluster, client, started, job_threads=1) -> Iterator[Client]:
     if client is not None:
         yield client
     elif scheduler is not None:
@@ -412,7 +420,11 @@ def _connect(workers, scheduler, cluster, client, started) -> Iterator[Client]:
         n = default_workers() if workers is None else workers
         try:
             local = LocalCluster(
-                n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
+                n_workers=n,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=":0",
+                env={THREADS_ENV: str(max(int(job_threads), 1))},
             )
         except RuntimeError as exc:  # "Nanny failed to start.": a worker died on start
             cause = exc.__cause__ or exc

@@ -25,7 +25,7 @@ import numpy as np
 import xarray as xr
 from distributed import Client, Future, KilledWorker
 
-from ._cluster import Placement, check_placement, connect, dashboard_link
+from ._cluster import Placement, check_placement, connect, dashboard_link, default_workers
 from ._errors import SweepError
 from ._integrity import IntegrityReport, verify_store
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
@@ -34,6 +34,7 @@ from ._lock import StoreLock
 from ._progress import ProgressHook
 from ._space import ParameterSpace
 from ._store import prepare_store, store_array, store_path, write_run
+from ._threads import local_layout
 from ._worker import format_error, run_batch
 from ._writer import StoreWriter
 
@@ -401,6 +402,9 @@ def run_sweep(
         Where to run (at most one): a ``LocalCluster`` of ``workers``
         single-threaded processes (default: one per core), the scheduler at
         address ``scheduler``, a dask-jobqueue ``cluster`` spec, or a ``client``.
+        With fewer jobs to run than ``workers``, the ``LocalCluster`` has one worker
+        per job and each job ``workers // jobs`` threads for its own, bitwise-safe
+        thread pools (:func:`sweep.job_threads`; BLAS stays on one thread).
     overwrite : bool, optional
         Restart the store from scratch.
     progress : callable, optional
@@ -489,16 +493,23 @@ def run_sweep(
                 progress.close()
         if len(todo):
             status, index, address, placement = "interrupted", None, None, None
+            n_workers, threads = workers, 1
+            if scheduler is None and cluster is None and client is None:
+                # fewer jobs than cores: a worker per job, the idle cores its threads
+                cores = default_workers() if workers is None else workers
+                n_workers, threads = local_layout(cores, len(todo))
             try:
                 with connect(
-                    workers=workers,
+                    workers=n_workers,
                     scheduler=scheduler,
                     cluster=cluster,
                     client=client,
                     profile=limits is None,  # limited jobs run in children it cannot see
+                    job_threads=threads,
                 ) as live:
                     link, address = dashboard_link(live), live.scheduler.address
                     placement = Placement(live)
+                    placement.threads_per_job = threads
                     dashboard_logger.info(
                         "dask dashboard: %s", link or "unavailable (bokeh not installed)"
                     )

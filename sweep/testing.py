@@ -283,6 +283,26 @@ def trivial_job(params: Mapping[str, Any], seed: np.random.SeedSequence) -> dict
     return {"value": float(seed.generate_state(1)[0])}
 
 
+def threads_template() -> xr.Dataset:
+    """Template of :func:`threads_job`."""
+    return xr.Dataset({"threads": ((), 0.0), "blas_threads": ((), 0.0), "pid": ((), 0.0)})
+
+
+def threads_job(params: Mapping[str, Any], seed: np.random.SeedSequence) -> dict[str, float]:
+    """What a job was given: :func:`~sweep.job_threads`, its BLAS pools' threads (-1: none
+    loaded), its pid."""
+    from threadpoolctl import threadpool_info
+
+    from ._threads import job_threads
+
+    blas = [p["num_threads"] for p in threadpool_info() if p.get("user_api") == "blas"]
+    return {
+        "threads": float(job_threads()),
+        "blas_threads": float(max(blas, default=-1)),
+        "pid": float(os.getpid()),
+    }
+
+
 def busy_job(
     params: Mapping[str, Any], seed: np.random.SeedSequence, *, iterations: int = 200
 ) -> dict[str, float]:

@@ -168,3 +168,26 @@ def test_a_cluster_section_without_dask_jobqueue_names_the_extra(tmp_path):
     assert done.returncode == 2 and line.startswith("gridnoise: error: ")
     assert "pip install 'gridnoise[cluster]'" in line, line
     assert not (tmp_path / "o.zarr").exists()
+
+
+def test_one_job_on_two_workers_runs_on_two_threads_with_the_same_bits(tmp_path, capsys):
+    # fewer jobs than --workers: one worker, and the job's simulate() gets the idle
+    # core as a second thread (16 realisations: two blocks of 8); its results are
+    # bitwise those of the single-threaded run, histograms and observables included
+    from sweep.testing import assert_stores_equal
+
+    one = GOOD.replace("placements: 2", "placements: 1").replace(
+        "realisations: 4}",
+        "realisations: 16, observe: [1, 5]}\nobservables: [angle, frequency, flow]",
+    )
+    stores = []
+    for workers in ("1", "2"):
+        store = tmp_path / f"w{workers}.zarr"
+        cfg = tmp_path / "one.yaml"
+        cfg.write_text(one)
+        rc = main(["run", str(cfg), "-o", str(store), "--no-progress", "--workers", workers])
+        assert rc == 0, capsys.readouterr().err
+        stores.append(store)
+    runs = [read_runs(s)[-1]["placement"] for s in stores]
+    assert [(r["workers"], r["threads_per_job"]) for r in runs] == [(1, 1), (1, 2)]
+    assert_stores_equal(*stores, check_attrs=False)

@@ -656,6 +656,7 @@ def _noise_sample(noise, k: int, dt: float, seed: np.random.SeedSequence) -> np.
 def _simulate(ctx, cfg, label, noise, sources, seed):
     from gridnoise.dynamics import simulate
     from gridnoise.noise import noise_seed
+    from sweep import job_threads
 
     sim = cfg.simulation
     observe = ctx.grid.index_of(sim.observe) if sim.observe else None
@@ -673,5 +674,7 @@ def _simulate(ctx, cfg, label, noise, sources, seed):
         observe=observe,
         histogram_bins=sim.histogram_bins if observe is not None else None,
         chunk=sim.block,
+        # the cores a sweep with fewer jobs than workers would leave idle (the same bits)
+        threads=job_threads(),
         **observables.simulate_arguments(cfg, ctx, label),
     )
