@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import signal
 import sys
 import threading
 import time
@@ -29,10 +30,30 @@ def _exit_with_parent(parent: int) -> None:
             os._exit(3)
 
 
+def _die_with_parent(parent: int) -> None:
+    """Have Linux SIGKILL this process when the worker thread that started it ends.
+
+    The watchdog thread of :func:`_exit_with_parent` cannot run while a job holds the
+    GIL: a LAPACK call through scipy (a 7-minute ``dgeev``) ran on for minutes after its
+    worker was killed. ``PR_SET_PDEATHSIG`` needs no GIL; the watchdog stays for other
+    systems.
+    """
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - not Linux
+        return
+    if os.getppid() != parent:  # the parent died before the signal was asked for
+        os._exit(3)
+
+
 def main(job_fd: int, result_fd: int, parent: int) -> None:
     """Serve jobs until the input ends."""
     jobs = Connection(job_fd, writable=False)
     results = Connection(result_fd, readable=False)
+    _die_with_parent(parent)
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
     with threadpool_limits(limits=1):
         while True:

@@ -9,6 +9,7 @@ them, and the engine's own tests and benchmark use them.
 from __future__ import annotations
 
 import os
+import re
 import time
 import uuid
 from collections.abc import Mapping, Sequence
@@ -225,6 +226,11 @@ def example_job(
     partial_label : str, optional
         Jobs with this ``label`` fail after computing ``picked`` and ``count``: they raise
         :class:`~sweep.JobFailed` carrying those (``mean`` and ``spread`` NaN).
+    runaway : (float, str), optional
+        Jobs with this ``scale`` run away: ``"time"`` loops, ``"memory"`` grows, ``"exit"``
+        ends the process, ``"gil"`` computes for ages without releasing the GIL.
+    pid_dir : str, optional
+        Directory where each execution leaves a file named by its process id.
     """
     if log_dir is not None:
         name = "-".join(map(str, seed.spawn_key)) + f".{uuid.uuid4().hex[:8]}"
@@ -266,6 +272,8 @@ def example_job(
 def _run_away(kind: str) -> None:
     if kind == "exit":
         os._exit(7)
+    if kind == "gil":  # a backtracking regex: C code that never releases the GIL
+        re.fullmatch(r"(a+)+b", "a" * 64)
     held = []
     while True:
         if kind == "memory":

@@ -442,3 +442,36 @@ def test_a_bad_limits_section_is_one_line_naming_the_key(section, message):
     with pytest.raises(ConfigError) as info:
         parse_config(QUICK + section + "\n")
     assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_a_job_holding_the_gil_dies_with_its_worker(tmp_path):
+    # a job's child process watches its parent from a thread, which cannot run while
+    # the job holds the GIL (a long LAPACK call through scipy ran on for minutes after
+    # its worker died); the parent-death signal stops it at once
+    script = textwrap.dedent(
+        """
+        import functools, sys, cloudpickle
+        import numpy as np
+        from sweep._limits import _Child
+        from sweep.testing import example_job
+        child = _Child()
+        job = functools.partial(example_job, runaway=(1.0, "gil"))
+        child.send.send_bytes(
+            cloudpickle.dumps((job, None, {"scale": 1.0}, np.random.SeedSequence(1)))
+        )
+        assert child.recv.recv_bytes() == b"started"
+        print(child.proc.pid, flush=True)
+        sys.stdin.read()
+        """
+    )
+    with subprocess.Popen(
+        [sys.executable, "-c", script], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True
+    ) as parent:
+        pid = int(parent.stdout.readline())
+        time.sleep(0.5)  # the job is in its regex
+        assert _alive(pid)
+        parent.kill()
+    deadline = time.monotonic() + 10.0
+    while _alive(pid) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(pid)
