@@ -205,8 +205,8 @@ def main(argv=None) -> None:
                 f"({b * full / 3600:.2f} h per job at full size); {how}"
             )
             print(
-                f"  {name}: full size ≈ {wall / 3600:.2f} h wall on {workers} cores "
-                f"({'one worker, ' + str(workers) + ' threads' if single else str(workers) + ' workers'}), "
+                f"  {name}: full size ≈ {wall / 3600:.2f} h wall on {workers} core(s) "
+                f"({'one worker, ' + str(workers) + ' thread(s)' if single else str(workers) + ' workers'}), "
                 f"{cpu_s / 3600:.2f} h of job time (measured in {time.perf_counter() - t0:.0f} s)"
             )
 

@@ -1,9 +1,11 @@
-# Paper Fig. 4 (full size; takes hours: 2.7-8.0 h on 2 cores, one job on one core;
-# estimated from costs measured end to end, python benchmarks/paper_runtimes.py --only
-# fig4: this config at 40 and 120 simulated seconds, 2026-12-22: 2.36 s per simulated
-# second, 1.2e6 RK4 steps of 0.01 s for 9216 nodes x 32 realisations at 12.5 M node-steps/s,
-# plus 8.3 min for the grid, the Laplacian modes and the theory: 8.0 h on an AMD EPYC whose
-# RK4 kernel ran at a third of the README's quiet-machine rate, about 2.7 h at that rate):
+# Paper Fig. 4 (full size: about 25 min on 2 cores: its one job runs on one worker, its
+# integration on both cores as 2 threads; estimated from costs measured end to end,
+# python benchmarks/paper_runtimes.py --only fig4 --durations 40 600: this config at 40
+# and 600 simulated seconds, 2026-12-24, AMD EPYC Zen 5: 0.118 s per simulated second,
+# 1.2e6 RK4 steps of 0.01 s for 9216 nodes x 32 realisations at 250 M node-steps/s, plus
+# 99 s for the grid, the Laplacian modes and the theory: 0.42 h; on one core (--workers 1)
+# 0.72 h, at 0.207 s per simulated second; 8.0 h estimated on the slower AMD EPYC of
+# 2026-12-22):
 # normalized distributions of the voltage angle, dtheta / sqrt(<dtheta^2>), at five buses,
 # for a single non-Gaussian noise source with a long correlation time, homogeneous inertia
 # and damping, on the European PEGASE grid pegase9241 (stand-in for the paper's PanTaGruEl).
