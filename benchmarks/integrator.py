@@ -15,6 +15,10 @@ measured in this one run on this machine, single-threaded (BLAS pinned to 1 thre
     ``solve_ivp`` (BDF with the sparse analytic Jacobian).
 (c) the machine's bounds: sine throughput and a STREAM-like triad, and the fraction of
     the resulting bound that the RK4 kernel reaches.
+(d) ``--only threads`` (wall clock): ``simulate(threads=2)`` against one thread on
+    pegase2869, R = 64; a thread's share alone; the same split in two processes at
+    once (what the split gets without sharing a process); 4 jobs on 2 processes against
+    1 process with 2 threads; the machine's two-core scaling.
 
 Baselines are timed on short runs and extrapolated (they scale linearly in time and
 R); each figure is the median of ``--repeats`` repeats. Times are CPU seconds of this
@@ -459,6 +463,15 @@ def threads(repeats: int, quick: bool) -> None:
     for seed in range(n_jobs):
         run(steps, seed=seed)
     sequential = time.perf_counter() - w0  # one process, one thread, one job after another
+    # the threads' split in two processes: R/2 realisations each, both at once (started
+    # together), each timed in its process as the threads' rate is (long run - set-up)
+    with (
+        multiprocessing.get_context("spawn").Manager() as manager,
+        ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool,
+    ):
+        barrier = manager.Barrier(2)
+        shares = list(pool.map(_share_rate, [(steps, R // 2, barrier, repeats)] * 2))
+    split = sum(shares)
     print(f"\n[threads, pegase2869 homogeneous RK4 + statistics, R={R}, wall clock]")
     print(
         f"  1 thread {rate[1] / 1e6:.1f}, 2 threads {rate[2] / 1e6:.1f} M node-steps/s: "
@@ -468,6 +481,11 @@ def threads(repeats: int, quick: bool) -> None:
         f"  the bound: a thread's share ({R // 2} realisations, its own arrays) alone on one "
         f"thread {rate['half'] / 1e6:.1f} M, {rate['half'] / rate[1]:.2f} of the {R}-column "
         f"rate: 2 threads at most {2 * rate['half'] / rate[1]:.2f}x"
+    )
+    print(
+        f"  the same split in 2 processes at once ({R // 2} realisations each): "
+        f"{split / 1e6:.1f} M node-steps/s, {split / rate[1]:.2f}x one thread; in 2 threads "
+        f"{rate[2] / rate[1]:.2f}x (what threads lose that processes do not)"
     )
     print(
         f"  {n_jobs} jobs: 2 processes x 1 thread {two_workers:.1f} s, 1 process x 2 threads "
@@ -500,6 +518,32 @@ def _one_job(args: tuple[int, int]) -> float:
         scheme="rk4",
     )
     return res.wall_time
+
+
+def _share_rate(args) -> float:
+    """Node-steps/s of one thread's share (``r`` realisations) run alone in this process.
+
+    The median over ``repeats`` of a ``steps``-step run minus a 10-step one, each pair
+    started at a barrier shared with the other process of the pair.
+    """
+    steps, r, barrier, repeats = args
+    system = _pegase()
+    src = [source_of(system)]
+
+    def run(k: int) -> float:
+        w0 = time.perf_counter()
+        simulate(system, NOISE, src, dt=DT, duration=k * DT, realisations=r, seed=1, scheme="rk4")
+        return time.perf_counter() - w0
+
+    run(10)
+    rates = []
+    for _ in range(repeats):
+        barrier.wait()
+        long = run(steps)
+        barrier.wait()
+        short = run(10)
+        rates.append(system.n_nodes * r * (steps - 10) / (long - short))
+    return statistics.median(rates)
 
 
 @functools.lru_cache(maxsize=1)
