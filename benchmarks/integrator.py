@@ -17,8 +17,9 @@ measured in this one run on this machine, single-threaded (BLAS pinned to 1 thre
     the resulting bound that the RK4 kernel reaches.
 (d) ``--only threads`` (wall clock): ``simulate(threads=2)`` against one thread on
     pegase2869, R = 64; a thread's share alone; the same split in two processes at
-    once (what the split gets without sharing a process); 4 jobs on 2 processes against
-    1 process with 2 threads; the machine's two-core scaling.
+    once (what the split gets without sharing a process) and two processes of all R
+    realisations each at once (the two cores without the split); 4 jobs on 2 processes
+    against 1 process with 2 threads; the machine's two-core scaling.
 
 Baselines are timed on short runs and extrapolated (they scale linearly in time and
 R); each figure is the median of ``--repeats`` repeats. Times are CPU seconds of this
@@ -471,7 +472,10 @@ def threads(repeats: int, quick: bool) -> None:
     ):
         barrier = manager.Barrier(2)
         shares = list(pool.map(_share_rate, [(steps, R // 2, barrier, repeats)] * 2))
+        # the two cores without the split: two processes of R realisations each, at once
+        wholes = list(pool.map(_share_rate, [(steps, R, barrier, repeats)] * 2))
     split = sum(shares)
+    unsplit = sum(wholes)
     print(f"\n[threads, pegase2869 homogeneous RK4 + statistics, R={R}, wall clock]")
     print(
         f"  1 thread {rate[1] / 1e6:.1f}, 2 threads {rate[2] / 1e6:.1f} M node-steps/s: "
@@ -486,6 +490,11 @@ def threads(repeats: int, quick: bool) -> None:
         f"  the same split in 2 processes at once ({R // 2} realisations each): "
         f"{split / 1e6:.1f} M node-steps/s, {split / rate[1]:.2f}x one thread; in 2 threads "
         f"{rate[2] / rate[1]:.2f}x (what threads lose that processes do not)"
+    )
+    print(
+        f"  2 processes at once with {R} realisations each (no split): {unsplit / 1e6:.1f} M "
+        f"node-steps/s, {unsplit / rate[1]:.2f}x one thread; the split to {R // 2} costs "
+        f"{100 * (1 - split / unsplit):.0f}% of that (the same work in rows half as long)"
     )
     print(
         f"  {n_jobs} jobs: 2 processes x 1 thread {two_workers:.1f} s, 1 process x 2 threads "
@@ -521,7 +530,7 @@ def _one_job(args: tuple[int, int]) -> float:
 
 
 def _share_rate(args) -> float:
-    """Node-steps/s of one thread's share (``r`` realisations) run alone in this process.
+    """Node-steps/s of ``r`` realisations (a thread's share, or all R) in this process.
 
     The median over ``repeats`` of a ``steps``-step run minus a 10-step one, each pair
     started at a barrier shared with the other process of the pair.
