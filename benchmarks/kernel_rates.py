@@ -14,8 +14,10 @@ BLAS on one thread.
 
 ``--parts`` (this commit's private kernels, not older ones) adds what one ROS34PW2 step
 is made of on the same system: its four line-force passes, its four sparse triangular
-solve pairs and its stage arithmetic, each timed alone (medians of 7 x 100 calls), and
-the rate the line forces and solves alone would allow.
+solve pairs (and, of those, the permutation passes and diagonal scaling: the solve kernel
+on a factor without off-diagonal entries) and its stage arithmetic, each timed alone
+(medians of 7 x 100 calls), and the rates the line forces and solves (or substitutions)
+alone would allow.
 
 ``--histogram`` adds the RK4 rate with a 60-bin histogram of the angle at five
 observation nodes, as the figure configs keep, against the rate without, on pegase2869
@@ -143,6 +145,12 @@ def ros_parts(system: SwingSystem) -> None:
 
     lines = micro(lambda: line_forces(zd, u0, u1, *edges, False, force, False, True))
     solve = micro(lambda: lu_solve(rhs, ud[1], tmp, u0, u1, *fac))
+    # the same kernel on a factor with no off-diagonal entries: its two permutation
+    # passes and the diagonal scaling, all that a solve does besides the substitutions
+    none = (np.zeros(n + 1, np.int64), np.zeros(0, np.int64), np.zeros(0))
+    passes = micro(
+        lambda: lu_solve(rhs, ud[1], tmp, u0, u1, *fac[:2], *none, *none, factor.upper_inv_diag)
+    )
     stages = sum(
         micro(lambda s=s: _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1))
         + micro(
@@ -152,12 +160,18 @@ def ros_parts(system: SwingSystem) -> None:
         for s in range(4)
     ) + micro(lambda: _complete(d, w, ud, uw, m, order2, u0, u1))
     step = 4 * lines + 4 * solve + stages
+    substitutions = 4 * (solve - passes)
     print(
         f"ROS34PW2 step parts (pegase2869 realistic, R = {R}; nnz(L + U) = {factor.nnz}, "
         f"{len(sysm.edges)} lines): 4 line-force passes {4 * lines:.0f} us, 4 solve pairs "
         f"{4 * solve:.0f} us, stage arithmetic {stages:.0f} us; {step:.0f} us a step "
         f"({n * R / step:.1f} M node-steps/s); the line forces and solves alone allow "
         f"{n * R / (4 * lines + 4 * solve):.1f} M"
+    )
+    print(
+        f"  of the solves, the permutation passes and diagonal scaling {4 * passes:.0f} us, "
+        f"the substitutions {substitutions:.0f} us; the line forces and substitutions "
+        f"alone allow {n * R / (4 * lines + substitutions):.1f} M"
     )
 
 
