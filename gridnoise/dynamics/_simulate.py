@@ -44,7 +44,7 @@ from threadpoolctl import threadpool_limits
 from gridnoise.noise import CommonFactorNoise
 from gridnoise.statistics import BatchStatistics, MomentAccumulator
 
-from . import _blocking, _observables
+from . import _blocking, _memory, _observables
 from ._errors import SimulationError
 from ._result import SimulationResult
 from ._rk4 import rk4_block
@@ -509,8 +509,18 @@ class _Kernel:
         n, r = sysm.n_nodes, job.n_real
         self.job = job
         self.system = sysm  # in kernel order
-        self.d = np.zeros((n, r))
-        self.w = np.zeros((n, r))
+        rk4 = job.scheme is Scheme.RK4
+        # the observation nodes' rows: all that histograms and series read
+        self.rows = np.ascontiguousarray(self.inv[job.observe], dtype=np.int64)
+        # every array the kernel sweeps, in one block of huge pages (_memory): state,
+        # sample buffer, batch sums, the angle reference, then the scheme's buffers
+        plane = (n, r)
+        stages = [plane] * 5 if rk4 else [plane, plane, (4, n, r), (4, n, r), plane, plane, plane]
+        arrays = _memory.zeros(
+            [plane, plane, (n_slots, len(self.rows), r), (5, n, r), (r,)] + stages
+        )
+        self.d, self.w, self.buf, self.moments, mbar = arrays[:5]
+        work = tuple(arrays[5:])
         linear = job.dynamics is Dynamics.LINEAR
         self.observed = None
         weights = None if job.angle_weights is None else job.angle_weights[self.order]
@@ -529,28 +539,13 @@ class _Kernel:
         p_base = np.zeros(n) if linear else np.array(sysm.power, dtype=np.float64)
         order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
         m, dmp = np.array(sysm.inertia), np.array(sysm.damping)
-        # the observation nodes' rows: all that histograms and series read
-        self.rows = np.ascontiguousarray(self.inv[job.observe], dtype=np.int64)
-        self.buf = np.zeros((n_slots, len(self.rows), r))
-        self.moments = np.zeros((5, n, r))
-        mbar = np.zeros(r)
-        if job.scheme is Scheme.RK4:
+        self.work = work + (mbar,)  # RK4: ds, ws, acc_d, acc_w, force; ROS34PW2: _stiff's
+        if rk4:
             minv = np.where(order2, 1.0 / np.where(order2, m, 1.0), 0.0)
             self.nodes = (p_base, dmp, minv, 1.0 / dmp, order2)
-            self.work = tuple(np.zeros((n, r)) for _ in range(5)) + (mbar,)
             self.extra = ()
         else:
             self.nodes = (p_base, dmp, m, order2)
-            self.work = (
-                np.zeros((n, r)),
-                np.zeros((n, r)),
-                np.zeros((4, n, r)),
-                np.zeros((4, n, r)),
-                np.zeros((n, r)),
-                np.zeros((n, r)),
-                np.zeros((n, r)),
-                mbar,
-            )
             factor = factorise(sysm, job.dt)
             a, c, mm, gamma = ros34pw2_transformed()
             self.extra = ((a, c, mm, gamma), factor.as_tuple())
