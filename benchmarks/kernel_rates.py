@@ -17,7 +17,9 @@ is made of on the same system: its four line-force passes, its four sparse trian
 solve pairs (and, of those, the permutation passes and diagonal scaling: the solve kernel
 on a factor without off-diagonal entries) and its stage arithmetic, each timed alone
 (medians of 7 x 100 calls), and the rates the line forces and solves (or substitutions)
-alone would allow.
+alone would allow; then what the machine allows them: the line forces' sines at the
+polynomial's throughput, and the permutation passes' and the stage arithmetic's reads
+and writes (counted from their loops) at the rate of a triad on arrays of the same size.
 
 ``--histogram`` adds the RK4 rate with a 60-bin histogram of the angle at five
 observation nodes, as the figure configs keep, against the rate without, on pegase2869
@@ -102,6 +104,7 @@ def histogram_cost(repeats: int) -> None:
 def ros_parts(system: SwingSystem) -> None:
     """Time the parts of one ROS34PW2 step (µs) on ``system`` at R realisations."""
     from gridnoise.dynamics._kernels import line_forces
+    from gridnoise.dynamics._memory import zeros
     from gridnoise.dynamics._stiff import (
         _complete,
         _stage_omega,
@@ -119,9 +122,12 @@ def ros_parts(system: SwingSystem) -> None:
     a, c, m, gamma = ros34pw2_transformed()
     hg = DT * gamma
     rng = np.random.default_rng(0)
-    d, w, zd, zw, rhs = (rng.normal(0.0, 0.01, (n, R)) for _ in range(5))
-    ud, uw = (rng.normal(0.0, 1e-3, (4, n, R)) for _ in range(2))
-    tmp, force = np.zeros((n, R)), np.zeros((n, R))
+    # in memory as the kernel has it: one block, in huge pages where the system has them
+    d, w, zd, zw, rhs, tmp, force, ud, uw = zeros([(n, R)] * 7 + [(4, n, R)] * 2)
+    for arr in (d, w, zd, zw, rhs):
+        arr[...] = rng.normal(0.0, 0.01, (n, R))
+    for arr in (ud, uw):
+        arr[...] = rng.normal(0.0, 1e-3, (4, n, R))
     edges = (
         np.ascontiguousarray(sysm.edges[:, 0]),
         np.ascontiguousarray(sysm.edges[:, 1]),
@@ -172,6 +178,31 @@ def ros_parts(system: SwingSystem) -> None:
         f"  of the solves, the permutation passes and diagonal scaling {4 * passes:.0f} us, "
         f"the substitutions {substitutions:.0f} us; the line forces and substitutions "
         f"alone allow {n * R / (4 * lines + substitutions):.1f} M"
+    )
+    # what the machine allows those parts: the line forces' sines at the polynomial's
+    # throughput, and the passes' traffic (per solve two row copies and one in-place
+    # scaling: 6 array sweeps of N x R doubles) at the triad rate on arrays of that size
+    # (too large for a core's L2, held by the L3)
+    from integrator import _sine_loop, triad_bandwidth
+
+    x = rng.uniform(-1.0, 1.0, 8192)
+    y = np.empty_like(x)
+    sine_rate = 20 * x.size / (micro(lambda: _sine_loop(x, y, 20)) * 1e-6)
+    sines = 4 * len(sysm.edges) * R
+    bandwidth = triad_bandwidth(n * R, 7)
+    traffic = 4 * 6 * 8.0 * n * R
+    # the stage arithmetic's reads and writes, counted from its loops (a row's repeated
+    # updates of one array count once: they stay in L1): per step, 34 elements on a
+    # first-order row and 80 on a second-order one (ω too, and _stage_omega)
+    n2 = int(order2.sum())
+    stage_bytes = 8.0 * R * (34 * (n - n2) + 80 * n2)
+    print(
+        f"  the machine: the line forces' {sines / 1e6:.2f} M sines take "
+        f"{1e6 * sines / sine_rate:.0f} us at {sine_rate / 1e9:.2f} G/s (of their "
+        f"{4 * lines:.0f} us); the passes move {traffic / 1e6:.1f} MB, {1e6 * traffic / bandwidth:.0f} "
+        f"us at the {bandwidth / 1e9:.0f} GB/s of a triad on {8 * n * R / 1e6:.2f} MB arrays "
+        f"(of their {4 * passes:.0f} us); the stage arithmetic moves {stage_bytes / 1e6:.1f} MB, "
+        f"{1e6 * stage_bytes / bandwidth:.0f} us at that rate (of its {stages:.0f} us)"
     )
 
 
