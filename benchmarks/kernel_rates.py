@@ -122,7 +122,7 @@ def ros_parts(system: SwingSystem) -> None:
     a, c, m, gamma = ros34pw2_transformed()
     hg = DT * gamma
     rng = np.random.default_rng(0)
-    # in memory as the kernel has it: one block, in huge pages where the system has them
+    # laid out as the kernel's arrays: one block, each array on a cache line
     d, w, zd, zw, rhs, tmp, force, ud, uw = zeros([(n, R)] * 7 + [(4, n, R)] * 2)
     for arr in (d, w, zd, zw, rhs):
         arr[...] = rng.normal(0.0, 0.01, (n, R))

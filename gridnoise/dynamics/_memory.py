@@ -5,18 +5,20 @@ by row started 16 bytes past a cache line (or 32, or 48), so most 64-byte vector
 and stores of their AVX-512 loops straddled two cache lines. :func:`zeros` carves all
 the arrays of a kernel from one anonymous private mapping (page-aligned, zeroed by the
 system), each array on a cache line, so each row of R = 8k doubles is whole lines. The
-k-th array starts 192·k bytes (mod 4 KiB) past a page boundary: the same row of
-different arrays, which one loop iteration touches, then falls in different sets of a
-4 KiB-per-way L1 cache instead of all in one (and on Intel cores a load whose address
-matches an earlier store's in the low 12 bits waits for it).
+k-th array starts 192·k bytes (mod 4 KiB) past a page boundary, so that the same row of
+different arrays, which one loop iteration touches, falls in different sets of an L1
+cache of 4 KiB per way instead of all in one (on Intel cores it also keeps a load from
+waiting for an unrelated store whose address matches in the low 12 bits; neither effect
+measured here).
 
 Measured on an AMD EPYC (Zen 5, AVX-512, 1 MB of L2 per core), pegase2869 at R = 64,
 ``python benchmarks/kernel_rates.py`` six times alternating with the code before:
-ROS34PW2 (``realistic``) 71.9 -> 90.1 M node-steps/s (medians; faster in all six pairs),
-RK4 (``homogeneous``) 204.6 -> 216.1 M (in five of six). The README has the runs and one-off timings of other layouts (arrays
-on 64-byte boundaries in numpy's allocations; all on page boundaries; the block advised
-into 2 MiB pages), none faster. Placement changes no arithmetic: the kernels compute the
-same bits.
+ROS34PW2 (``realistic``) 71.9 -> 90.1 M node-steps/s (medians; faster in all six
+pairs), RK4 (``homogeneous``) 204.6 -> 216.1 M (in five of six). The README has the runs
+and one-off timings of other layouts (arrays on 64-byte boundaries in numpy's
+allocations; all on page boundaries; the block advised into 2 MiB pages), none faster
+beyond the runs' noise. Placement changes no arithmetic: the kernels compute the same
+bits.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ __all__: list[str] = []
 #: The block starts on a page boundary (bytes).
 PAGE = 4096
 #: The k-th array starts ``STAGGER * k`` bytes (mod :data:`PAGE`) past a page boundary:
-#: three 64-byte cache lines (3 is prime to the 64 lines of a page: 64 distinct places).
+#: three 64-byte cache lines (3 and the 64 lines of a page are coprime: 64 places).
 STAGGER = 192
 
 

@@ -512,8 +512,8 @@ class _Kernel:
         rk4 = job.scheme is Scheme.RK4
         # the observation nodes' rows: all that histograms and series read
         self.rows = np.ascontiguousarray(self.inv[job.observe], dtype=np.int64)
-        # every array the kernel sweeps, in one block of huge pages (_memory): state,
-        # sample buffer, batch sums, the angle reference, then the scheme's buffers
+        # every array the kernel sweeps, in one block, each on a cache line (_memory):
+        # state, sample buffer, batch sums, the angle reference, the scheme's buffers
         plane = (n, r)
         stages = [plane] * 5 if rk4 else [plane, plane, (4, n, r), (4, n, r), plane, plane, plane]
         arrays = _memory.zeros(
