@@ -60,7 +60,7 @@ def zeros(shapes: Sequence[tuple[int, ...]]) -> list[np.ndarray]:
         start = -(-end // PAGE) * PAGE + (STAGGER * k) % PAGE
         offsets.append(start)
         end = start + size
-    block = _block(-(-end // PAGE) * PAGE + PAGE)
+    block = _block(max(-(-end // PAGE) * PAGE, PAGE))  # whole pages, at least one
     return [
         block[off : off + size].view(np.float64).reshape(shape)
         for off, size, shape in zip(offsets, sizes, shapes, strict=True)
