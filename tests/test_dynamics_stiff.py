@@ -1,4 +1,5 @@
-"""The stiff scheme: its sparse solve and its accuracy against a fine-step reference."""
+"""The stiff scheme: its sparse solve, one step against the textbook form, and its accuracy
+against a fine-step reference."""
 
 from __future__ import annotations
 
@@ -8,22 +9,124 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from test_dynamics_system import random_system
 
-from gridnoise.dynamics import SwingSystem, rk4_stability_limit, simulate
-from gridnoise.dynamics._stiff import factorise, lu_solve
+from gridnoise.dynamics import SwingSystem, propagate, rk4_stability_limit, simulate
+from gridnoise.dynamics._stiff import (
+    _ALPHA,
+    _B,
+    _GAMMA_OFF,
+    ROS34PW2_GAMMA,
+    _backward,
+    _forward,
+    factor_order,
+    factorise,
+    ros34pw2_transformed,
+)
+from gridnoise.dynamics._system import permuted
 from gridnoise.noise import LevyNoise
 
 
-def test_reused_factor_solves_the_reduced_system_for_all_realisations():
-    # one LU of K = L + diag(m/(hγ)² + d/(hγ)), applied to R right-hand sides at once
-    system = random_system(n=30, seed=3, first_order=0.5, b=(1.0, 50.0))
-    dt, gamma = 0.01, 0.435866521508459
-    factor = factorise(system, dt)
-    hg = dt * gamma
-    k = (system.laplacian + sp.diags(system.inertia / hg**2 + system.damping / hg)).tocsc()
-    rhs = np.random.default_rng(0).normal(size=(30, 9))
-    out, tmp = np.zeros_like(rhs), np.zeros_like(rhs)
-    lu_solve(rhs, out, tmp, np.uint64(0), np.uint64(9), *factor.as_tuple())
-    np.testing.assert_allclose(out, spla.spsolve(k, rhs), rtol=1e-12, atol=1e-14)
+def _reduced_matrix(system, dt):
+    hg = dt * ROS34PW2_GAMMA
+    return (system.laplacian + sp.diags(system.inertia / hg**2 + system.damping / hg)).tocsc()
+
+
+@pytest.mark.parametrize("seed", [3, 4, 5])
+def test_pivot_order_factor_solves_the_reduced_system_in_place(seed):
+    # one LU of K = L + diag(m/(hγ)² + d/(hγ)), in its pivot order (no permutation);
+    # the stage-0 forward and backward substitutions with zero state and p_base = 0
+    # solve K x = −force for all realisations at once, in place in ud[0]
+    base = random_system(n=30, seed=seed, first_order=0.5, b=(1.0, 50.0))
+    dt = 0.01
+    system = permuted(base, factor_order(base, dt))
+    factor = factorise(system, dt, natural=True)
+    assert factor.natural
+    assert factor.nnz == factorise(base, dt).nnz  # the same fill
+    lp, lj, lx, up, uj, ux, uinv = factor.as_rows()
+    n, r = 30, 9
+    rhs = np.random.default_rng(0).normal(size=(n, r))
+    ud, uw = np.zeros((4, n, r)), np.zeros((4, n, r))
+    zero = np.zeros((n, r))
+    zd, zw = np.zeros((n, r)), np.zeros((n, r))
+    a, c, m, _ = ros34pw2_transformed()
+    order2 = np.ascontiguousarray(system.second_order)
+    inertia, damping = np.array(system.inertia), np.array(system.damping)
+    u0, u1 = np.uint64(0), np.uint64(r)
+    hg = dt * ROS34PW2_GAMMA
+    _forward(0, dt, hg, zero, ud, uw, -rhs, c, np.zeros(n), inertia, damping, order2,
+             lp, lj, lx, u0, u1)  # fmt: skip
+    _backward(0, hg, zero, zero, zd, zw, ud, uw, a, m, order2, up, uj, ux, uinv, u0, u1)
+    np.testing.assert_allclose(
+        ud[0], spla.spsolve(_reduced_matrix(system, dt), rhs), rtol=1e-12, atol=1e-14
+    )
+    plain = factorise(base, dt)
+    assert not plain.natural  # minimum degree reorders these graphs
+    with pytest.raises(ValueError, match="permutations"):
+        plain.as_rows()
+
+
+def _dense_ros34pw2_step(system, delta, omega, dt):
+    """One ROS34PW2 step in its textbook form (Hairer & Wanner IV 7.4, W = J(θ⁰)).
+
+    (I − hγ W) k_i = h f(y + Σ_j α_ij k_j) + h W Σ_j γ_ij k_j,  y₁ = y + Σ_i b_i k_i,
+    on y = (δ, ω at second-order nodes) with dense matrices: independent of the
+    kernel's transformed variables, its reduction to one N × N system, its sparse
+    factor and its fused sweeps.
+    """
+    n = system.n_nodes
+    g = np.flatnonzero(system.second_order)
+    lo = np.flatnonzero(~system.second_order)
+    m, d = np.asarray(system.inertia), np.asarray(system.damping)
+    heads, tails = system.edges.T
+    b, d0 = np.asarray(system.susceptance), np.asarray(system.edge_delta0)
+
+    def split(y):
+        return y[:n], y[n:]
+
+    def f(y):
+        dl, wg = split(y)
+        flow = b * np.sin(d0 + dl[heads] - dl[tails])
+        force = np.bincount(heads, flow, n) - np.bincount(tails, flow, n)
+        net = np.asarray(system.power) - force
+        ddot = np.zeros(n)
+        ddot[g] = wg
+        ddot[lo] = net[lo] / d[lo]
+        return np.concatenate([ddot, (net[g] - d[g] * wg) / m[g]])
+
+    lap = system.laplacian.toarray()
+    ng = len(g)
+    jac = np.zeros((n + ng, n + ng))
+    jac[g, n + np.arange(ng)] = 1.0
+    jac[lo, :n] = -lap[lo] / d[lo, None]
+    jac[n:, :n] = -lap[g] / m[g, None]
+    jac[n:, n:] = np.diag(-d[g] / m[g])
+    alpha, gam = _ALPHA, _GAMMA_OFF
+    y = np.concatenate([delta, omega[g]])
+    lhs = np.eye(n + ng) - dt * ROS34PW2_GAMMA * jac
+    ks = []
+    for i in range(4):
+        stage = y + sum(alpha[i, j] * ks[j] for j in range(i))
+        coupled = sum(gam[i, j] * ks[j] for j in range(i)) if i else np.zeros_like(y)
+        ks.append(np.linalg.solve(lhs, dt * f(stage) + dt * jac @ coupled))
+    y1 = y + sum(_B[i] * ks[i] for i in range(4))
+    w1 = np.zeros(n)
+    w1[g] = y1[n:]
+    return y1[:n], w1
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_one_kernel_step_is_the_textbook_ros34pw2_step(seed):
+    # the kernel's step (pivot order, stages fused into its sweeps) against the
+    # textbook form on dense matrices, nonlinear forces, from a state off θ⁰
+    system = random_system(n=12, seed=seed, first_order=0.5, b=(5.0, 80.0))
+    rng = np.random.default_rng(seed)
+    delta = rng.normal(scale=0.2, size=12)
+    omega = np.where(system.second_order, rng.normal(scale=0.5, size=12), 0.0)
+    dt = 0.02
+    d1, w1 = propagate(system, delta[:, None], omega[:, None], dt=dt, n_steps=1, scheme="ros34pw2")
+    want_d, want_w = _dense_ros34pw2_step(system, delta, omega, dt)
+    np.testing.assert_allclose(d1[:, 0], want_d, rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(w1[:, 0], want_w, rtol=1e-11, atol=1e-13)
+    assert np.max(np.abs(d1[:, 0] - delta)) > 1e-3  # the step moved the state
 
 
 def stiff_system() -> SwingSystem:

@@ -6,7 +6,7 @@ functions of the state at the steps a :class:`SaveAt` names, the way diffrax's
 ``SaveAt(ts=…, fn=…)`` observes its solver (several :class:`SaveAt` play the role of its
 ``SubSaveAt``).
 
-One kernel per call: the locality order (and for ROS34PW2 the sparse LU of
+One kernel per call: its node order (and for ROS34PW2 the sparse LU of
 L + diag(c)) is built once. A compiled driver runs the scheme's block kernel between
 saved steps and, at each saved step, writes the state (δ, ω) and the power imbalance
 p = P + δP − Σ_j flow_ij (pu) to a buffer of about ``SAVE_BUFFER_BYTES``; each full
@@ -359,7 +359,7 @@ def _observe(kernel: _Kernel, src, forcing: PiecewiseForcing, saved: list, subs)
         *kernel.extra,
         kernel.obs,
     )
-    force = kernel.work[4] if job.scheme is Scheme.RK4 else kernel.work[6]
+    force = kernel.work[4]  # both schemes' work buffers have the line sums fifth
     # a chunk ends with the event of its last saved step (the last chunk at the end)
     last = np.searchsorted(stops, every[per_chunk - 1 :: per_chunk]) + 1
     bounds = np.unique(np.r_[0, last, len(stops)])

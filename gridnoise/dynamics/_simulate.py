@@ -49,7 +49,7 @@ from ._errors import SimulationError
 from ._result import SimulationResult
 from ._rk4 import rk4_block
 from ._sampling import Histogram, NoiseStream
-from ._stiff import factorise, ros34pw2_transformed, ros_block
+from ._stiff import factor_order, factorise, ros34pw2_transformed, ros_block
 from ._system import SwingSystem, locality_order, permuted
 from ._timestep import (
     Dynamics,
@@ -497,25 +497,33 @@ def _observable_stats(job: _Job, sysm: SwingSystem, order: np.ndarray, n_real: i
 class _Kernel:
     """State, buffers and the compiled block kernel of one scheme.
 
-    The kernel works in the locality order of :func:`locality_order`: its row k is the
-    system's node ``order[k]``; ``inv`` maps a node to its row.
+    The kernel works in a node order of its own: its row k is the system's node
+    ``order[k]``; ``inv`` maps a node to its row. RK4's is :func:`locality_order`;
+    ROS34PW2's is the pivot order of its sparse LU (:func:`factor_order` of the system in
+    locality order), so the solves run in place on the kernel's rows, without the two
+    permutation passes per solve that the factor's own order needed (for line forces,
+    that order holds the rows of a line less close: mean |i − j| 103 → 760 on
+    pegase2869). Every column's operations are fixed by the order; results differ from
+    another order's only by the rounding of sums taken in another order.
     """
 
     def __init__(self, job: _Job, n_slots: int, batch: int = 1) -> None:
         self.order = locality_order(job.system)
+        rk4 = job.scheme is Scheme.RK4
+        if not rk4:  # rows in the pivot order: the solves need no permutation
+            self.order = self.order[factor_order(permuted(job.system, self.order), job.dt)]
         self.inv = np.empty_like(self.order)
         self.inv[self.order] = np.arange(len(self.order))
         sysm = permuted(job.system, self.order)
         n, r = sysm.n_nodes, job.n_real
         self.job = job
         self.system = sysm  # in kernel order
-        rk4 = job.scheme is Scheme.RK4
         # the observation nodes' rows: all that histograms and series read
         self.rows = np.ascontiguousarray(self.inv[job.observe], dtype=np.int64)
         # every array the kernel sweeps, in one block, each on a cache line (_memory):
         # state, sample buffer, batch sums, the angle reference, the scheme's buffers
         plane = (n, r)
-        stages = [plane] * 5 if rk4 else [plane, plane, (4, n, r), (4, n, r), plane, plane, plane]
+        stages = [plane] * 5 if rk4 else [plane, plane, (4, n, r), (4, n, r), plane]
         arrays = _memory.zeros(
             [plane, plane, (n_slots, len(self.rows), r), (5, n, r), (r,)] + stages
         )
@@ -546,9 +554,9 @@ class _Kernel:
             self.extra = ()
         else:
             self.nodes = (p_base, dmp, m, order2)
-            factor = factorise(sysm, job.dt)
+            factor = factorise(sysm, job.dt, natural=True)
             a, c, mm, gamma = ros34pw2_transformed()
-            self.extra = ((a, c, mm, gamma), factor.as_tuple())
+            self.extra = ((a, c, mm, gamma), factor.as_rows())
 
     def advance(
         self, n_steps: int, step0: int, src: np.ndarray, noise: np.ndarray, slot0: int, record: bool

@@ -18,8 +18,15 @@ and eliminating ω_g reduces the (N + N_g)-system to one symmetric N × N system
     u_ω = u_δ/(hγ) − r_δ   (second-order nodes),
 
 the same formula with m_i = 0 on first-order nodes. ``L + diag(c)`` is factorised once
-(``scipy.sparse.linalg.splu``) and its triangular factors are applied by a compiled
-kernel to all R realisations at once (realisations innermost).
+(``scipy.sparse.linalg.splu``, minimum degree) and its triangular factors are applied by
+a compiled kernel to all R realisations at once (realisations innermost).
+
+The kernel's rows are the factor's pivot order (:func:`factor_order`), so a stage is two
+sweeps over the rows with no permutation: the forward sweep (:func:`_forward`) computes
+row i's right-hand side into ``u_i`` and substitutes it at once; the backward sweep
+(:func:`_backward`) finishes each row as soon as it is solved, with its u_ω and the next
+stage's state (or, in the last stage, the step). Every element sees the operations, in
+the order, of separate passes with a column-oriented solve.
 
 The held noise makes each step an autonomous problem, so the deterministic order (3)
 applies to the piecewise-constant forcing; the hold itself costs O(h²) in the
@@ -86,7 +93,7 @@ def ros34pw2_transformed() -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
 
 @dataclass(frozen=True, eq=False)
 class ReducedFactor:
-    """Sparse LU of K = L + diag(c) as flat arrays for :func:`lu_solve`.
+    """Sparse LU of K = L + diag(c) as flat arrays.
 
     ``Pr K Pc = L U`` with ``L`` unit lower; ``lower``/``upper`` hold the strictly
     triangular parts in CSC, ``upper_inv_diag`` the reciprocal of U's diagonal.
@@ -99,18 +106,46 @@ class ReducedFactor:
     upper_inv_diag: np.ndarray
     nnz: int
 
-    def as_tuple(self) -> tuple:
-        """Arguments of :func:`lu_solve` after the right-hand side."""
-        return (self.perm_r, self.perm_c, *self.lower, *self.upper, self.upper_inv_diag)
+    @property
+    def natural(self) -> bool:
+        """Whether both permutations are the identity (K is L U as it stands)."""
+        ident = np.arange(len(self.perm_r))
+        return bool(np.array_equal(self.perm_r, ident) and np.array_equal(self.perm_c, ident))
+
+    def as_rows(self) -> tuple:
+        """``factor`` of :func:`ros_block`: the strict factors by rows, and 1/diag(U).
+
+        ``(lp, lj, lx, up, uj, ux, uinv)``: CSR of the strict lower and upper parts,
+        column indices ascending within a row. Only for a :attr:`natural` factor.
+        """
+        if not self.natural:
+            raise ValueError("the factor has permutations; factorise in factor_order()")
+        n = len(self.perm_r)
+        return (
+            *_rows(self.lower, n),
+            *_rows(self.upper, n),
+            self.upper_inv_diag,
+        )
 
 
-def factorise(system: SwingSystem, dt: float, gamma: float = ROS34PW2_GAMMA) -> ReducedFactor:
-    """Factorise K = L + diag(m/(hγ)² + d/(hγ)) once for step ``dt`` (s)."""
+def factorise(
+    system: SwingSystem, dt: float, gamma: float = ROS34PW2_GAMMA, *, natural: bool = False
+) -> ReducedFactor:
+    """Factorise K = L + diag(m/(hγ)² + d/(hγ)) once for step ``dt`` (s).
+
+    The columns are ordered by minimum degree on K's graph, or, with ``natural``, kept
+    as they are (for a system already in :func:`factor_order`: the same factor, with
+    no permutation). Pivots stay on the diagonal (K is symmetric positive definite),
+    so ``perm_r`` equals ``perm_c``.
+    """
     hg = dt * gamma
     diag = system.inertia / hg**2 + system.damping / hg
     k = (system.laplacian + sp.diags(diag)).tocsc()
     lu = spla.splu(
-        k, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+        k,
+        permc_spec="NATURAL" if natural else "MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
     )
     lower = _strict(lu.L.tocsc(), below=True)
     upper_csc = lu.U.tocsc()
@@ -127,6 +162,31 @@ def factorise(system: SwingSystem, dt: float, gamma: float = ROS34PW2_GAMMA) -> 
     )
 
 
+def factor_order(system: SwingSystem, dt: float) -> np.ndarray:
+    """Node order (new position → old index) of K's factorisation: its pivot order.
+
+    A system permuted into this order (:func:`permuted`) factorises with no permutation
+    (``factorise(..., natural=True)``): its rows are the factor's, so the solves of
+    :func:`ros_block` run in place on the kernel's arrays.
+    """
+    factor = factorise(system, dt)
+    if not np.array_equal(factor.perm_r, factor.perm_c):
+        raise RuntimeError("SuperLU pivoted off the diagonal of K (symmetric positive definite)")
+    return np.argsort(factor.perm_r).astype(np.int64)
+
+
+def _rows(strict: tuple, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """CSR of a strict triangle given in CSC (column indices ascending within a row)."""
+    indptr, indices, data = strict
+    csr = sp.csc_matrix((data, indices, indptr), shape=(n, n)).tocsr()
+    csr.sort_indices()
+    return (
+        csr.indptr.astype(np.int64),
+        csr.indices.astype(np.int64),
+        np.ascontiguousarray(csr.data, dtype=np.float64),
+    )
+
+
 def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     coo = mat.tocoo()
     keep = coo.row > coo.col if below else coo.row < coo.col
@@ -140,55 +200,16 @@ def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray,
 
 
 @kernel
-def lu_solve(rhs, out, tmp, r0, r1, perm_r, perm_c, lp, li, lx, up, ui, ux, uinv):
-    """out[:, r0:r1] = K⁻¹ rhs[:, r0:r1] from ``Pr K Pc = L U`` (tmp is scratch)."""
-    n = rhs.shape[0]
-    for i in range(n):
-        pi = perm_r[i]
-        for r in range(r0, r1):
-            tmp[pi, r] = rhs[i, r]
-    for j in range(n):
-        for p in range(lp[j], lp[j + 1]):
-            i = li[p]
-            v = lx[p]
-            for r in range(r0, r1):
-                tmp[i, r] -= v * tmp[j, r]
-    for j in range(n - 1, -1, -1):
-        dj = uinv[j]
-        for r in range(r0, r1):
-            tmp[j, r] *= dj
-        for p in range(up[j], up[j + 1]):
-            i = ui[p]
-            v = ux[p]
-            for r in range(r0, r1):
-                tmp[i, r] -= v * tmp[j, r]
-    for i in range(n):
-        pc = perm_c[i]
-        for r in range(r0, r1):
-            out[i, r] = tmp[pc, r]
+def _forward(s, h, hg, zw, ud, uw, force, c, p_base, inertia, damp, order2, lp, lj, lx, r0, r1):
+    """Stage ``s``'s right-hand side into ``ud[s]`` and the forward substitution, row by row.
 
-
-@kernel
-def _stage_state(s, d, w, zd, zw, ud, uw, a, order2, r0, r1):
-    for i in range(d.shape[0]):
-        for r in range(r0, r1):
-            zd[i, r] = d[i, r]
-        for j in range(s):
-            aj = a[s, j]
-            for r in range(r0, r1):
-                zd[i, r] += aj * ud[j, i, r]
-        if order2[i]:
-            for r in range(r0, r1):
-                zw[i, r] = w[i, r]
-            for j in range(s):
-                aj = a[s, j]
-                for r in range(r0, r1):
-                    zw[i, r] += aj * uw[j, i, r]
-
-
-@kernel
-def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, r0, r1):
-    """rhs = m r_ω + (m/(hγ) + d) r_δ; uw[s] keeps r_δ on second-order nodes."""
+    Row i of ``rhs = m r_ω + (m/(hγ) + d) r_δ`` (``uw[s]`` keeps r_δ on second-order
+    rows), then ``ud[s][i] −= L_ij ud[s][j]`` over row i of the strict lower factor
+    (CSR, ascending j): for every element the operations, in their order, of a
+    column-oriented substitution (``x_i −= L_ij x_j`` for j = 0, 1, … as each x_j is
+    final) applied to a separately computed right-hand side.
+    """
+    x = ud[s]
     for i in range(zw.shape[0]):
         pb = p_base[i]
         di = damp[i]
@@ -196,46 +217,78 @@ def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order
             mi = inertia[i]
             for r in range(r0, r1):
                 uw[s, i, r] = zw[i, r]
-                rhs[i, r] = pb - force[i, r] - di * zw[i, r]
+                x[i, r] = pb - force[i, r] - di * zw[i, r]
             for j in range(s):
                 cj = c[s, j] / h
                 mcj = mi * cj
                 for r in range(r0, r1):
                     uw[s, i, r] += cj * ud[j, i, r]
-                    rhs[i, r] += mcj * uw[j, i, r]
+                    x[i, r] += mcj * uw[j, i, r]
             coef = mi / hg + di
             for r in range(r0, r1):
-                rhs[i, r] += coef * uw[s, i, r]
+                x[i, r] += coef * uw[s, i, r]
         else:
             for r in range(r0, r1):
-                rhs[i, r] = pb - force[i, r]
+                x[i, r] = pb - force[i, r]
             for j in range(s):
                 dcj = di * (c[s, j] / h)
                 for r in range(r0, r1):
-                    rhs[i, r] += dcj * ud[j, i, r]
+                    x[i, r] += dcj * ud[j, i, r]
+        for p in range(lp[i], lp[i + 1]):
+            j = lj[p]
+            v = lx[p]
+            for r in range(r0, r1):
+                x[i, r] -= v * x[j, r]
 
 
 @kernel
-def _stage_omega(s, hg, ud, uw, order2, r0, r1):
+def _backward(s, hg, d, w, zd, zw, ud, uw, a, m, order2, up, uj, ux, uinv, r0, r1):
+    """The backward substitution on ``ud[s]``, each row finished as soon as it is solved.
+
+    ``ud[s][i] = (ud[s][i] − Σ_j U_ij ud[s][j]) / U_ii`` over row i of the strict upper
+    factor (CSR, descending j: a column-oriented back substitution's order); then on that row the ω stage
+    ``uw[s] = ud[s]/(hγ) − r_δ`` (second-order rows) and either the next stage's state
+    ``z = y + Σ_{j ≤ s} a[s+1, j] u_j`` (s < 3) or the step ``y += Σ_j m_j u_j`` (s = 3).
+    """
+    x = ud[s]
     inv = 1.0 / hg
-    for i in range(order2.shape[0]):
-        if order2[i]:
+    for i in range(x.shape[0] - 1, -1, -1):
+        for p in range(up[i + 1] - 1, up[i] - 1, -1):
+            j = uj[p]
+            v = ux[p]
             for r in range(r0, r1):
-                uw[s, i, r] = ud[s, i, r] * inv - uw[s, i, r]
-
-
-@kernel
-def _complete(d, w, ud, uw, m, order2, r0, r1):
-    for i in range(d.shape[0]):
-        for j in range(m.shape[0]):
-            mj = m[j]
+                x[i, r] -= v * x[j, r]
+        di = uinv[i]
+        for r in range(r0, r1):
+            x[i, r] *= di
+        second = order2[i]
+        if second:
             for r in range(r0, r1):
-                d[i, r] += mj * ud[j, i, r]
-        if order2[i]:
+                uw[s, i, r] = x[i, r] * inv - uw[s, i, r]
+        if s < 3:
+            for r in range(r0, r1):
+                zd[i, r] = d[i, r]
+            for j in range(s + 1):
+                aj = a[s + 1, j]
+                for r in range(r0, r1):
+                    zd[i, r] += aj * ud[j, i, r]
+            if second:
+                for r in range(r0, r1):
+                    zw[i, r] = w[i, r]
+                for j in range(s + 1):
+                    aj = a[s + 1, j]
+                    for r in range(r0, r1):
+                        zw[i, r] += aj * uw[j, i, r]
+        else:
             for j in range(m.shape[0]):
                 mj = m[j]
                 for r in range(r0, r1):
-                    w[i, r] += mj * uw[j, i, r]
+                    d[i, r] += mj * ud[j, i, r]
+            if second:
+                for j in range(m.shape[0]):
+                    mj = m[j]
+                    for r in range(r0, r1):
+                        w[i, r] += mj * uw[j, i, r]
 
 
 @kernel(nogil=True)
@@ -261,17 +314,17 @@ def ros_block(
     """Advance ``n_steps`` ROS34PW2 steps of ``h`` (s) in place; sample after each step.
 
     Same arguments as :func:`gridnoise.dynamics._rk4.rk4_block`, with
-    ``nodes = (p_base, damp, inertia, order2)``, ``work = (zd, zw, ud, uw, rhs, tmp,
-    force, mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
-    :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.as_tuple` and
-    ``obs`` as there.
+    ``nodes = (p_base, damp, inertia, order2)``, ``work = (zd, zw, ud, uw, force,
+    mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
+    :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.as_rows` (the
+    rows in :func:`factor_order`) and ``obs`` as there.
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, inertia, order2 = nodes
     burn_steps, sample_every, slot0, store, rows = sampling
-    zd, zw, ud, uw, rhs, tmp, force, mbar = work
+    zd, zw, ud, uw, force, mbar = work
     a, c, m, gamma = tableau
-    perm_r, perm_c, lp, li, lx, up, ui, ux, uinv = factor
+    lp, lj, lx, up, uj, ux, uinv = factor
     hg = h * gamma
     chunk, col0, col1 = columns
     observing = obs[0][0] != 0 or obs[0][1] != 0
@@ -284,7 +337,7 @@ def ros_block(
         reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):
             for s in range(4):
-                if s == 0:
+                if s == 0:  # the stage's state is y itself
                     if not reuse:
                         bad = line_forces(
                             d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
@@ -292,19 +345,32 @@ def ros_block(
                     reuse = False
                     if bad:
                         return step0 + k
-                    _stage_state(0, d, w, zd, zw, ud, uw, a, order2, u0, u1)
-                else:
-                    _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1)
+                else:  # z, left by the last stage's backward substitution
                     line_forces(
                         zd, u0, u1, heads, tails, weight, delta0, linear, force, False, True
                     )
                 subtract_noise(force, src, noise[k], u0, u1)
-                _stage_rhs(
-                    s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, u0, u1
+                _forward(
+                    s,
+                    h,
+                    hg,
+                    w if s == 0 else zw,
+                    ud,
+                    uw,
+                    force,
+                    c,
+                    p_base,
+                    inertia,
+                    damp,
+                    order2,
+                    lp,
+                    lj,
+                    lx,
+                    u0,
+                    u1,
                 )
-                lu_solve(rhs, ud[s], tmp, u0, u1, perm_r, perm_c, lp, li, lx, up, ui, ux, uinv)
-                _stage_omega(s, hg, ud, uw, order2, u0, u1)
-            _complete(d, w, ud, uw, m, order2, u0, u1)
+                # the last stage's also completes the step (d, w += Σ m_j u_j)
+                _backward(s, hg, d, w, zd, zw, ud, uw, a, m, order2, up, uj, ux, uinv, u0, u1)
             slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
             if slot >= 0:
                 if weighted:
