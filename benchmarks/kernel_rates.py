@@ -9,8 +9,9 @@ each checkout first on the path, one after another:
 
 It uses nothing but ``simulate`` (so it runs on older commits too): pegase2869, R = 64,
 dt = 0.01 s, RK4 on ``homogeneous`` m = 1, d = 0.5 and ROS34PW2 on ``realistic``; CPU
-seconds of a long run minus a short one (set-up), medians of ``--repeats`` (default 3),
-BLAS on one thread.
+seconds of a long run (300 steps each; ROS34PW2's was 60 before 2026-12-24, too short
+for this machine's noise) minus a short one (set-up), medians of ``--repeats`` (default
+3), BLAS on one thread.
 
 ``--parts`` (this commit's private kernels, not older ones) adds what one ROS34PW2 step
 is made of on the same system, in the kernel's row order (the factor's pivot order): its
@@ -236,7 +237,7 @@ def main() -> None:
         grid, theta, *inertia_profile(grid, "homogeneous", m=1.0, d=0.5)
     )
     realistic = SwingSystem.from_grid(grid, theta, *inertia_profile(grid, "realistic"))
-    ros = rate(realistic, "ros34pw2", 60, args.repeats)
+    ros = rate(realistic, "ros34pw2", 300, args.repeats)
     rk4 = rate(homogeneous, "rk4", 300, args.repeats)
     print(f"CPU: {cpu()}")
     print(f"gridnoise from {gridnoise.__file__}")

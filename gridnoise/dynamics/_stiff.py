@@ -23,10 +23,10 @@ a compiled kernel to all R realisations at once (realisations innermost).
 
 The kernel's rows are the factor's pivot order (:func:`factor_order`), so a stage is two
 sweeps over the rows with no permutation: the forward sweep (:func:`_forward`) computes
-row i's right-hand side into ``u_i`` and substitutes it at once; the backward sweep
-(:func:`_backward`) finishes each row as soon as it is solved, with its u_ω and the next
-stage's state (or, in the last stage, the step). Every element sees the operations, in
-the order, of separate passes with a column-oriented solve.
+each row's right-hand side into the stage's u_δ and substitutes it at once; the backward
+sweep (:func:`_backward`) finishes each row as soon as it is solved, with its u_ω and the
+next stage's state (or, in the last stage, the step). Every element sees the operations,
+in their order, of separate passes with a column-oriented solve.
 
 The held noise makes each step an autonomous problem, so the deterministic order (3)
 applies to the piecewise-constant forcing; the hold itself costs O(h²) in the
@@ -246,9 +246,10 @@ def _backward(s, hg, d, w, zd, zw, ud, uw, a, m, order2, up, uj, ux, uinv, r0, r
     """The backward substitution on ``ud[s]``, each row finished as soon as it is solved.
 
     ``ud[s][i] = (ud[s][i] − Σ_j U_ij ud[s][j]) / U_ii`` over row i of the strict upper
-    factor (CSR, descending j: a column-oriented back substitution's order); then on that row the ω stage
-    ``uw[s] = ud[s]/(hγ) − r_δ`` (second-order rows) and either the next stage's state
-    ``z = y + Σ_{j ≤ s} a[s+1, j] u_j`` (s < 3) or the step ``y += Σ_j m_j u_j`` (s = 3).
+    factor (CSR, descending j: a column-oriented back substitution's order); then on that
+    row the ω stage ``uw[s] = ud[s]/(hγ) − r_δ`` (second-order rows) and either the next
+    stage's state ``z = y + Σ_{j ≤ s} a[s+1, j] u_j`` (s < 3) or the step
+    ``y += Σ_j m_j u_j`` (s = 3).
     """
     x = ud[s]
     inv = 1.0 / hg
