@@ -15,13 +15,12 @@ for this machine's noise) minus a short one (set-up), medians of ``--repeats`` (
 
 ``--parts`` (this commit's private kernels, not older ones) adds what one ROS34PW2 step
 is made of on the same system, in the kernel's row order (the factor's pivot order): its
-four line-force passes (and the same in RK4's locality order), and the four stages'
-forward and backward sweeps, which carry the stage arithmetic and the sparse triangular
-substitutions (and, of those, the stage arithmetic alone: the sweeps on a factor without
-off-diagonal entries), each timed alone (medians of 7 x 100 calls), and the rate the
-line forces and substitutions alone would allow; then what the machine allows them: the
-line forces' sines at the polynomial's throughput, and the stage arithmetic's reads and
-writes (counted from their loops) at the rate of a triad on arrays of the same size.
+four line-force passes (and the same in RK4's locality order), its four sparse
+triangular solves in place, and its stage arithmetic, each timed alone (medians of
+7 x 100 calls), and the rate the line forces and solves alone would allow; then what the
+machine allows them: the line forces' sines at the polynomial's throughput, and the stage
+arithmetic's reads and writes (counted from their loops) at the rate of a triad on
+arrays of the same size.
 
 ``--histogram`` adds the RK4 rate with a 60-bin histogram of the angle at five
 observation nodes, as the figure configs keep, against the rate without, on pegase2869
@@ -108,8 +107,11 @@ def ros_parts(system: SwingSystem) -> None:
     from gridnoise.dynamics._kernels import line_forces
     from gridnoise.dynamics._memory import zeros
     from gridnoise.dynamics._stiff import (
-        _backward,
-        _forward,
+        _complete,
+        _solve,
+        _stage_omega,
+        _stage_rhs,
+        _stage_state,
         factor_order,
         factorise,
         ros34pw2_transformed,
@@ -121,17 +123,16 @@ def ros_parts(system: SwingSystem) -> None:
     sysm = permuted(local, factor_order(local, DT))
     n = sysm.n_nodes
     factor = factorise(sysm, DT, natural=True)
-    rows = factor.as_rows()
+    fac = factor.solve_arrays()
     a, c, m, gamma = ros34pw2_transformed()
     hg = DT * gamma
     rng = np.random.default_rng(0)
     # laid out as the kernel's arrays: one block, each array on a cache line
-    d, w, zd, zw, force, ud, uw = zeros([(n, R)] * 5 + [(4, n, R)] * 2)
+    d, w, zd, zw, force, x, ud, uw = zeros([(n, R)] * 6 + [(4, n, R)] * 2)
     for arr in (d, w, zd, zw, force):
         arr[...] = rng.normal(0.0, 0.01, (n, R))
     for arr in (ud, uw):
         arr[...] = rng.normal(0.0, 1e-3, (4, n, R))
-    d_start, w_start = d.copy(), w.copy()
     order2 = np.ascontiguousarray(sysm.second_order, dtype=np.bool_)
     p, dmp, mi = (np.array(x, dtype=np.float64) for x in (sysm.power, sysm.damping, sysm.inertia))
     u0, u1 = np.uint64(0), np.uint64(R)
@@ -154,66 +155,59 @@ def ros_parts(system: SwingSystem) -> None:
             times.append((time.perf_counter() - t0) / 100)
         return statistics.median(times) * 1e6
 
-    def sweeps(lower, upper) -> tuple[float, float]:
-        """The four stages' forward and backward sweeps (µs) with these factors."""
-        fw = sum(
+    kernel_edges, local_edges = edges(sysm), edges(local)
+    lines = micro(lambda: line_forces(zd, u0, u1, *kernel_edges, False, force, False, True))
+    # the same lines in RCM's locality order, which RK4 keeps (the values differ only in
+    # which row holds them)
+    local_lines = micro(lambda: line_forces(zd, u0, u1, *local_edges, False, force, False, True))
+    # a solve in place on a fresh copy each time (solving a solve's output again and
+    # again would drift into denormals), less the copy; x is laid out as the kernel's
+
+    def fresh_solve() -> None:
+        np.copyto(x, ud[1])
+        _solve(x, u0, u1, *fac)
+
+    solve = micro(fresh_solve) - micro(lambda: np.copyto(x, ud[1]))
+    stages = (
+        sum(
+            micro(lambda s=s: _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1))
+            for s in range(1, 4)  # the first stage's state is y itself
+        )
+        + sum(
             micro(
-                lambda s=s: _forward(
-                    s, DT, hg, zw, ud, uw, force, c, p, mi, dmp, order2, *lower, u0, u1
+                lambda s=s: _stage_rhs(
+                    s, DT, hg, zw, ud, uw, x, force, c, p, mi, dmp, order2, u0, u1
                 )
             )
+            + micro(lambda s=s: _stage_omega(s, hg, ud, uw, order2, u0, u1))
             for s in range(4)
         )
-        bw = sum(
-            micro(lambda s=s: _backward(s, hg, d, w, zd, zw, ud, uw, a, m, order2, *upper, u0, u1))
-            for s in range(4)
-        )
-        d[...], w[...] = d_start, w_start  # the last stage's sweeps stepped them
-        return fw, bw
-
-    kernel_edges = edges(sysm)
-    lines = micro(lambda: line_forces(zd, u0, u1, *kernel_edges, False, force, False, True))
-    # the same lines in RCM's locality order, which RK4 keeps (state values differ only
-    # in which row holds them)
-    local_edges = edges(local)
-    local_lines = micro(lambda: line_forces(zd, u0, u1, *local_edges, False, force, False, True))
-    forward, backward = sweeps(rows[:3], rows[3:6] + (rows[6],))
-    # the same sweeps on a factor with no off-diagonal entries: the stage arithmetic
-    # and the diagonal scaling, all that the sweeps do besides the substitutions
-    none = (np.zeros(n + 1, np.int64), np.zeros(0, np.int64), np.zeros(0))
-    fw_stages, bw_stages = sweeps(none, none + (rows[6],))
-    stages = fw_stages + bw_stages
-    substitutions = forward + backward - stages
-    step = 4 * lines + forward + backward
+        + micro(lambda: _complete(d, w, ud, uw, m, order2, u0, u1))
+    )
+    step = 4 * lines + 4 * solve + stages
     print(
         f"ROS34PW2 step parts (pegase2869 realistic, R = {R}; nnz(L + U) = {factor.nnz}, "
         f"{len(sysm.edges)} lines; rows in the factor's pivot order): 4 line-force passes "
-        f"{4 * lines:.0f} us ({4 * local_lines:.0f} us in RCM order), the 4 stages' "
-        f"forward sweeps {forward:.0f} us and backward sweeps {backward:.0f} us; "
-        f"{step:.0f} us a step ({n * R / step:.1f} M node-steps/s)"
-    )
-    print(
-        f"  of the sweeps, the substitutions {substitutions:.0f} us and the stage "
-        f"arithmetic {stages:.0f} us; the line forces and substitutions alone allow "
-        f"{n * R / (4 * lines + substitutions):.1f} M"
+        f"{4 * lines:.0f} us ({4 * local_lines:.0f} us in RCM order), 4 in-place solves "
+        f"{4 * solve:.0f} us, stage arithmetic {stages:.0f} us; {step:.0f} us a step "
+        f"({n * R / step:.1f} M node-steps/s); the line forces and solves alone allow "
+        f"{n * R / (4 * lines + 4 * solve):.1f} M"
     )
     # what the machine allows those parts: the line forces' sines at the polynomial's
     # throughput, and the stage arithmetic's traffic at the triad rate on arrays of
     # that size (too large for a core's L2, held by the L3)
     from integrator import _sine_loop, triad_bandwidth
 
-    x = rng.uniform(-1.0, 1.0, 8192)
-    y = np.empty_like(x)
-    sine_rate = 20 * x.size / (micro(lambda: _sine_loop(x, y, 20)) * 1e-6)
+    xs = rng.uniform(-1.0, 1.0, 8192)
+    ys = np.empty_like(xs)
+    sine_rate = 20 * xs.size / (micro(lambda: _sine_loop(xs, ys, 20)) * 1e-6)
     sines = 4 * len(sysm.edges) * R
     bandwidth = triad_bandwidth(n * R, 7)
-    # the sweeps' reads and writes outside the substitutions, counted from their loops
-    # (a row's repeated updates of one array count once: they stay in L1): per step, 36
-    # elements on a first-order row and 72 on a second-order one (ω too). Forward, stage
-    # s: force, u_j (j < s), u_s (+ z_ω, r_δ and ω's u_j); backward: u_s read and
-    # written, y and u_j (j < s), z written (s = 3: y read and written)
+    # the stage arithmetic's reads and writes, counted from its loops (a row's repeated
+    # updates of one array count once: they stay in L1): per step, 32 elements on a
+    # first-order row and 76 on a second-order one (ω too, and _stage_omega)
     n2 = int(order2.sum())
-    stage_bytes = 8.0 * R * (36 * (n - n2) + 72 * n2)
+    stage_bytes = 8.0 * R * (32 * (n - n2) + 76 * n2)
     print(
         f"  the machine: the line forces' {sines / 1e6:.2f} M sines take "
         f"{1e6 * sines / sine_rate:.0f} us at {sine_rate / 1e9:.2f} G/s (of their "

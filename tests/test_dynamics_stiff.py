@@ -15,11 +15,9 @@ from gridnoise.dynamics._stiff import (
     _B,
     _GAMMA_OFF,
     ROS34PW2_GAMMA,
-    _backward,
-    _forward,
+    _solve,
     factor_order,
     factorise,
-    ros34pw2_transformed,
 )
 from gridnoise.dynamics._system import permuted
 from gridnoise.noise import LevyNoise
@@ -32,36 +30,24 @@ def _reduced_matrix(system, dt):
 
 @pytest.mark.parametrize("seed", [3, 4, 5])
 def test_pivot_order_factor_solves_the_reduced_system_in_place(seed):
-    # one LU of K = L + diag(m/(hγ)² + d/(hγ)), in its pivot order (no permutation);
-    # the stage-0 forward and backward substitutions with zero state and p_base = 0
-    # solve K x = −force for all realisations at once, in place in ud[0]
+    # one LU of K = L + diag(m/(hγ)² + d/(hγ)) in its pivot order (no permutation, the
+    # same fill), applied in place to R right-hand sides at once
     base = random_system(n=30, seed=seed, first_order=0.5, b=(1.0, 50.0))
     dt = 0.01
     system = permuted(base, factor_order(base, dt))
     factor = factorise(system, dt, natural=True)
     assert factor.natural
-    assert factor.nnz == factorise(base, dt).nnz  # the same fill
-    lp, lj, lx, up, uj, ux, uinv = factor.as_rows()
-    n, r = 30, 9
-    rhs = np.random.default_rng(0).normal(size=(n, r))
-    ud, uw = np.zeros((4, n, r)), np.zeros((4, n, r))
-    zero = np.zeros((n, r))
-    zd, zw = np.zeros((n, r)), np.zeros((n, r))
-    a, c, m, _ = ros34pw2_transformed()
-    order2 = np.ascontiguousarray(system.second_order)
-    inertia, damping = np.array(system.inertia), np.array(system.damping)
-    u0, u1 = np.uint64(0), np.uint64(r)
-    hg = dt * ROS34PW2_GAMMA
-    _forward(0, dt, hg, zero, ud, uw, -rhs, c, np.zeros(n), inertia, damping, order2,
-             lp, lj, lx, u0, u1)  # fmt: skip
-    _backward(0, hg, zero, zero, zd, zw, ud, uw, a, m, order2, up, uj, ux, uinv, u0, u1)
+    assert factor.nnz == factorise(base, dt).nnz
+    rhs = np.random.default_rng(0).normal(size=(30, 9))
+    x = rhs.copy()
+    _solve(x, np.uint64(0), np.uint64(9), *factor.solve_arrays())
     np.testing.assert_allclose(
-        ud[0], spla.spsolve(_reduced_matrix(system, dt), rhs), rtol=1e-12, atol=1e-14
+        x, spla.spsolve(_reduced_matrix(system, dt), rhs), rtol=1e-12, atol=1e-14
     )
     plain = factorise(base, dt)
     assert not plain.natural  # minimum degree reorders these graphs
     with pytest.raises(ValueError, match="permutations"):
-        plain.as_rows()
+        plain.solve_arrays()
 
 
 def _dense_ros34pw2_step(system, delta, omega, dt):

@@ -556,7 +556,7 @@ class _Kernel:
             self.nodes = (p_base, dmp, m, order2)
             factor = factorise(sysm, job.dt, natural=True)
             a, c, mm, gamma = ros34pw2_transformed()
-            self.extra = ((a, c, mm, gamma), factor.as_rows())
+            self.extra = ((a, c, mm, gamma), factor.solve_arrays())
 
     def advance(
         self, n_steps: int, step0: int, src: np.ndarray, noise: np.ndarray, slot0: int, record: bool

@@ -21,12 +21,10 @@ the same formula with m_i = 0 on first-order nodes. ``L + diag(c)`` is factorise
 (``scipy.sparse.linalg.splu``, minimum degree) and its triangular factors are applied by
 a compiled kernel to all R realisations at once (realisations innermost).
 
-The kernel's rows are the factor's pivot order (:func:`factor_order`), so a stage is two
-sweeps over the rows with no permutation: the forward sweep (:func:`_forward`) computes
-each row's right-hand side into the stage's u_δ and substitutes it at once; the backward
-sweep (:func:`_backward`) finishes each row as soon as it is solved, with its u_ω and the
-next stage's state (or, in the last stage, the step). Every element sees the operations,
-in their order, of separate passes with a column-oriented solve.
+The kernel's rows are the factor's pivot order (:func:`factor_order`), so the factor
+needs no permutation: a stage's right-hand side is written straight into the stage's
+u_δ and solved there in place (:func:`_solve`), with no copies into and out of the
+factor's order. The first stage's state is y itself, so it needs no state pass.
 
 The held noise makes each step an autonomous problem, so the deterministic order (3)
 applies to the piecewise-constant forcing; the hold itself costs O(h²) in the
@@ -112,20 +110,15 @@ class ReducedFactor:
         ident = np.arange(len(self.perm_r))
         return bool(np.array_equal(self.perm_r, ident) and np.array_equal(self.perm_c, ident))
 
-    def as_rows(self) -> tuple:
-        """``factor`` of :func:`ros_block`: the strict factors by rows, and 1/diag(U).
+    def solve_arrays(self) -> tuple:
+        """``factor`` of :func:`ros_block` and the arguments of :func:`_solve` after x.
 
-        ``(lp, lj, lx, up, uj, ux, uinv)``: CSR of the strict lower and upper parts,
-        column indices ascending within a row. Only for a :attr:`natural` factor.
+        ``(lp, li, lx, up, ui, ux, uinv)``: the strict lower and upper parts (CSC) and
+        1/diag(U). Only for a :attr:`natural` factor: the solves apply no permutation.
         """
         if not self.natural:
             raise ValueError("the factor has permutations; factorise in factor_order()")
-        n = len(self.perm_r)
-        return (
-            *_rows(self.lower, n),
-            *_rows(self.upper, n),
-            self.upper_inv_diag,
-        )
+        return (*self.lower, *self.upper, self.upper_inv_diag)
 
 
 def factorise(
@@ -165,26 +158,15 @@ def factorise(
 def factor_order(system: SwingSystem, dt: float) -> np.ndarray:
     """Node order (new position → old index) of K's factorisation: its pivot order.
 
-    A system permuted into this order (:func:`permuted`) factorises with no permutation
-    (``factorise(..., natural=True)``): its rows are the factor's, so the solves of
-    :func:`ros_block` run in place on the kernel's arrays.
+    A system permuted into this order (:func:`~gridnoise.dynamics._system.permuted`)
+    factorises with no permutation and the same fill (``factorise(..., natural=True)``):
+    its rows are the factor's, so the solves of :func:`ros_block` run in place on the
+    kernel's arrays.
     """
     factor = factorise(system, dt)
     if not np.array_equal(factor.perm_r, factor.perm_c):
         raise RuntimeError("SuperLU pivoted off the diagonal of K (symmetric positive definite)")
     return np.argsort(factor.perm_r).astype(np.int64)
-
-
-def _rows(strict: tuple, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """CSR of a strict triangle given in CSC (column indices ascending within a row)."""
-    indptr, indices, data = strict
-    csr = sp.csc_matrix((data, indices, indptr), shape=(n, n)).tocsr()
-    csr.sort_indices()
-    return (
-        csr.indptr.astype(np.int64),
-        csr.indices.astype(np.int64),
-        np.ascontiguousarray(csr.data, dtype=np.float64),
-    )
 
 
 def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -200,16 +182,30 @@ def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray,
 
 
 @kernel
-def _forward(s, h, hg, zw, ud, uw, force, c, p_base, inertia, damp, order2, lp, lj, lx, r0, r1):
-    """Stage ``s``'s right-hand side into ``ud[s]`` and the forward substitution, row by row.
+def _stage_state(s, d, w, zd, zw, ud, uw, a, order2, r0, r1):
+    for i in range(d.shape[0]):
+        for r in range(r0, r1):
+            zd[i, r] = d[i, r]
+        for j in range(s):
+            aj = a[s, j]
+            for r in range(r0, r1):
+                zd[i, r] += aj * ud[j, i, r]
+        if order2[i]:
+            for r in range(r0, r1):
+                zw[i, r] = w[i, r]
+            for j in range(s):
+                aj = a[s, j]
+                for r in range(r0, r1):
+                    zw[i, r] += aj * uw[j, i, r]
 
-    Row i of ``rhs = m r_ω + (m/(hγ) + d) r_δ`` (``uw[s]`` keeps r_δ on second-order
-    rows), then ``ud[s][i] −= L_ij ud[s][j]`` over row i of the strict lower factor
-    (CSR, ascending j): for every element the operations, in their order, of a
-    column-oriented substitution (``x_i −= L_ij x_j`` for j = 0, 1, … as each x_j is
-    final) applied to a separately computed right-hand side.
+
+@kernel
+def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, r0, r1):
+    """rhs = m r_ω + (m/(hγ) + d) r_δ; uw[s] keeps r_δ on second-order nodes.
+
+    :func:`ros_block` passes ``ud[s]`` as ``rhs``, solved there in place; ``ud`` is read
+    at j < s only, so the two arguments touch disjoint memory (:mod:`._jit`'s promise).
     """
-    x = ud[s]
     for i in range(zw.shape[0]):
         pb = p_base[i]
         di = damp[i]
@@ -217,79 +213,71 @@ def _forward(s, h, hg, zw, ud, uw, force, c, p_base, inertia, damp, order2, lp, 
             mi = inertia[i]
             for r in range(r0, r1):
                 uw[s, i, r] = zw[i, r]
-                x[i, r] = pb - force[i, r] - di * zw[i, r]
+                rhs[i, r] = pb - force[i, r] - di * zw[i, r]
             for j in range(s):
                 cj = c[s, j] / h
                 mcj = mi * cj
                 for r in range(r0, r1):
                     uw[s, i, r] += cj * ud[j, i, r]
-                    x[i, r] += mcj * uw[j, i, r]
+                    rhs[i, r] += mcj * uw[j, i, r]
             coef = mi / hg + di
             for r in range(r0, r1):
-                x[i, r] += coef * uw[s, i, r]
+                rhs[i, r] += coef * uw[s, i, r]
         else:
             for r in range(r0, r1):
-                x[i, r] = pb - force[i, r]
+                rhs[i, r] = pb - force[i, r]
             for j in range(s):
                 dcj = di * (c[s, j] / h)
                 for r in range(r0, r1):
-                    x[i, r] += dcj * ud[j, i, r]
-        for p in range(lp[i], lp[i + 1]):
-            j = lj[p]
-            v = lx[p]
-            for r in range(r0, r1):
-                x[i, r] -= v * x[j, r]
+                    rhs[i, r] += dcj * ud[j, i, r]
 
 
 @kernel
-def _backward(s, hg, d, w, zd, zw, ud, uw, a, m, order2, up, uj, ux, uinv, r0, r1):
-    """The backward substitution on ``ud[s]``, each row finished as soon as it is solved.
-
-    ``ud[s][i] = (ud[s][i] − Σ_j U_ij ud[s][j]) / U_ii`` over row i of the strict upper
-    factor (CSR, descending j: a column-oriented back substitution's order); then on that
-    row the ω stage ``uw[s] = ud[s]/(hγ) − r_δ`` (second-order rows) and either the next
-    stage's state ``z = y + Σ_{j ≤ s} a[s+1, j] u_j`` (s < 3) or the step
-    ``y += Σ_j m_j u_j`` (s = 3).
-    """
-    x = ud[s]
+def _stage_omega(s, hg, ud, uw, order2, r0, r1):
     inv = 1.0 / hg
-    for i in range(x.shape[0] - 1, -1, -1):
-        for p in range(up[i + 1] - 1, up[i] - 1, -1):
-            j = uj[p]
-            v = ux[p]
+    for i in range(order2.shape[0]):
+        if order2[i]:
             for r in range(r0, r1):
-                x[i, r] -= v * x[j, r]
-        di = uinv[i]
-        for r in range(r0, r1):
-            x[i, r] *= di
-        second = order2[i]
-        if second:
+                uw[s, i, r] = ud[s, i, r] * inv - uw[s, i, r]
+
+
+@kernel
+def _complete(d, w, ud, uw, m, order2, r0, r1):
+    for i in range(d.shape[0]):
+        for j in range(m.shape[0]):
+            mj = m[j]
             for r in range(r0, r1):
-                uw[s, i, r] = x[i, r] * inv - uw[s, i, r]
-        if s < 3:
-            for r in range(r0, r1):
-                zd[i, r] = d[i, r]
-            for j in range(s + 1):
-                aj = a[s + 1, j]
-                for r in range(r0, r1):
-                    zd[i, r] += aj * ud[j, i, r]
-            if second:
-                for r in range(r0, r1):
-                    zw[i, r] = w[i, r]
-                for j in range(s + 1):
-                    aj = a[s + 1, j]
-                    for r in range(r0, r1):
-                        zw[i, r] += aj * uw[j, i, r]
-        else:
+                d[i, r] += mj * ud[j, i, r]
+        if order2[i]:
             for j in range(m.shape[0]):
                 mj = m[j]
                 for r in range(r0, r1):
-                    d[i, r] += mj * ud[j, i, r]
-            if second:
-                for j in range(m.shape[0]):
-                    mj = m[j]
-                    for r in range(r0, r1):
-                        w[i, r] += mj * uw[j, i, r]
+                    w[i, r] += mj * uw[j, i, r]
+
+
+@kernel
+def _solve(x, r0, r1, lp, li, lx, up, ui, ux, uinv):
+    """x[:, r0:r1] ← K⁻¹ x[:, r0:r1] in place, for K = L U with no permutation.
+
+    Column-oriented substitutions: L's strict part (``lp, li, lx``, CSC) forward, then
+    U's (``up, ui, ux``, CSC) backward with the reciprocal diagonal ``uinv``.
+    """
+    n = x.shape[0]
+    for j in range(n):
+        for p in range(lp[j], lp[j + 1]):
+            i = li[p]
+            v = lx[p]
+            for r in range(r0, r1):
+                x[i, r] -= v * x[j, r]
+    for j in range(n - 1, -1, -1):
+        dj = uinv[j]
+        for r in range(r0, r1):
+            x[j, r] *= dj
+        for p in range(up[j], up[j + 1]):
+            i = ui[p]
+            v = ux[p]
+            for r in range(r0, r1):
+                x[i, r] -= v * x[j, r]
 
 
 @kernel(nogil=True)
@@ -317,7 +305,7 @@ def ros_block(
     Same arguments as :func:`gridnoise.dynamics._rk4.rk4_block`, with
     ``nodes = (p_base, damp, inertia, order2)``, ``work = (zd, zw, ud, uw, force,
     mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
-    :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.as_rows` (the
+    :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.solve_arrays` (the
     rows in :func:`factor_order`) and ``obs`` as there.
     """
     heads, tails, weight, delta0, linear = graph
@@ -325,7 +313,7 @@ def ros_block(
     burn_steps, sample_every, slot0, store, rows = sampling
     zd, zw, ud, uw, force, mbar = work
     a, c, m, gamma = tableau
-    lp, lj, lx, up, uj, ux, uinv = factor
+    lp, li, lx, up, ui, ux, uinv = factor
     hg = h * gamma
     chunk, col0, col1 = columns
     observing = obs[0][0] != 0 or obs[0][1] != 0
@@ -338,7 +326,7 @@ def ros_block(
         reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):
             for s in range(4):
-                if s == 0:  # the stage's state is y itself
+                if s == 0:
                     if not reuse:
                         bad = line_forces(
                             d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
@@ -346,32 +334,21 @@ def ros_block(
                     reuse = False
                     if bad:
                         return step0 + k
-                else:  # z, left by the last stage's backward substitution
+                    zs = w  # the first stage's state is y itself
+                else:
+                    _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1)
                     line_forces(
                         zd, u0, u1, heads, tails, weight, delta0, linear, force, False, True
                     )
+                    zs = zw
                 subtract_noise(force, src, noise[k], u0, u1)
-                _forward(
-                    s,
-                    h,
-                    hg,
-                    w if s == 0 else zw,
-                    ud,
-                    uw,
-                    force,
-                    c,
-                    p_base,
-                    inertia,
-                    damp,
-                    order2,
-                    lp,
-                    lj,
-                    lx,
-                    u0,
-                    u1,
+                # the right-hand side straight into u_s, solved there (rows in pivot order)
+                _stage_rhs(
+                    s, h, hg, zs, ud, uw, ud[s], force, c, p_base, inertia, damp, order2, u0, u1
                 )
-                # the last stage's also completes the step (d, w += Σ m_j u_j)
-                _backward(s, hg, d, w, zd, zw, ud, uw, a, m, order2, up, uj, ux, uinv, u0, u1)
+                _solve(ud[s], u0, u1, lp, li, lx, up, ui, ux, uinv)
+                _stage_omega(s, hg, ud, uw, order2, u0, u1)
+            _complete(d, w, ud, uw, m, order2, u0, u1)
             slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
             if slot >= 0:
                 if weighted:
