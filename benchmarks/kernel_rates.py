@@ -157,8 +157,8 @@ def ros_parts(system: SwingSystem) -> None:
 
     kernel_edges, local_edges = edges(sysm), edges(local)
     lines = micro(lambda: line_forces(zd, u0, u1, *kernel_edges, False, force, False, True))
-    # the same lines in RCM's locality order, which RK4 keeps (the values differ only in
-    # which row holds them)
+    # the same lines in RCM's locality order, which RK4 keeps (on the same random state:
+    # only the access pattern differs, which is what the timing compares)
     local_lines = micro(lambda: line_forces(zd, u0, u1, *local_edges, False, force, False, True))
     # a solve in place on a fresh copy each time (solving a solve's output again and
     # again would drift into denormals), less the copy; x is laid out as the kernel's

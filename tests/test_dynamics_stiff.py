@@ -56,7 +56,7 @@ def _dense_ros34pw2_step(system, delta, omega, dt):
     (I − hγ W) k_i = h f(y + Σ_j α_ij k_j) + h W Σ_j γ_ij k_j,  y₁ = y + Σ_i b_i k_i,
     on y = (δ, ω at second-order nodes) with dense matrices: independent of the
     kernel's transformed variables, its reduction to one N × N system, its sparse
-    factor and its fused sweeps.
+    factor in pivot order and its in-place solves.
     """
     n = system.n_nodes
     g = np.flatnonzero(system.second_order)
@@ -101,7 +101,7 @@ def _dense_ros34pw2_step(system, delta, omega, dt):
 
 @pytest.mark.parametrize("seed", [1, 2])
 def test_one_kernel_step_is_the_textbook_ros34pw2_step(seed):
-    # the kernel's step (pivot order, stages fused into its sweeps) against the
+    # the kernel's step (rows in pivot order, each stage solved in place) against the
     # textbook form on dense matrices, nonlinear forces, from a state off θ⁰
     system = random_system(n=12, seed=seed, first_order=0.5, b=(5.0, 80.0))
     rng = np.random.default_rng(seed)
