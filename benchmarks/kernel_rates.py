@@ -104,14 +104,14 @@ def histogram_cost(repeats: int) -> None:
 
 def ros_parts(system: SwingSystem) -> None:
     """Time the parts of one ROS34PW2 step (µs) on ``system`` at R realisations."""
-    from gridnoise.dynamics._kernels import line_forces
+    from gridnoise.dynamics._kernels import accumulate_sample, line_forces, network_mean
     from gridnoise.dynamics._memory import zeros
     from gridnoise.dynamics._stiff import (
-        _complete,
+        _finish,
         _solve,
         _stage_omega,
+        _stage_prepare,
         _stage_rhs,
-        _stage_state,
         factor_order,
         factorise,
         ros34pw2_transformed,
@@ -124,11 +124,13 @@ def ros_parts(system: SwingSystem) -> None:
     n = sysm.n_nodes
     factor = factorise(sysm, DT, natural=True)
     fac = factor.solve_arrays()
-    a, c, m, gamma = ros34pw2_transformed()
+    a, c, _, gamma = ros34pw2_transformed()
     hg = DT * gamma
     rng = np.random.default_rng(0)
     # laid out as the kernel's arrays: one block, each array on a cache line
-    d, w, zd, zw, force, x, ud, uw = zeros([(n, R)] * 6 + [(4, n, R)] * 2)
+    d, w, zd, zw, force, x, y, mbar, ud, uw, moments = zeros(
+        [(n, R)] * 7 + [(R,)] + [(4, n, R)] * 2 + [(5, n, R)]
+    )
     for arr in (d, w, zd, zw, force):
         arr[...] = rng.normal(0.0, 0.01, (n, R))
     for arr in (ud, uw):
@@ -156,7 +158,12 @@ def ros_parts(system: SwingSystem) -> None:
         return statistics.median(times) * 1e6
 
     kernel_edges, local_edges = edges(sysm), edges(local)
-    lines = micro(lambda: line_forces(zd, u0, u1, *kernel_edges, False, force, False, True))
+    minus = (*kernel_edges[:2], -kernel_edges[2], kernel_edges[3])
+    # the first stage's line sums (into force, zeroed first), the later stages' flows
+    # straight into their right-hand sides (weights negated, no zeroing)
+    first = micro(lambda: line_forces(d, u0, u1, *kernel_edges, False, force, True, True))
+    later = micro(lambda: line_forces(zd, u0, u1, *minus, False, x, False, False))
+    lines = first + 3 * later
     # the same lines in RCM's locality order, which RK4 keeps (on the same random state:
     # only the access pattern differs, which is what the timing compares)
     local_lines = micro(lambda: line_forces(zd, u0, u1, *local_edges, False, force, False, True))
@@ -167,31 +174,30 @@ def ros_parts(system: SwingSystem) -> None:
         np.copyto(x, ud[1])
         _solve(x, u0, u1, *fac)
 
-    solve = micro(fresh_solve) - micro(lambda: np.copyto(x, ud[1]))
+    solve = 4 * (micro(fresh_solve) - micro(lambda: np.copyto(x, ud[1])))
+    args = (c, p, mi, dmp, order2, u0, u1)
     stages = (
-        sum(
-            micro(lambda s=s: _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1))
-            for s in range(1, 4)  # the first stage's state is y itself
-        )
+        micro(lambda: _stage_rhs(0, DT, hg, w, ud, uw, x, force, *args))
         + sum(
-            micro(
-                lambda s=s: _stage_rhs(
-                    s, DT, hg, zw, ud, uw, x, force, c, p, mi, dmp, order2, u0, u1
-                )
-            )
-            + micro(lambda s=s: _stage_omega(s, hg, ud, uw, order2, u0, u1))
-            for s in range(4)
+            micro(lambda s=s: _stage_prepare(s, DT, hg, d, w, zd, zw, ud, uw, x, y, a, *args))
+            for s in range(1, 4)
         )
-        + micro(lambda: _complete(d, w, ud, uw, m, order2, u0, u1))
+        + sum(micro(lambda s=s: _stage_omega(s, hg, ud, uw, order2, u0, u1)) for s in range(3))
+        + micro(lambda: _finish(hg, d, w, zd, zw, ud[3], uw[3], order2, u0, u1))
     )
-    step = 4 * lines + 4 * solve + stages
+    # a sample after each step: the network mean, then the moment sums
+    sample = micro(lambda: network_mean(d, u0, u1, mbar)) + micro(
+        lambda: accumulate_sample(d, u0, u1, mbar, moments, False)
+    )
+    step = lines + solve + stages + sample
     print(
         f"ROS34PW2 step parts (pegase2869 realistic, R = {R}; nnz(L + U) = {factor.nnz}, "
         f"{len(sysm.edges)} lines; rows in the factor's pivot order): 4 line-force passes "
-        f"{4 * lines:.0f} us ({4 * local_lines:.0f} us in RCM order), 4 in-place solves "
-        f"{4 * solve:.0f} us, stage arithmetic {stages:.0f} us; {step:.0f} us a step "
+        f"{lines:.0f} us ({4 * local_lines:.0f} us in RCM order, into zeroed sums), "
+        f"4 in-place solves {solve:.0f} us, stage arithmetic "
+        f"{stages:.0f} us, the sample {sample:.0f} us; {step:.0f} us a step "
         f"({n * R / step:.1f} M node-steps/s); the line forces and solves alone allow "
-        f"{n * R / (4 * lines + 4 * solve):.1f} M"
+        f"{n * R / (lines + solve):.1f} M"
     )
     # what the machine allows those parts: the line forces' sines at the polynomial's
     # throughput, and the stage arithmetic's traffic at the triad rate on arrays of
@@ -203,15 +209,15 @@ def ros_parts(system: SwingSystem) -> None:
     sine_rate = 20 * xs.size / (micro(lambda: _sine_loop(xs, ys, 20)) * 1e-6)
     sines = 4 * len(sysm.edges) * R
     bandwidth = triad_bandwidth(n * R, 7)
-    # the stage arithmetic's reads and writes, counted from its loops (a row's repeated
-    # updates of one array count once: they stay in L1): per step, 32 elements on a
-    # first-order row and 76 on a second-order one (ω too, and _stage_omega)
+    # the stage arithmetic's reads and writes, counted from its loops (each element of
+    # each array once): per step, 20 elements on a first-order row and 49 on a
+    # second-order one (ω too, and _stage_omega)
     n2 = int(order2.sum())
-    stage_bytes = 8.0 * R * (32 * (n - n2) + 76 * n2)
+    stage_bytes = 8.0 * R * (20 * (n - n2) + 49 * n2)
     print(
         f"  the machine: the line forces' {sines / 1e6:.2f} M sines take "
         f"{1e6 * sines / sine_rate:.0f} us at {sine_rate / 1e9:.2f} G/s (of their "
-        f"{4 * lines:.0f} us); the stage arithmetic moves {stage_bytes / 1e6:.1f} MB, "
+        f"{lines:.0f} us); the stage arithmetic moves {stage_bytes / 1e6:.1f} MB, "
         f"{1e6 * stage_bytes / bandwidth:.0f} us at the {bandwidth / 1e9:.0f} GB/s of a "
         f"triad on {8 * n * R / 1e6:.2f} MB arrays (of its {stages:.0f} us)"
     )

@@ -18,6 +18,7 @@ from gridnoise.dynamics._stiff import (
     _solve,
     factor_order,
     factorise,
+    ros34pw2_transformed,
 )
 from gridnoise.dynamics._system import permuted
 from gridnoise.noise import LevyNoise
@@ -113,6 +114,15 @@ def test_one_kernel_step_is_the_textbook_ros34pw2_step(seed):
     np.testing.assert_allclose(d1[:, 0], want_d, rtol=1e-11, atol=1e-13)
     np.testing.assert_allclose(w1[:, 0], want_w, rtol=1e-11, atol=1e-13)
     assert np.max(np.abs(d1[:, 0] - delta)) > 1e-3  # the step moved the state
+
+
+def test_ros34pw2_is_stiffly_accurate_so_the_step_is_the_last_stage_plus_its_u():
+    # the kernel completes a step as y ← z₄ + u₄ (no pass over the four stages): that
+    # needs b = the last row of α + Γ (textbook form), i.e. m = (a₄₁, a₄₂, a₄₃, 1) in
+    # the transformed variables u = Γ k
+    a, _, m, gamma = ros34pw2_transformed()
+    np.testing.assert_allclose(_B, (_ALPHA + _GAMMA_OFF)[3] + [0, 0, 0, gamma], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(m, [*a[3, :3], 1.0], rtol=0, atol=4 * np.finfo(float).eps)
 
 
 def stiff_system() -> SwingSystem:

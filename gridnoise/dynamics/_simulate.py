@@ -553,7 +553,8 @@ class _Kernel:
             self.nodes = (p_base, dmp, minv, 1.0 / dmp, order2)
             self.extra = ()
         else:
-            self.nodes = (p_base, dmp, m, order2)
+            # the weights negated: later stages subtract the flows from their rhs
+            self.nodes = (p_base, dmp, m, order2, -self.graph[2])
             factor = factorise(sysm, job.dt, natural=True)
             a, c, mm, gamma = ros34pw2_transformed()
             self.extra = ((a, c, mm, gamma), factor.solve_arrays())

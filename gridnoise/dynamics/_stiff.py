@@ -24,7 +24,12 @@ a compiled kernel to all R realisations at once (realisations innermost).
 The kernel's rows are the factor's pivot order (:func:`factor_order`), so the factor
 needs no permutation: a stage's right-hand side is written straight into the stage's
 u_δ and solved there in place (:func:`_solve`), with no copies into and out of the
-factor's order. The first stage's state is y itself, so it needs no state pass.
+factor's order. A stage s ≥ 1 computes its state and its right-hand side but the line
+flows in one pass (:func:`_stage_prepare`, each sum in registers); the line forces then
+add the flows straight into that right-hand side. The first stage's state is y itself;
+its line sums go through a buffer of their own, which the observables fill too. The
+step needs no pass over the four stages: ROS34PW2 is stiffly accurate, so y ← z₄ + u₄
+(:func:`_finish`).
 
 The held noise makes each step an autonomous problem, so the deterministic order (3)
 applies to the piecewise-constant forcing; the hold itself costs O(h²) in the
@@ -182,29 +187,13 @@ def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray,
 
 
 @kernel
-def _stage_state(s, d, w, zd, zw, ud, uw, a, order2, r0, r1):
-    for i in range(d.shape[0]):
-        for r in range(r0, r1):
-            zd[i, r] = d[i, r]
-        for j in range(s):
-            aj = a[s, j]
-            for r in range(r0, r1):
-                zd[i, r] += aj * ud[j, i, r]
-        if order2[i]:
-            for r in range(r0, r1):
-                zw[i, r] = w[i, r]
-            for j in range(s):
-                aj = a[s, j]
-                for r in range(r0, r1):
-                    zw[i, r] += aj * uw[j, i, r]
-
-
-@kernel
 def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, r0, r1):
     """rhs = m r_ω + (m/(hγ) + d) r_δ; uw[s] keeps r_δ on second-order nodes.
 
-    :func:`ros_block` passes ``ud[s]`` as ``rhs``, solved there in place; ``ud`` is read
-    at j < s only, so the two arguments touch disjoint memory (:mod:`._jit`'s promise).
+    The first stage's, from the line sums in ``force`` (those that the observables
+    leave there too). :func:`ros_block` passes ``ud[s]`` as ``rhs``, solved there in
+    place; ``ud`` is read at j < s only, so the two arguments touch disjoint memory
+    (:mod:`._jit`'s promise).
     """
     for i in range(zw.shape[0]):
         pb = p_base[i]
@@ -233,6 +222,78 @@ def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order
 
 
 @kernel
+def _stage_prepare(
+    s, h, hg, d, w, zd, zw, ud, uw, rhs, rs, a, c, p_base, inertia, damp, order2, r0, r1
+):
+    """Stage s ≥ 1 in one pass: its state (zd, zw) and its right-hand side but the lines.
+
+    zd = d + Σ_j a_sj u_δj (zw likewise); ``rhs`` gets m r_ω + (m/(hγ) + d) r_δ without
+    the line flows, which :func:`~gridnoise.dynamics._kernels.line_forces` then adds
+    into it (with the weights negated); ``rs`` = uw[s] keeps r_δ on second-order nodes.
+    Each element's sums run in registers, each u_j read once: one loop per stage
+    (s = 1, 2, 3) and kind of node, every sum taken in the order j = 0, 1, 2.
+    :func:`ros_block` passes ``ud[s]`` and ``uw[s]`` as ``rhs`` and ``rs``; ``ud`` and
+    ``uw`` are read at j < s only (:mod:`._jit`'s promise).
+    """
+    a0, a1, a2 = a[s, 0], a[s, 1], a[s, 2]
+    c0, c1, c2 = c[s, 0] / h, c[s, 1] / h, c[s, 2] / h
+    for i in range(d.shape[0]):
+        pb = p_base[i]
+        di = damp[i]
+        if order2[i]:
+            mi = inertia[i]
+            m0, m1, m2 = mi * c0, mi * c1, mi * c2
+            coef = mi / hg + di
+            if s == 1:
+                for r in range(r0, r1):
+                    v0, q0 = ud[0, i, r], uw[0, i, r]
+                    zd[i, r] = d[i, r] + a0 * v0
+                    z = w[i, r] + a0 * q0
+                    zw[i, r] = z
+                    x = z + c0 * v0
+                    rs[i, r] = x
+                    rhs[i, r] = ((pb - di * z) + m0 * q0) + coef * x
+            elif s == 2:
+                for r in range(r0, r1):
+                    v0, q0 = ud[0, i, r], uw[0, i, r]
+                    v1, q1 = ud[1, i, r], uw[1, i, r]
+                    zd[i, r] = (d[i, r] + a0 * v0) + a1 * v1
+                    z = (w[i, r] + a0 * q0) + a1 * q1
+                    zw[i, r] = z
+                    x = (z + c0 * v0) + c1 * v1
+                    rs[i, r] = x
+                    rhs[i, r] = (((pb - di * z) + m0 * q0) + m1 * q1) + coef * x
+            else:
+                for r in range(r0, r1):
+                    v0, q0 = ud[0, i, r], uw[0, i, r]
+                    v1, q1 = ud[1, i, r], uw[1, i, r]
+                    v2, q2 = ud[2, i, r], uw[2, i, r]
+                    zd[i, r] = ((d[i, r] + a0 * v0) + a1 * v1) + a2 * v2
+                    z = ((w[i, r] + a0 * q0) + a1 * q1) + a2 * q2
+                    zw[i, r] = z
+                    x = ((z + c0 * v0) + c1 * v1) + c2 * v2
+                    rs[i, r] = x
+                    rhs[i, r] = ((((pb - di * z) + m0 * q0) + m1 * q1) + m2 * q2) + coef * x
+        else:
+            k0, k1, k2 = di * c0, di * c1, di * c2
+            if s == 1:
+                for r in range(r0, r1):
+                    v0 = ud[0, i, r]
+                    zd[i, r] = d[i, r] + a0 * v0
+                    rhs[i, r] = pb + k0 * v0
+            elif s == 2:
+                for r in range(r0, r1):
+                    v0, v1 = ud[0, i, r], ud[1, i, r]
+                    zd[i, r] = (d[i, r] + a0 * v0) + a1 * v1
+                    rhs[i, r] = (pb + k0 * v0) + k1 * v1
+            else:
+                for r in range(r0, r1):
+                    v0, v1, v2 = ud[0, i, r], ud[1, i, r], ud[2, i, r]
+                    zd[i, r] = ((d[i, r] + a0 * v0) + a1 * v1) + a2 * v2
+                    rhs[i, r] = ((pb + k0 * v0) + k1 * v1) + k2 * v2
+
+
+@kernel
 def _stage_omega(s, hg, ud, uw, order2, r0, r1):
     inv = 1.0 / hg
     for i in range(order2.shape[0]):
@@ -242,17 +303,21 @@ def _stage_omega(s, hg, ud, uw, order2, r0, r1):
 
 
 @kernel
-def _complete(d, w, ud, uw, m, order2, r0, r1):
+def _finish(hg, d, w, zd, zw, u, r_delta, order2, r0, r1):
+    """The step from the last stage: y ← z₄ + u₄ (ROS34PW2 is stiffly accurate).
+
+    Its m equals the last row of a with 1 on the diagonal (m_j = a_4j for j < 4,
+    m_4 = 1; to rounding in :func:`ros34pw2_transformed`), so y + Σ_j m_j u_j is the
+    last stage's state plus its u. ``u`` is ud[3]; ``r_delta`` is uw[3] before its
+    ω update, u_ω = u_δ/(hγ) − r_δ, which is folded in here.
+    """
+    inv = 1.0 / hg
     for i in range(d.shape[0]):
-        for j in range(m.shape[0]):
-            mj = m[j]
-            for r in range(r0, r1):
-                d[i, r] += mj * ud[j, i, r]
+        for r in range(r0, r1):
+            d[i, r] = zd[i, r] + u[i, r]
         if order2[i]:
-            for j in range(m.shape[0]):
-                mj = m[j]
-                for r in range(r0, r1):
-                    w[i, r] += mj * uw[j, i, r]
+            for r in range(r0, r1):
+                w[i, r] = zw[i, r] + (u[i, r] * inv - r_delta[i, r])
 
 
 @kernel
@@ -303,16 +368,17 @@ def ros_block(
     """Advance ``n_steps`` ROS34PW2 steps of ``h`` (s) in place; sample after each step.
 
     Same arguments as :func:`gridnoise.dynamics._rk4.rk4_block`, with
-    ``nodes = (p_base, damp, inertia, order2)``, ``work = (zd, zw, ud, uw, force,
+    ``nodes = (p_base, damp, inertia, order2, minus)`` (``minus``: the line weights
+    negated, so that :func:`line_forces` subtracts the flows from a right-hand side), ``work = (zd, zw, ud, uw, force,
     mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
     :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.solve_arrays` (the
     rows in :func:`factor_order`) and ``obs`` as there.
     """
     heads, tails, weight, delta0, linear = graph
-    p_base, damp, inertia, order2 = nodes
+    p_base, damp, inertia, order2, minus = nodes
     burn_steps, sample_every, slot0, store, rows = sampling
     zd, zw, ud, uw, force, mbar = work
-    a, c, m, gamma = tableau
+    a, c, _, gamma = tableau  # m is the last row of a (_finish)
     lp, li, lx, up, ui, ux, uinv = factor
     hg = h * gamma
     chunk, col0, col1 = columns
@@ -325,30 +391,36 @@ def ros_block(
         bad = 0  # lines out of synchrony at the state, found by sample_observables
         reuse = False  # force holds the line sums of d (from sample_observables)
         for k in range(n_steps):
-            for s in range(4):
-                if s == 0:
-                    if not reuse:
-                        bad = line_forces(
-                            d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
-                        )
-                    reuse = False
-                    if bad:
-                        return step0 + k
-                    zs = w  # the first stage's state is y itself
-                else:
-                    _stage_state(s, d, w, zd, zw, ud, uw, a, order2, u0, u1)
-                    line_forces(
-                        zd, u0, u1, heads, tails, weight, delta0, linear, force, False, True
-                    )
-                    zs = zw
-                subtract_noise(force, src, noise[k], u0, u1)
-                # the right-hand side straight into u_s, solved there (rows in pivot order)
-                _stage_rhs(
-                    s, h, hg, zs, ud, uw, ud[s], force, c, p_base, inertia, damp, order2, u0, u1
+            # the first stage: its state is y itself, its line sums go through force
+            # (where the observables leave those of the sampled state)
+            if not reuse:
+                bad = line_forces(
+                    d, u0, u1, heads, tails, weight, delta0, linear, force, True, True
                 )
-                _solve(ud[s], u0, u1, lp, li, lx, up, ui, ux, uinv)
-                _stage_omega(s, hg, ud, uw, order2, u0, u1)
-            _complete(d, w, ud, uw, m, order2, u0, u1)
+            reuse = False
+            if bad:
+                return step0 + k
+            subtract_noise(force, src, noise[k], u0, u1)
+            # the right-hand side straight into u_0, solved there (rows in pivot order)
+            _stage_rhs(0, h, hg, w, ud, uw, ud[0], force, c, p_base, inertia, damp, order2, u0, u1)
+            _solve(ud[0], u0, u1, lp, li, lx, up, ui, ux, uinv)
+            _stage_omega(0, hg, ud, uw, order2, u0, u1)
+            for s in range(1, 4):
+                rhs = ud[s]
+                _stage_prepare(
+                    s, h, hg, d, w, zd, zw, ud, uw, rhs, uw[s], a, c, p_base, inertia, damp,
+                    order2, u0, u1,
+                )  # fmt: skip
+                # the line flows straight into the right-hand side (weights negated)
+                line_forces(zd, u0, u1, heads, tails, minus, delta0, linear, rhs, False, False)
+                for q in range(src.shape[0]):
+                    row = rhs[src[q]]
+                    for r in range(u0, u1):
+                        row[r] += noise[k, q, r]
+                _solve(rhs, u0, u1, lp, li, lx, up, ui, ux, uinv)
+                if s < 3:
+                    _stage_omega(s, hg, ud, uw, order2, u0, u1)
+            _finish(hg, d, w, zd, zw, ud[3], uw[3], order2, u0, u1)
             slot = sample_slot(step0 + k + 1, burn_steps, sample_every)
             if slot >= 0:
                 if weighted:
