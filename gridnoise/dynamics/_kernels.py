@@ -44,12 +44,12 @@ def fast_sin(x):
     (checked), so stage values never leave the valid range in a stable run.
 
     The polynomial p(t) in t = y² is evaluated in Estrin's scheme (pairs, then pairs
-    of pairs in t² and t⁴), whose dependency chain is 5 operations long against
-    Horner's 16: the vectorised loops of the line forces are bound by that chain, and
-    a loop of sines ran 1.23x as fast (3.45 against 2.81 G sines/s on an AMD EPYC,
-    Zen 5; ``benchmarks/integrator.py``'s sine loop, one-off). Its rounding differs
-    from Horner's in about 6 % of arguments, by 1 ulp: over 4 million arguments on
-    ±3π/2 both are within 2.2e-16 of ``numpy.sin``, and within 2 ulp of it on ±π/2.
+    of pairs in t² and t⁴), whose dependency chain is 6 operations long against
+    Horner's 14, for two operations more (16): a loop of sines ran 1.23x as fast (3.45
+    against 2.81 G sines/s on an AMD EPYC, Zen 5, three one-off runs of each), so the
+    shorter chain is what that loop waited on. Its rounding differs from Horner's in
+    about 6 % of arguments, by 1 ulp: over 4 million arguments on ±3π/2 both are within
+    2.2e-16 of ``numpy.sin``, and within 2 ulp of it on ±π/2.
     """
     y = x
     if abs(x) > HALF_PI:
