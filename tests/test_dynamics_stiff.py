@@ -122,7 +122,8 @@ def test_ros34pw2_is_stiffly_accurate_so_the_step_is_the_last_stage_plus_its_u()
     # the transformed variables u = Γ k
     a, _, m, gamma = ros34pw2_transformed()
     np.testing.assert_allclose(_B, (_ALPHA + _GAMMA_OFF)[3] + [0, 0, 0, gamma], rtol=0, atol=1e-15)
-    np.testing.assert_allclose(m, [*a[3, :3], 1.0], rtol=0, atol=4 * np.finfo(float).eps)
+    # (to the rounding of the inverse of Γ that both come from: 9e-16 on these ~1-4 values)
+    np.testing.assert_allclose(m, [*a[3, :3], 1.0], rtol=0, atol=2e-15)
 
 
 def stiff_system() -> SwingSystem:

@@ -369,10 +369,11 @@ def ros_block(
 
     Same arguments as :func:`gridnoise.dynamics._rk4.rk4_block`, with
     ``nodes = (p_base, damp, inertia, order2, minus)`` (``minus``: the line weights
-    negated, so that :func:`line_forces` subtracts the flows from a right-hand side), ``work = (zd, zw, ud, uw, force,
-    mbar)`` (ud, uw of shape (4, N, R)), ``tableau = (a, c, m, γ)`` from
-    :func:`ros34pw2_transformed`, ``factor`` from :meth:`ReducedFactor.solve_arrays` (the
-    rows in :func:`factor_order`) and ``obs`` as there.
+    negated, so that :func:`line_forces` subtracts the flows from a right-hand side),
+    ``work = (zd, zw, ud, uw, force, mbar)`` (ud, uw of shape (4, N, R)),
+    ``tableau = (a, c, m, γ)`` from :func:`ros34pw2_transformed`, ``factor`` from
+    :meth:`ReducedFactor.solve_arrays` (the rows in :func:`factor_order`) and ``obs``
+    as there.
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, inertia, order2, minus = nodes
