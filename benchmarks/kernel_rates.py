@@ -108,10 +108,10 @@ def ros_parts(system: SwingSystem) -> None:
     from gridnoise.dynamics._memory import zeros
     from gridnoise.dynamics._stiff import (
         _finish,
+        _first_rhs,
         _solve,
         _stage_omega,
         _stage_prepare,
-        _stage_rhs,
         factor_order,
         factorise,
         ros34pw2_transformed,
@@ -177,7 +177,7 @@ def ros_parts(system: SwingSystem) -> None:
     solve = 4 * (micro(fresh_solve) - micro(lambda: np.copyto(x, ud[1])))
     args = (c, p, mi, dmp, order2, u0, u1)
     stages = (
-        micro(lambda: _stage_rhs(0, DT, hg, w, ud, uw, x, force, *args))
+        micro(lambda: _first_rhs(hg, w, uw[0], x, force, p, mi, dmp, order2, u0, u1))
         + sum(
             micro(lambda s=s: _stage_prepare(s, DT, hg, d, w, zd, zw, ud, uw, x, y, a, *args))
             for s in range(1, 4)

@@ -187,38 +187,26 @@ def _strict(mat: sp.csc_matrix, *, below: bool) -> tuple[np.ndarray, np.ndarray,
 
 
 @kernel
-def _stage_rhs(s, h, hg, zw, ud, uw, rhs, force, c, p_base, inertia, damp, order2, r0, r1):
-    """rhs = m r_ω + (m/(hγ) + d) r_δ; uw[s] keeps r_δ on second-order nodes.
+def _first_rhs(hg, w, uw0, rhs, force, p_base, inertia, damp, order2, r0, r1):
+    """The first stage's rhs = m r_ω + (m/(hγ) + d) r_δ, from the line sums in ``force``.
 
-    The first stage's, from the line sums in ``force`` (those that the observables
-    leave there too). :func:`ros_block` passes ``ud[s]`` as ``rhs``, solved there in
-    place; ``ud`` is read at j < s only, so the two arguments touch disjoint memory
-    (:mod:`._jit`'s promise).
+    ``force`` holds the line sums of y (computed here, or left there by the observables)
+    less the noise at the sources; ``uw0`` (uw[0]) keeps r_δ = ω on second-order nodes.
+    :func:`ros_block` passes ``ud[0]`` as ``rhs``, solved there in place.
     """
-    for i in range(zw.shape[0]):
+    for i in range(w.shape[0]):
         pb = p_base[i]
         di = damp[i]
         if order2[i]:
-            mi = inertia[i]
+            coef = inertia[i] / hg + di
             for r in range(r0, r1):
-                uw[s, i, r] = zw[i, r]
-                rhs[i, r] = pb - force[i, r] - di * zw[i, r]
-            for j in range(s):
-                cj = c[s, j] / h
-                mcj = mi * cj
-                for r in range(r0, r1):
-                    uw[s, i, r] += cj * ud[j, i, r]
-                    rhs[i, r] += mcj * uw[j, i, r]
-            coef = mi / hg + di
+                uw0[i, r] = w[i, r]
+                rhs[i, r] = pb - force[i, r] - di * w[i, r]
             for r in range(r0, r1):
-                rhs[i, r] += coef * uw[s, i, r]
+                rhs[i, r] += coef * uw0[i, r]
         else:
             for r in range(r0, r1):
                 rhs[i, r] = pb - force[i, r]
-            for j in range(s):
-                dcj = di * (c[s, j] / h)
-                for r in range(r0, r1):
-                    rhs[i, r] += dcj * ud[j, i, r]
 
 
 @kernel
@@ -403,7 +391,7 @@ def ros_block(
                 return step0 + k
             subtract_noise(force, src, noise[k], u0, u1)
             # the right-hand side straight into u_0, solved there (rows in pivot order)
-            _stage_rhs(0, h, hg, w, ud, uw, ud[0], force, c, p_base, inertia, damp, order2, u0, u1)
+            _first_rhs(hg, w, uw[0], ud[0], force, p_base, inertia, damp, order2, u0, u1)
             _solve(ud[0], u0, u1, lp, li, lx, up, ui, ux, uinv)
             _stage_omega(0, hg, ud, uw, order2, u0, u1)
             for s in range(1, 4):
