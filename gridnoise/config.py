@@ -30,6 +30,7 @@ from pydantic import (
 
 from gridnoise.inertia import (
     DEFAULT_DROOP,
+    MACHINE_MAX,
     PROFILE_PARAMETERS,
     REQUIRED_PARAMETERS,
     InertiaProfile,
@@ -154,6 +155,17 @@ class InertiaConfig(_Frozen):
     droop: Annotated[float, Field(ge=0, lt=1)] | None = None  # pu; 0: no primary control
     m_v: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None  # s
     d_v: PositiveFloat | None = None  # pu power per pu frequency
+
+    @field_validator("m", "d")
+    @classmethod
+    def _machine_scale(cls, v, info):
+        if v is not None and v > MACHINE_MAX:
+            unit = "pu s^2" if info.field_name == "m" else "pu s"
+            raise ValueError(
+                f"{v:g} {unit} exceeds {MACHINE_MAX:g} {unit}, far past any machine (the "
+                "numerics are checked to there)"
+            )
+        return v
 
     @model_validator(mode="after")
     def _params(self):

@@ -31,6 +31,7 @@ from typing import Protocol
 import numpy as np
 
 __all__ = [
+    "MACHINE_MAX",
     "PROFILE_PARAMETERS",
     "REQUIRED_PARAMETERS",
     "GridLike",
@@ -55,6 +56,11 @@ DEFAULT_GAMMA = 0.3
 DEFAULT_LOAD_DAMPING = 1.5
 #: Default floor of the bus (load) damping, as a fraction of the median generator damping.
 DEFAULT_DAMPING_FLOOR = 0.1
+#: Largest inertia m (pu s^2) and damping d (pu s) of a homogeneous profile: twelve
+#: orders of magnitude past a large machine's (m ~ 1 pu s^2, d ~ 1 pu s on a 100 MVA
+#: base). The numerics are checked to there (case5, theory and simulation, no floating
+#: point warning at m = d = 1e12); at d = 1e300 the theory's (d/2m)^2 overflows.
+MACHINE_MAX = 1e12
 #: Default frequency droop of inverter-connected sources, pu frequency per pu power.
 DEFAULT_INVERTER_DROOP = 0.05
 #: Default speed droop ``R`` of the synchronous machines' primary (governor) control, pu
@@ -108,9 +114,9 @@ def homogeneous(grid: GridLike, m: float = 1.0, d: float = 0.5) -> tuple[np.ndar
     ----------
     grid : GridLike
     m : float
-        Inertia, pu s^2, ``>= 0``.
+        Inertia, pu s^2, ``>= 0`` and at most :data:`MACHINE_MAX`.
     d : float
-        Damping, pu s, ``> 0``.
+        Damping, pu s, ``> 0`` and at most :data:`MACHINE_MAX`.
 
     Returns
     -------
@@ -123,8 +129,8 @@ def homogeneous(grid: GridLike, m: float = 1.0, d: float = 0.5) -> tuple[np.ndar
     (array([2., 2.]), array([0.1, 0.1]))
     """
     n = _n_buses(grid)
-    m = _number(m, "m", minimum=0.0)
-    d = _number(d, "d", minimum=0.0, strict=True)
+    m = _number(m, "m", minimum=0.0, maximum=MACHINE_MAX)
+    d = _number(d, "d", minimum=0.0, strict=True, maximum=MACHINE_MAX)
     return np.full(n, m), np.full(n, d)
 
 

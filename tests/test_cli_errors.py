@@ -136,6 +136,16 @@ CONFIGS = [
     ),
     ("infinite inertia", _sub("m: 1.0", "m: .inf"), "inertia.0.m: Input should be a finite number"),
     ("NaN damping", _sub("d: 0.5", "d: .nan"), "inertia.0.d: Input should be a finite number"),
+    (  # the theory's (d/2m)^2 overflowed (found by test_fuzz_cli's slow test)
+        "damping overflowing",
+        _sub("d: 0.5", "d: 1.0e+300"),
+        "inertia.0.d: 1e+300 pu s exceeds 1e+12 pu s, far past any machine",
+    ),
+    (
+        "inertia overflowing",
+        _sub("m: 1.0", "m: 1.0e+13"),
+        "inertia.0.m: 1e+13 pu s^2 exceeds 1e+12",
+    ),
     (
         "merge leaving one bus",
         _sub("{case: case118}", "{case: case118, merge_below: 1.0e6}"),

@@ -77,7 +77,14 @@ def test_homogeneous_gives_every_bus_the_same_values_loads_included(grid):
 
 
 @pytest.mark.parametrize(
-    ("params", "name"), [({"m": -1.0}, "m"), ({"d": 0.0}, "d"), ({"d": "x"}, "d")]
+    ("params", "name"),
+    [
+        ({"m": -1.0}, "m"),
+        ({"d": 0.0}, "d"),
+        ({"d": "x"}, "d"),
+        ({"d": 1e300}, "d"),
+        ({"m": 1e13}, "m"),
+    ],
 )
 def test_homogeneous_rejects_bad_values_by_name(grid, params, name):
     with pytest.raises(ValueError, match=rf"^{name} must"):
