@@ -16,6 +16,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -147,8 +148,11 @@ def test_a_worker_killed_mid_sweep_loses_nothing(address, reference, tmp_path):
     killed = []
 
     def progress(done, failed, total):
-        if done >= 4 and not killed:  # both workers are busy with 0.2 s jobs
-            os.kill(pids[0], signal.SIGKILL)
+        # a job has just finished, maybe on the victim, which may not have started its
+        # next one yet: kill it half a job later, when both workers are mid-job (a kill
+        # between two jobs left nothing to run again: 24 executions, seen once in CI)
+        if done >= 4 and not killed:
+            threading.Timer(0.1, os.kill, (pids[0], signal.SIGKILL)).start()
             killed.append(pids[0])
 
     job = functools.partial(example_job, sleep=0.2, log_dir=str(log_dir))
