@@ -16,11 +16,11 @@ for this machine's noise) minus a short one (set-up), medians of ``--repeats`` (
 ``--parts`` (this commit's private kernels, not older ones) adds what one ROS34PW2 step
 is made of on the same system, in the kernel's row order (the factor's pivot order): its
 four line-force passes (and the same in RK4's locality order), its four sparse
-triangular solves in place, and its stage arithmetic, each timed alone (medians of
-7 x 100 calls), and the rate the line forces and solves alone would allow; then what the
-machine allows them: the line forces' sines at the polynomial's throughput, and the stage
-arithmetic's reads and writes (counted from their loops) at the rate of a triad on
-arrays of the same size.
+triangular solves in place, its stage arithmetic and the sample after it, each timed
+alone (medians of 7 x 100 calls), and the rate the line forces and solves alone would
+allow; then what the machine allows them: the line forces' sines at the polynomial's
+throughput, and the stage arithmetic's reads and writes (counted from their loops) at
+the rate of a triad on arrays of the same size.
 
 ``--histogram`` adds the RK4 rate with a 60-bin histogram of the angle at five
 observation nodes, as the figure configs keep, against the rate without, on pegase2869

@@ -556,8 +556,8 @@ class _Kernel:
             # the weights negated: later stages subtract the flows from their rhs
             self.nodes = (p_base, dmp, m, order2, -self.graph[2])
             factor = factorise(sysm, job.dt, natural=True)
-            a, c, mm, gamma = ros34pw2_transformed()
-            self.extra = ((a, c, mm, gamma), factor.solve_arrays())
+            a, c, _, gamma = ros34pw2_transformed()  # m: the last row of a (_finish)
+            self.extra = ((a, c, gamma), factor.solve_arrays())
 
     def advance(
         self, n_steps: int, step0: int, src: np.ndarray, noise: np.ndarray, slot0: int, record: bool

@@ -359,15 +359,15 @@ def ros_block(
     ``nodes = (p_base, damp, inertia, order2, minus)`` (``minus``: the line weights
     negated, so that :func:`line_forces` subtracts the flows from a right-hand side),
     ``work = (zd, zw, ud, uw, force, mbar)`` (ud, uw of shape (4, N, R)),
-    ``tableau = (a, c, m, γ)`` from :func:`ros34pw2_transformed`, ``factor`` from
-    :meth:`ReducedFactor.solve_arrays` (the rows in :func:`factor_order`) and ``obs``
-    as there.
+    ``tableau = (a, c, γ)`` from :func:`ros34pw2_transformed` (its m is the last row of
+    a, which :func:`_finish` uses), ``factor`` from :meth:`ReducedFactor.solve_arrays`
+    (the rows in :func:`factor_order`) and ``obs`` as there.
     """
     heads, tails, weight, delta0, linear = graph
     p_base, damp, inertia, order2, minus = nodes
     burn_steps, sample_every, slot0, store, rows = sampling
     zd, zw, ud, uw, force, mbar = work
-    a, c, _, gamma = tableau  # m is the last row of a (_finish)
+    a, c, gamma = tableau
     lp, li, lx, up, ui, ux, uinv = factor
     hg = h * gamma
     chunk, col0, col1 = columns
