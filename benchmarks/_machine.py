@@ -18,3 +18,17 @@ def cpu() -> str:
     except OSError:
         pass
     return f"{model}, {len(os.sched_getaffinity(0))} cores usable"
+
+
+def l2_bytes() -> int:
+    """A core's L2 cache in bytes (from sysfs; 512 KB where it does not say)."""
+    for index in sorted(Path("/sys/devices/system/cpu/cpu0/cache").glob("index*")):
+        try:
+            if (index / "level").read_text().strip() != "2":
+                continue
+            size = (index / "size").read_text().strip().upper()
+        except OSError:
+            continue
+        scale = {"K": 1024, "M": 1024**2}.get(size[-1:], 1)
+        return int(size.rstrip("KM")) * scale
+    return 512 * 1024

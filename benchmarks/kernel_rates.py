@@ -19,8 +19,11 @@ four line-force passes (and the same in RK4's locality order), its four sparse
 triangular solves in place, its stage arithmetic and the sample after it, each timed
 alone (medians of 7 x 100 calls), and the rate the line forces and solves alone would
 allow; then what the machine allows them: the line forces' sines at the polynomial's
-throughput, and the stage arithmetic's reads and writes (counted from their loops) at
-the rate of a triad on arrays of the same size.
+throughput, the stage arithmetic's reads and writes (counted from their loops) at
+the rate of a triad on arrays of the same size, and the solves' traffic: x to and from
+the L3 (each element read and written once per substitution) at that rate, and each
+nonzero's row update (R elements read and written) at the rate of a triad in half of a
+core's L2 (its size read from sysfs).
 
 ``--histogram`` adds the RK4 rate with a 60-bin histogram of the angle at five
 observation nodes, as the figure configs keep, against the rate without, on pegase2869
@@ -35,7 +38,7 @@ import statistics
 import time
 
 import numpy as np
-from _machine import cpu  # noqa: E402
+from _machine import cpu, l2_bytes  # noqa: E402
 from threadpoolctl import threadpool_limits
 
 import gridnoise
@@ -220,6 +223,26 @@ def ros_parts(system: SwingSystem) -> None:
         f"{lines:.0f} us); the stage arithmetic moves {stage_bytes / 1e6:.1f} MB, "
         f"{1e6 * stage_bytes / bandwidth:.0f} us at the {bandwidth / 1e9:.0f} GB/s of a "
         f"triad on {8 * n * R / 1e6:.2f} MB arrays (of its {stages:.0f} us)"
+    )
+    # the solves: each substitution reads and writes every element of x at least once
+    # (from and to the L3: x is larger than a core's L2), and every strict nonzero of
+    # L and U reads and writes a row of x (R elements), within the core's caches (the
+    # rows of a column are scattered in the pivot order), at the rate of a triad in L2
+    l2_triad = triad_bandwidth(l2_bytes() // 48, 7)  # three arrays in half the L2
+    nnz_strict = len(fac[2]) + len(fac[5])
+    solve_l3 = 4 * (4.0 * 8 * n * R + 16.0 * nnz_strict)
+    solve_rows = 4 * 16.0 * R * nnz_strict
+    sample_bytes = 11.0 * 8 * n * R  # the mean reads d; the sums read d, c, RMW 4 planes
+    print(
+        f"  the solves move {solve_l3 / 1e6:.1f} MB to and from the L3, "
+        f"{1e6 * solve_l3 / bandwidth:.0f} us at that triad's rate, and their "
+        f"{nnz_strict} nonzeros' row updates {solve_rows / 1e6:.1f} MB within the core's "
+        f"caches, {1e6 * solve_rows / l2_triad:.0f} us at the {l2_triad / 1e9:.0f} GB/s "
+        f"of a triad in L2 ({l2_bytes() // 1024} KB), together "
+        f"{1e6 * (solve_l3 / bandwidth + solve_rows / l2_triad):.0f} us (of their "
+        f"{solve:.0f} us); the sample moves {sample_bytes / 1e6:.1f} MB in its "
+        f"{sample:.0f} us, {sample_bytes / sample / 1e3:.0f} GB/s (read-modify-writes, "
+        "which need no line read for ownership as a triad's fresh writes do)"
     )
 
 
