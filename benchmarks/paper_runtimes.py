@@ -111,11 +111,13 @@ def run_configs(
         for (d, s), st in zip(points, stores, strict=True)
     ]
     load = os.getloadavg()[0]
+    # the runs start in ``out``: ``python -m`` puts its working directory first on the
+    # path, where benchmarks/sweep.py would shadow the sweep package
     if workers == 1:
-        procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL) for c in cmds]
+        procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL, cwd=out) for c in cmds]
         codes = [p.wait() for p in procs]
     else:
-        codes = [subprocess.run(c, stdout=subprocess.DEVNULL).returncode for c in cmds]
+        codes = [subprocess.run(c, stdout=subprocess.DEVNULL, cwd=out).returncode for c in cmds]
     if any(codes):
         raise SystemExit(f"gridnoise run failed (exit codes {codes}) for {config.name}")
     runs = []

@@ -1,9 +1,10 @@
-# Paper Fig. 4 (full size: about 22 min on 2 cores: its one job runs on one worker, its
+# Paper Fig. 4 (full size: about 19 min on 2 cores: its one job runs on one worker, its
 # integration on both cores as 2 threads; estimated from costs measured end to end,
 # python benchmarks/paper_runtimes.py --only fig4 --durations 40 600: this config at 40
-# and 600 simulated seconds, 2026-12-24, AMD EPYC Zen 5: 0.100 s per simulated second,
-# 1.2e6 RK4 steps of 0.01 s for 9216 nodes x 32 realisations at 295 M node-steps/s, plus
-# 103 s for the grid, the Laplacian modes and the theory: 0.36 h; 0.42 h before the
+# and 600 simulated seconds, 2026-12-24, AMD EPYC Zen 5: 0.087 s per simulated second,
+# 1.2e6 RK4 steps of 0.01 s for 9216 nodes x 32 realisations at 339 M node-steps/s, plus
+# 103 s for the grid, the Laplacian modes and the theory: 0.32 h; 0.36 h before the sine
+# went to Estrin's scheme (each measured on its day, not alongside), 0.42 h before the
 # kernels' arrays moved onto cache lines; on one core (--workers 1) 0.72 h then, at
 # 0.207 s per simulated second; 8.0 h estimated on the slower AMD EPYC of 2026-12-22):
 # normalized distributions of the voltage angle, dtheta / sqrt(<dtheta^2>), at five buses,
