@@ -225,7 +225,8 @@ def ros_parts(system: SwingSystem) -> None:
         f"triad on {8 * n * R / 1e6:.2f} MB arrays (of its {stages:.0f} us)"
     )
     # the solves: each substitution reads and writes every element of x at least once
-    # (from and to the L3: x is larger than a core's L2), and every strict nonzero of
+    # (from and to the L3: x is larger than a core's L2) and reads its factor's values
+    # and indices (16 B per nonzero; the pointers are left out), and every strict nonzero of
     # L and U reads and writes a row of x (R elements), within the core's caches (the
     # rows of a column are scattered in the pivot order), at the rate of a triad in L2
     l2_triad = triad_bandwidth(l2_bytes() // 48, 7)  # three arrays in half the L2
