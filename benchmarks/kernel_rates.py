@@ -229,7 +229,8 @@ def ros_parts(system: SwingSystem) -> None:
     # and indices (16 B per nonzero; the pointers are left out), and every strict nonzero of
     # L and U reads and writes a row of x (R elements), within the core's caches (the
     # rows of a column are scattered in the pivot order), at the rate of a triad in L2
-    l2_triad = triad_bandwidth(l2_bytes() // 48, 7)  # three arrays in half the L2
+    l2 = l2_bytes()
+    l2_triad = triad_bandwidth(l2 // 48, 7)  # three arrays in half the L2
     nnz_strict = len(fac[2]) + len(fac[5])
     solve_l3 = 4 * (4.0 * 8 * n * R + 16.0 * nnz_strict)
     solve_rows = 4 * 16.0 * R * nnz_strict
@@ -239,7 +240,7 @@ def ros_parts(system: SwingSystem) -> None:
         f"{1e6 * solve_l3 / bandwidth:.0f} us at that triad's rate, and their "
         f"{nnz_strict} nonzeros' row updates {solve_rows / 1e6:.1f} MB within the core's "
         f"caches, {1e6 * solve_rows / l2_triad:.0f} us at the {l2_triad / 1e9:.0f} GB/s "
-        f"of a triad in L2 ({l2_bytes() // 1024} KB), together "
+        f"of a triad in L2 ({l2 // 1024} KB), together "
         f"{1e6 * (solve_l3 / bandwidth + solve_rows / l2_triad):.0f} us (of their "
         f"{solve:.0f} us); the sample moves {sample_bytes / 1e6:.1f} MB in its "
         f"{sample:.0f} us, {sample_bytes / sample / 1e3:.0f} GB/s (read-modify-writes, "

@@ -200,10 +200,9 @@ def _first_rhs(hg, w, uw0, rhs, force, p_base, inertia, damp, order2, r0, r1):
         if order2[i]:
             coef = inertia[i] / hg + di
             for r in range(r0, r1):
-                uw0[i, r] = w[i, r]
-                rhs[i, r] = pb - force[i, r] - di * w[i, r]
-            for r in range(r0, r1):
-                rhs[i, r] += coef * uw0[i, r]
+                x = w[i, r]
+                uw0[i, r] = x
+                rhs[i, r] = ((pb - force[i, r]) - di * x) + coef * x
         else:
             for r in range(r0, r1):
                 rhs[i, r] = pb - force[i, r]
