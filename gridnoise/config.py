@@ -136,7 +136,7 @@ class GridConfig(_Frozen):
 #: parameters in :data:`gridnoise.inertia.PROFILE_PARAMETERS`), in the order labels show them.
 _PROFILE_KEYS = ("m", "d", "H", "fraction", "seed", "path", "droop", "m_v", "d_v")
 #: Profiles whose machines have primary control: their dump (so the fingerprint) always
-#: carries the effective ``droop``, the default included (results before issue #13 had none).
+#: carries the effective ``droop``, the default included (results before primary control had none).
 _DROOP_PROFILES = (InertiaProfile.REALISTIC, InertiaProfile.LOW_INERTIA)
 _REQUIRED_HINTS = {"fraction": "0..1", "path": "CSV of bus, m, d"}
 
@@ -322,7 +322,7 @@ class SourcesConfig(_Frozen):
     candidates: Candidates = Candidates.all
     nested: bool = False
     nodes: list[list[Integer]] | None = None
-    #: ρ of the common-factor model δP_s = √ρ C + √(1−ρ) I_s (issue #13); a list sweeps
+    #: ρ of the common-factor model δP_s = √ρ C + √(1−ρ) I_s; a list sweeps
     #: it (axis ``correlation``). 0, the default, is independent sources (no axis).
     correlation: float | list[float] = 0.0
     placement: Placement = Placement.uniform

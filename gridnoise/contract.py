@@ -59,7 +59,7 @@ __all__ = [
 
 # --- dimensions ---------------------------------------------------------------------------
 INERTIA, TAU0, N_SOURCES, PLACEMENT = "inertia", "tau0", "n_sources", "placement"
-#: The axis of ``sources.correlation`` (issue #13), after ``tau0``; only in stores whose
+#: The axis of ``sources.correlation`` (correlated sources), after ``tau0``; only in stores whose
 #: config gives the key (not in :data:`JOB_DIMS`, the dims every noise store has).
 CORRELATION = "correlation"
 NODE, BRANCH = "node", "branch"
@@ -250,7 +250,7 @@ VARIABLES: dict[str, Variable] = {
     "branch_to": Variable(
         (BRANCH,), None, "node index (position on node) of a branch's second end"
     ),
-    # noise jobs with ``observables: [..., frequency, flow]``: moments (issue 12) ...
+    # noise jobs with ``observables: [..., frequency, flow]``: moments ...
     **_moments("frequency"),
     **_moments("flow"),
     # ... and events: exceedances of ``thresholds`` and upcrossings

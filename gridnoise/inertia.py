@@ -173,7 +173,7 @@ def realistic(
       are neglected, so this is the damping seen by fluctuations slower than them (an
       upper bound at faster ones). ``R = 5 %`` gives ``20 S_n,i / (omega_0 S_base)``,
       about 7 times the machine damping ``gamma m`` at ``H = 5 s``; ``droop=0`` leaves
-      the machines without primary control (the profile before issue #13, exactly).
+      the machines without primary control (exactly the profile without the droop term).
     * **Every bus** (loads, inverter-connected sources, and generator buses on top of
       their machines) gets ``m = 0`` and a load damping
       ``max(D_L P_L,i / (omega_0 S_base), f * median_g(gamma m_g))``: ``D_L`` is the

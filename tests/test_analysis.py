@@ -6,6 +6,8 @@ are that truth plus Gaussian errors of the stated standard errors.
 """
 
 import doctest
+import importlib.metadata
+import os
 
 import dask
 import numpy as np
@@ -391,6 +393,20 @@ def test_correlator_is_invariant_under_affine_maps(scale, shift):
     np.testing.assert_allclose(b.correlator, a.correlator, atol=1e-9)
 
 
+def _pv_series_installed() -> bool:
+    """The measured series ship as package data of ``pvanalytics`` (the ``examples`` extra)."""
+    try:
+        importlib.metadata.distribution("pvanalytics")
+    except importlib.metadata.PackageNotFoundError:
+        return False
+    return True
+
+
+# skipped without the examples extra, except in CI (.ci/run installs it): there it must run
+@pytest.mark.skipif(
+    not _pv_series_installed() and os.environ.get("CI") != "true",
+    reason="needs the examples extra: pip install -e '.[examples]'",
+)
 def test_measured_pv_feed_in_is_in_the_long_correlation_time_regime():
     series = ga.feed_in_example()
     windows = ga.production_windows(series, start="09:00", hours=6.0)

@@ -50,7 +50,7 @@ def corrected_cumulants(ds: xr.Dataset) -> xr.Dataset:
     universality at long τ0 (every node's a_p · sign(G1)^p) shows within their error
     bars. At M > 1 the factor uses the realised marginal cumulants of each source, not
     the realised cross-cumulants between sources (zero in expectation, not in a finite
-    sample), so it removes the shared error only in part; see the README.
+    sample), so it removes the shared error only in part; see ``docs/validation.md``.
 
     Raises
     ------

@@ -1,6 +1,6 @@
 """Frequency and line-flow analyses: the most non-Gaussian elements, flow distance decay.
 
-Both read the observables of issue 12 (``observables: [angle, frequency, flow]``): over
+Both read the frequency and flow observables (``observables: [angle, frequency, flow]``): over
 ``node`` the ``frequency_*`` variables, over ``line`` the ``flow_*`` variables with the
 coordinates ``from_bus`` and ``to_bus``.
 """

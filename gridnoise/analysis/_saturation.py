@@ -26,7 +26,7 @@ injection only moves the grid's frequency, so for distinct, randomly placed sour
 Σ_s G1(s, i) does not grow like M: on case300 the typical node's w stays about ρ up to
 M = 64 and falls to 0 as the sources cover the grid (Σ over all buses of G1(s, i) is 0).
 The common-dominated level is reached where the same buses carry ever more sources
-(``gridnoise.theory.common_factor_limit``), not by spreading them (see the README).
+(``gridnoise.theory.common_factor_limit``), not by spreading them (see ``docs/paper.md``).
 
 :func:`common_factor` separates the two parts exactly from a store's theory columns when
 its ``correlation`` axis holds ρ = 0 next to ρ > 0 (the placements are the same at every

@@ -6,7 +6,7 @@ writes its report (``gridnoise report``) and copies the report's figure to
 ``docs/figures/<name>``. Every figure carries the fingerprint of the config that made it
 and the gridnoise version (:mod:`gridnoise.provenance`); :func:`check_figures` lists the
 committed figures whose fingerprint no longer matches their config (the test suite runs
-it), so a changed config cannot leave a stale picture in the README.
+it), so a changed config cannot leave a stale picture in the documentation.
 
     python -m gridnoise.docs --list              # the table, with each figure's state
     python -m gridnoise.docs --only fig3 figS2   # regenerate some (names or configs)
@@ -98,19 +98,19 @@ FIGURES: tuple[DocFigure, ...] = (
         "correlated-sources-small-berry-esseen.png",
         "correlated-sources-small",
         "berry_esseen_correlated_*.png",
-        "Sec. III E under correlated sources (issue 13)",
+        "Sec. III E under correlated sources",
     ),
     DocFigure(
         "renewables-berry-esseen-droop.png",
         "renewables",
         "berry_esseen_realistic.png",
-        "sources at renewable buses, primary control (issue 13)",
+        "sources at renewable buses, primary control",
     ),
     DocFigure(
         "renewables-berry-esseen-no-droop.png",
         "renewables",
         "berry_esseen_no-droop.png",
-        "sources at renewable buses, no primary control (issue 13)",
+        "sources at renewable buses, no primary control",
     ),
 )
 

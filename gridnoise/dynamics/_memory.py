@@ -14,8 +14,8 @@ measured here).
 Measured on an AMD EPYC (Zen 5, AVX-512, 1 MB of L2 per core), pegase2869 at R = 64,
 ``python benchmarks/kernel_rates.py`` six times alternating with the code before:
 ROS34PW2 (``realistic``) 71.9 -> 90.1 M node-steps/s (medians; faster in all six
-pairs), RK4 (``homogeneous``) 204.6 -> 216.1 M (in five of six). The README has the runs
-and one-off timings of other layouts (arrays on 64-byte boundaries in numpy's
+pairs), RK4 (``homogeneous``) 204.6 -> 216.1 M (in five of six). ``docs/performance.md`` has the
+runs and one-off timings of other layouts (arrays on 64-byte boundaries in numpy's
 allocations; all on page boundaries; the block advised into 2 MiB pages), none faster
 beyond the runs' noise. Placement changes no arithmetic: the kernels compute the same
 bits.

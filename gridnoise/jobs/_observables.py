@@ -1,4 +1,4 @@
-"""Frequency and line-flow variables of a noise job's result (issue #12).
+"""Frequency and line-flow variables of a noise job's result (``observables:``).
 
 With ``observables: [angle, frequency, flow]`` a job stores, besides the angle
 statistics, the statistics of the frequency deviation δf_i = θ̇_i/2π (Hz, absolute) over
@@ -6,9 +6,9 @@ statistics, the statistics of the frequency deviation δf_i = θ̇_i/2π (Hz, ab
 in the case) over ``line``, simulated (:func:`gridnoise.dynamics.simulate` with
 ``observables``) and exact (:func:`gridnoise.theory.frequency_cumulants`,
 :func:`~gridnoise.theory.flow_cumulants`, :func:`~gridnoise.theory.edgeworth_exceedance`,
-:func:`~gridnoise.theory.rice_upcrossings`). The names are a contract (README, "Dataset
-contract"). This module holds the template (:func:`template_variables`), the simulation
-arguments (:func:`simulate_arguments`) and the filling of a job's result (:func:`fill`);
+:func:`~gridnoise.theory.rice_upcrossings`). The names are a contract (``docs/dataset.md``).
+This module holds the template (:func:`template_variables`), the simulation arguments
+(:func:`simulate_arguments`) and the filling of a job's result (:func:`fill`);
 the noise kind (:mod:`gridnoise.jobs.noise`) calls each once. The variables' names, dims,
 units and long names are the contract's (:data:`gridnoise.contract.VARIABLES`).
 """

@@ -364,7 +364,7 @@ def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         from gridnoise.layout import map_variables
 
         data.update(map_variables(ctx.grid))
-    data.update(observables.template_variables(cfg, ctx))  # frequency and flow (issue 12)
+    data.update(observables.template_variables(cfg, ctx))  # frequency and flow (observables:)
     out = xr.Dataset(data, coords=coords)
     for name in ("distance", "histogram"):  # integers: a real fill value for jobs not done
         if name in out:

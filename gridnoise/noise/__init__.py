@@ -3,7 +3,7 @@
 - :class:`LevyNoise` — OU driven by a Lévy process; σ, a3, a4 of δP independent of dt.
 - :class:`LognormalNoise` — the reference paper's discrete recursion (Supplement,
   `eq:noise`) with log-normal innovations; a3, a4 depend on dt.
-- :class:`CommonFactorNoise` — correlated sources δP_s = √ρ C + √(1−ρ) I_s (issue #13).
+- :class:`CommonFactorNoise` — correlated sources δP_s = √ρ C + √(1−ρ) I_s.
 
 Both follow the :class:`NoiseProcess` interface used by the integrator;
 :func:`noise_seed` is the root ``SeedSequence`` of a job's noise streams.

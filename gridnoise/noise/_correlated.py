@@ -1,4 +1,4 @@
-"""Spatially correlated feed-in: a common factor shared by every source (issue #13).
+"""Spatially correlated feed-in: a common factor shared by every source.
 
 ``δP_s(t) = √ρ·C(t) + √(1−ρ)·I_s(t)``: C and every I_s are independent copies of one
 component process (same τ0 and σ) whose standardized cumulants are

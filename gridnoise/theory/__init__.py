@@ -11,7 +11,7 @@
 - :func:`frequency_cumulants`, :func:`frequency_derivative_variance`,
   :func:`flow_cumulants` — the same for frequencies (Hz, absolute) and line flows (pu);
   :func:`gaussian_exceedance`, :func:`edgeworth_exceedance`, :func:`rice_upcrossings` —
-  tails and level crossings from them (issue #12); ``angle_reference`` /
+  tails and level crossings from them; ``angle_reference`` /
   :class:`AngleReference`, :func:`reference_weights` — mean or centre-of-inertia angles;
 - ``eq_*`` — the reference paper's closed forms as published (named by equation label);
   :func:`short_tau_cumulant`, :func:`multisource_moments` — correct forms where the

@@ -1,4 +1,4 @@
-"""Exceedance probabilities and level-crossing rates from exact cumulants (issue #12).
+"""Exceedance probabilities and level-crossing rates from exact cumulants.
 
 * :func:`gaussian_exceedance` — ``P(|X| > u)`` of a centred Gaussian of the exact variance;
 * :func:`edgeworth_exceedance` — the same with the first Edgeworth corrections from the

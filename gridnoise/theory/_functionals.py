@@ -1,4 +1,4 @@
-"""Exact stationary cumulants of frequencies and line flows (issue #12).
+"""Exact stationary cumulants of frequencies and line flows.
 
 Both are linear functionals of the state of the linearised swing equations (paper
 ``eq:swinglin``), so, as for the angles (:func:`~gridnoise.theory.stationary_cumulants`),

@@ -1,4 +1,4 @@
-"""Angle references: what single-node angles are measured against (issue #12).
+"""Angle references: what single-node angles are measured against.
 
 Single-node angle statistics depend on the reference; frequencies and line flows do not.
 """
@@ -13,7 +13,7 @@ __all__ = ["AngleReference", "reference_weights"]
 
 
 class AngleReference(enum.StrEnum):
-    """What single-node angles are measured against (issue #12)."""
+    """What single-node angles are measured against."""
 
     MEAN = "mean"  #: the plain network mean (today's default)
     INERTIA = "inertia"  #: the centre of inertia: weights m, or d where sum m = 0
