@@ -23,13 +23,22 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from pydantic import BaseModel
+from pydantic_core import to_jsonable_python
 
-from gridnoise.config import ConfigError, SweepConfig, load_config, parse_config, read_mapping
+from gridnoise.config import (
+    OBSERVABLE_DEFAULTS,
+    ConfigError,
+    SweepConfig,
+    load_config,
+    parse_config,
+    read_mapping,
+)
 
 __all__ = ["apply_overrides", "dump_config", "load_effective", "parse_override"]
 
 #: Keys of a noise config that a disturbance config does not use (and must not give).
-_NOISE_ONLY = ("noise", "sources", "simulation", "theory")
+_NOISE_ONLY = ("noise", "sources", "simulation", "theory", *OBSERVABLE_DEFAULTS)
 #: ``null`` values that are a choice, not an absence: dt null is the per-job accuracy rule.
 _MEANINGFUL_NULLS = ("simulation.dt", "disturbance.dt")
 
@@ -131,12 +140,34 @@ def dump_config(cfg: SweepConfig) -> str:
     Parsing the output gives the same config back. Keys of the other job kind are left out
     (a disturbance config has no noise keys, a noise config no ``disturbance``); unset
     optional keys (``null``) are left out except where they mean something
-    (``simulation.dt: null``: the accuracy rule per job).
+    (``simulation.dt: null``: the accuracy rule per job). Keys that the config's own
+    serialisation leaves out at their defaults, so that a store's fingerprint does not
+    change when a key is added (``observables``, ``sources.correlation``, …), are shown.
     """
-    data = _without_nulls(cfg.model_dump(mode="json"), "")
+    data = _without_nulls(_with_defaults(cfg, cfg.model_dump(mode="json")), "")
     for k in _NOISE_ONLY if cfg.disturbance is not None else ():
         data.pop(k, None)
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
+
+
+def _with_defaults(model: BaseModel, data: dict) -> dict:
+    """``data`` (``model``'s dump) with every field of ``model`` in field order: the ones
+    its serialiser left out put back with their values; nested models likewise."""
+    out = {}
+    for name in type(model).model_fields:
+        value = getattr(model, name)
+        if name not in data:
+            out[name] = to_jsonable_python(value)
+        elif isinstance(value, BaseModel) and isinstance(data[name], dict):
+            out[name] = _with_defaults(value, data[name])
+        elif isinstance(value, list) and isinstance(data[name], list):
+            out[name] = [
+                _with_defaults(v, d) if isinstance(v, BaseModel) and isinstance(d, dict) else d
+                for v, d in zip(value, data[name], strict=True)
+            ]
+        else:
+            out[name] = data[name]
+    return out
 
 
 def _without_nulls(value: Any, where: str) -> Any:
