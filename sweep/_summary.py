@@ -124,13 +124,13 @@ class StoreSummary:
 def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
     """Summarise a sweep store (for ``gridnoise show``); ``str()`` of it is a report.
 
+    Every chunk holding a finished job's data is read once and its checksum verified
+    (:func:`sweep._integrity.verify_store`); the summary names the corrupt chunks.
+
     Parameters
     ----------
     store : path
         A store written by :func:`sweep.run_sweep`.
-
-    Every chunk holding a finished job's data is read once and its checksum verified
-    (:func:`sweep._integrity.verify_store`); the summary names the corrupt chunks.
 
     Returns
     -------
