@@ -154,7 +154,7 @@ class SwingSystem:
 
     @cached_property
     def laplacian(self) -> sp.csr_matrix:
-        """Cos-weighted Laplacian L at θ⁰ (definition under `eq:swinglin`), CSR, pu."""
+        """Cos-weighted Laplacian L at θ⁰ (definition under ``eq:swinglin``), CSR, pu."""
         i, j = self.edges.T
         w = self.edge_weight
         n = self.n_nodes
