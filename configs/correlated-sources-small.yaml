@@ -11,7 +11,7 @@
 # longer side (about 290 independent samples per job; the full config's 200 s is the long
 # limit), 0.5 s short. The sources share a common factor: δP_s = √ρ C + √(1−ρ) I_s (sweep
 # axis `correlation`, the same placements at every ρ). The report draws
-# berry_esseen_correlated_homogeneous_m_1.0_d_0.5.png (README, "Berry–Esseen under
+# berry_esseen_correlated_homogeneous_m_1.0_d_0.5.png (docs/paper.md, "Berry–Esseen under
 # correlated sources") and tabulates per ρ the small-M slopes, the saturation S of
 # |skewness| ≈ A M^-1/2 + S and kurtosis ≈ A M^-1 + S, and the level the theory predicts
 # where the common factor dominates (its response's standardized cumulants:

@@ -75,7 +75,7 @@ simulation:               # `simulation: false` maps the space with the theory a
 # observables: [angle]     # the default; add `frequency` (frequency deviation theta'/2pi
 #   # in Hz at every bus, absolute) and/or `flow` (line-flow deviation in pu, over the new
 #   # dimension `line` with coordinates from_bus, to_bus, rating): their moments,
-#   # theory, exceedances and upcrossings (README, "Dataset contract"). `angle` is always in.
+#   # theory, exceedances and upcrossings (docs/dataset.md). `angle` is always in.
 # thresholds: {frequency: 0.2, loading: 1.0}   # |df| > 0.2 Hz (exceedance; upcrossings of
 #   # +0.2 Hz) and |F0 + dF| > 1.0 x the line's rating (loading_exceedance)
 # angle_reference: mean     # mean (default, the plain network mean) | inertia (the centre

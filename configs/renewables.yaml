@@ -6,7 +6,7 @@
 # of the 26 min); about 37 CPU s per job.
 # Redrawn (python -m gridnoise.docs, --workers 1, load 5-9 beside two other runs): 738 s for
 # the 12 jobs, 13 min 18 s in all, the same numbers as below.
-# Result (README, "Sources at renewable buses, with primary control"): droop cuts the
+# Result (docs/paper.md, "Sources at renewable buses, with primary control"): droop cuts the
 # slowest relaxation from 6.65 s to 0.87 s (`gridnoise grid pegase1354 --inertia
 # realistic`), below tau0 = 1 s, so the angles follow the feed-in's non-Gaussianity:
 # typical-node |skewness| at M = 1 is 1.18 (theory 1.06) with droop, 0.46 (0.47) without.
