@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import importlib.util
 import io
 import re
 import subprocess
@@ -142,11 +143,10 @@ def test_the_test_extra_needs_no_linter_and_ci_runs_the_checks():
 
 
 def test_docstring_bars_are_escaped_outside_literals():
-    sys.path.insert(0, str(DOCS))
-    try:
-        conf = importlib.import_module("conf")
-    finally:
-        sys.path.remove(str(DOCS))
+    pytest.importorskip("sphinx")  # docs/conf.py defines a Sphinx directive
+    spec = importlib.util.spec_from_file_location("gridnoise_docs_conf", DOCS / "conf.py")
+    conf = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(conf)
     lines = ["|x| < 2 and ``|y|``", "    >>> abs(-1) | 0", "| a | b |", "Example::", "", "  |z|"]
     conf._plain_bars(None, "function", "f", None, {}, lines)
     assert lines == [r"\|x\| < 2 and ``|y|``", "    >>> abs(-1) | 0", "| a | b |"] + lines[3:]
