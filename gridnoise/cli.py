@@ -177,7 +177,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise UserError("give either --workers or --scheduler, not both")
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: must be at least 1, got {args.workers}")
-    prepared = prepare_sweep(args.config, args.overrides)
+    where = "scheduler" if args.scheduler else "local" if args.workers else "config"
+    prepared = prepare_sweep(args.config, args.overrides, placement=where)
     cfg, ctx, space = prepared.cfg, prepared.ctx, prepared.space
     store = Path(args.output) if args.output else Path(f"{cfg.name}.zarr")
     _check_output(store)
@@ -281,29 +282,13 @@ def _check_output(store: Path) -> None:
 
 
 def _check_scheduler(address: str, timeout: float = 5.0) -> None:
-    """The scheduler address is well-formed and (for tcp/tls) accepts connections."""
-    import socket
-
-    from distributed.comm.addressing import parse_address, parse_host_port
-    from distributed.comm.registry import get_backend
+    """A dask scheduler answers at ``address`` (dask's handshake, within ``timeout`` s)."""
+    from gridnoise._scheduler import SchedulerAddressError, check_scheduler
 
     try:
-        scheme, location = parse_address(address)
-        get_backend(scheme)
-        host, port = parse_host_port(location) if scheme in ("tcp", "tls") else (None, None)
-    except ValueError as exc:
-        raise UserError(
-            f"--scheduler: {address!r} is not a scheduler address, e.g. tcp://10.0.0.5:8786 ({exc})"
-        ) from None
-    if host is None:
-        return
-    try:
-        socket.create_connection((host or "127.0.0.1", port), timeout=timeout).close()
-    except OSError as exc:
-        reason = exc.strerror or str(exc) or type(exc).__name__
-        raise UserError(
-            f"--scheduler: cannot reach {address} ({reason}); is the scheduler running?"
-        ) from None
+        check_scheduler(address, timeout)
+    except SchedulerAddressError as exc:
+        raise UserError(f"--scheduler: {exc}") from None
 
 
 def _cmd_config(args: argparse.Namespace) -> int:

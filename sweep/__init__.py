@@ -33,6 +33,7 @@ from ._errors import (
 )
 from ._layout import ResultSchema, VariableSpec, choose_chunks, extract_result, make_schema
 from ._limits import JobLimits
+from ._planning import MAX_DRAWS, MAX_JOBS, SpaceTooLargeError, check_plannable
 from ._progress import ProgressHook, TqdmProgress
 from ._space import Axis, Job, ParameterSpace, RandomAxis
 from ._store import read_runs
@@ -41,6 +42,8 @@ from ._threads import job_threads
 
 __all__ = [
     "JOBQUEUE_KINDS",
+    "MAX_DRAWS",
+    "MAX_JOBS",
     "Axis",
     "DifferentSweepError",
     "AxisSummary",
@@ -51,6 +54,7 @@ __all__ = [
     "ProgressHook",
     "RandomAxis",
     "ResultSchema",
+    "SpaceTooLargeError",
     "StoreLockedError",
     "StoreMismatchError",
     "StoreSummary",
@@ -60,6 +64,7 @@ __all__ = [
     "TqdmProgress",
     "VariableSpec",
     "check_jobqueue_spec",
+    "check_plannable",
     "choose_chunks",
     "extract_result",
     "job_threads",

@@ -31,6 +31,7 @@ from ._integrity import IntegrityReport, verify_store
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
 from ._limits import JobLimits
 from ._lock import StoreLock
+from ._planning import check_plannable
 from ._progress import ProgressHook
 from ._space import ParameterSpace
 from ._store import prepare_store, store_array, store_path, write_run
@@ -443,6 +444,9 @@ def run_sweep(
         If another live process is running a sweep on ``store``.
     TemplateError
         If the template does not fit the space.
+    SpaceTooLargeError
+        If the space has more jobs or random draws than one client plans
+        (:func:`sweep.check_plannable`); nothing is written.
     """
     start = time.perf_counter()
     started = dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
@@ -455,6 +459,7 @@ def run_sweep(
     if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
         raise ValueError(f"batch_size must be a positive integer, got {batch_size!r}")
     check_placement(workers=workers, scheduler=scheduler, cluster=cluster, client=client)
+    check_plannable(space)
     path = store_path(store)
     schema = make_schema(template, space.dims, depends_on)
     chunks = choose_chunks(space.shape, bytes_per_job(schema), jobs_per_chunk)

@@ -339,6 +339,26 @@ class ParameterSpace:
     def __len__(self) -> int:
         return self.size
 
+    @property
+    def draw_count(self) -> int:
+        """Number of random draws the space makes (and its :meth:`fingerprint` hashes):
+        per random axis, its ``n_draws`` times the lengths of its ``depends_on`` axes.
+
+        Examples
+        --------
+        >>> space = ParameterSpace(
+        ...     [Axis("m", [1, 2, 3]), RandomAxis("p", 10, lambda rng, k, p: k, depends_on="m")],
+        ...     seed=0,
+        ... )
+        >>> space.size, space.draw_count
+        (30, 30)
+        """
+        return sum(
+            a.n_draws * math.prod(len(self[d]) for d in a.depends_on)
+            for a in self._axes
+            if isinstance(a, RandomAxis)
+        )
+
     def __getitem__(self, name: str) -> AxisLike:
         return self._axes[self._pos[name]]
 
@@ -367,11 +387,10 @@ class ParameterSpace:
         params: dict[str, Any] = {}
         labels: dict[str, Any] = {}
         for axis, i in zip(self._axes, index, strict=True):
-            labels[axis.name] = axis.labels[i]
             if isinstance(axis, Axis):
-                params[axis.name] = axis.values[i]
-            else:
-                params[axis.name] = self._draw(axis, i, index)
+                labels[axis.name], params[axis.name] = axis.labels[i], axis.values[i]
+            else:  # a draw's label is its index (not the whole tuple of them, per job)
+                labels[axis.name], params[axis.name] = i, self._draw(axis, i, index)
         seed = np.random.SeedSequence(self.seed, spawn_key=(_JOB_STREAM, *index))
         return Job(index=index, params=params, labels=labels, key=digest(labels), seed=seed)
 

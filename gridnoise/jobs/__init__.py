@@ -23,6 +23,14 @@ from gridnoise.jobs._context import (
     job_config,
     job_config_text,
 )
+from gridnoise.jobs._costs import (
+    MAX_HOST_MEMORY,
+    NODE_STEPS_PER_SECOND,
+    JobCost,
+    check_job_cost,
+    check_space,
+    worker_memory,
+)
 from gridnoise.jobs._kind import JobKind, kind_for
 from gridnoise.jobs._prepare import (
     PreparedSweep,
@@ -36,11 +44,16 @@ from gridnoise.jobs._samples import SampleBudget, sample_budgets
 
 __all__ = [
     "EXECUTION_KEYS",
+    "MAX_HOST_MEMORY",
+    "NODE_STEPS_PER_SECOND",
     "JobContext",
+    "JobCost",
     "JobKind",
     "PreparedSweep",
     "SampleBudget",
     "build_context",
+    "check_job_cost",
+    "check_space",
     "context",
     "disturbance",
     "fingerprint",
@@ -54,4 +67,5 @@ __all__ = [
     "sample_budgets",
     "store_attributes",
     "versions",
+    "worker_memory",
 ]

@@ -10,6 +10,7 @@ if TYPE_CHECKING:
 
     from gridnoise.config import SweepConfig
     from gridnoise.jobs._context import JobContext
+    from gridnoise.jobs._costs import JobCost
 
 __all__ = ["JobKind", "kind_for"]
 
@@ -18,7 +19,7 @@ class JobKind(Protocol):
     """One kind of sweep job (a module such as :mod:`gridnoise.jobs.noise` satisfies it).
 
     The pipeline (:func:`gridnoise.jobs.prepare_sweep`, ``gridnoise run``) calls these in
-    order: :meth:`validate_for_grid`, :meth:`build_space`, :meth:`job_template`,
+    order: :meth:`validate_for_grid`, :meth:`build_space`, :meth:`job_cost`, :meth:`job_template`,
     :meth:`store_depends_on` and :meth:`store_attrs` in the client; :meth:`run` (through
     ``run_job``, which sweep workers get pickled by reference) once per job.
     """
@@ -28,6 +29,9 @@ class JobKind(Protocol):
 
     def validate_for_grid(self, cfg: SweepConfig, ctx: JobContext) -> None:
         """Raise :class:`~gridnoise.config.ConfigError` for what only the grid can tell."""
+
+    def job_cost(self, cfg: SweepConfig, ctx: JobContext) -> JobCost:
+        """A lower bound of the largest job's time and memory (checked before a store)."""
 
     def job_template(self, cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:
         """One job's result before it runs: variables (:mod:`gridnoise.contract`), dtypes."""

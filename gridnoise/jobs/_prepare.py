@@ -21,6 +21,7 @@ from gridnoise.jobs._context import (
     job_config,
     job_config_text,
 )
+from gridnoise.jobs._costs import check_job_cost, check_space
 from gridnoise.jobs._kind import kind_for
 
 __all__ = [
@@ -48,14 +49,19 @@ class PreparedSweep(NamedTuple):
     job_fn: Callable[..., xr.Dataset]
 
 
-def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ()) -> PreparedSweep:
+def prepare_sweep(
+    config_path: str | os.PathLike, overrides: Sequence[str] = (), *, placement: str = "config"
+) -> PreparedSweep:
     """Validate a config against its grid: ``(cfg, text, ctx, space, template, job_fn)``.
 
     ``text`` is the effective config (the file with ``KEY=VALUE`` ``overrides`` applied,
     :mod:`gridnoise.overrides`); the jobs get it without its execution keys
     (:func:`~gridnoise.jobs.job_config_text`). The config is parsed once here; every worker
     parses the job text once per process (:func:`~gridnoise.jobs.context`). Everything that
-    can be wrong with a config is found here, before a store exists.
+    can be wrong with a config is found here, before a store exists, costs included: a
+    space too large to plan, a job that cannot finish within ``limits.job_seconds`` or fit
+    a worker's memory (:mod:`gridnoise.jobs._costs`; ``placement`` says where the workers
+    run, for their memory: ``"config"``, ``"local"`` or ``"scheduler"``).
 
     Raises
     ------
@@ -69,6 +75,8 @@ def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ())
     ctx = build_context(job_config(cfg))
     kind.validate_for_grid(cfg, ctx)
     space = kind.build_space(cfg, ctx)
+    check_space(space)  # sizes only: before anything per job or per draw
+    check_job_cost(cfg, kind.job_cost(cfg, ctx), placement)  # before the result's arrays
     template = kind.job_template(ctx.cfg, ctx)
     # workers never see `cluster:` (nor report, limits)
     job_fn = functools.partial(kind.run, config_text=job_config_text(text))

@@ -29,6 +29,7 @@ __all__ = [
     "LAYOUT_VARIABLES",
     "build_space",
     "validate_for_grid",
+    "job_cost",
     "job_template",
     "store_depends_on",
     "store_attrs",
@@ -81,6 +82,32 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                 _steps(getattr(dist, key), dt, key)
             except ValueError as exc:
                 raise ConfigError(f"disturbance.{key}: {exc} (inertia {entry.name!r})") from None
+
+
+def job_cost(cfg: SweepConfig, ctx: JobContext):
+    """A lower bound of the largest job's cost (:class:`~gridnoise.jobs.JobCost`).
+
+    One trajectory of ``duration / dt`` steps of every node, of which the steps from
+    ``at`` on are kept: at least 8 bytes a node and step in float64 (the angle, or the
+    acceleration and speed at inertial nodes) and 4 of |RoCoF| in float32
+    (:func:`gridnoise.dynamics.step_response`); and the result's ``max_rocof``, 8 bytes
+    a node and window.
+    """
+    from gridnoise.jobs._costs import JobCost
+
+    dist, n = cfg.disturbance, ctx.grid.n_buses
+    dts = [_resolve(cfg, ctx, entry.name)[1] for entry in cfg.inertia]
+    dt = min(dts)
+    steps, kept = dist.duration / dt, (dist.duration - dist.at) / dt
+    return JobCost(
+        node_steps=float(n) * steps,
+        steps_what=f"{n} nodes x {steps:.3g} steps of {dt:g} s",
+        time_keys="disturbance.duration or disturbance.dt",
+        memory=12.0 * n * kept + 8.0 * n * dist.n_windows,
+        memory_what=f"the trajectory of {n} nodes x {kept:.3g} steps, "
+        f"{dist.n_windows:.3g} windows of max_rocof",
+        memory_keys="disturbance.duration or disturbance.dt",
+    )
 
 
 def job_template(cfg: SweepConfig, ctx: JobContext) -> xr.Dataset:

@@ -49,6 +49,7 @@ __all__ = [
     "NoisePoint",
     "build_space",
     "validate_for_grid",
+    "job_cost",
     "job_template",
     "store_depends_on",
     "store_attrs",
@@ -325,6 +326,42 @@ def _check_theory_cost(cfg: SweepConfig, ctx: JobContext) -> None:
                 f"{bound:.2g} quadrature panels (at most {MAX_PANELS}); use d >= {d_min:.2g} "
                 "pu s at this m"
             )
+
+
+def job_cost(cfg: SweepConfig, ctx: JobContext):
+    """A lower bound of the largest job's integration (:class:`~gridnoise.jobs.JobCost`).
+
+    Its steps are ``duration / dt`` at the given ``simulation.dt``, or at the largest step
+    the accuracy rule can give, ``min(0.01 s, τ0 / 20)`` at the shortest τ0
+    (:func:`gridnoise.dynamics.accuracy_timestep`); its memory is the kernel's arrays
+    for every realisation at once (state, stage buffers and moment sums: twelve (N, R)
+    float64 planes for RK4, the lightest scheme; :class:`gridnoise.dynamics._simulate.
+    _Kernel`), with the recorded noise and the histograms of the result. None of the
+    theory is counted. Theory only (``simulation: false``): no integration.
+    """
+    from gridnoise.dynamics._timestep import STEPS_PER_SCALE, STEPS_PER_TAU, T_INTEREST
+    from gridnoise.jobs._costs import JobCost
+
+    if not cfg.simulate:
+        return JobCost()
+    sim, n = cfg.simulation, ctx.grid.n_buses
+    dt = sim.dt or min(T_INTEREST / STEPS_PER_SCALE, min(cfg.noise.tau0) / STEPS_PER_TAU)
+    steps, r = sim.duration / dt, int(sim.realisations)
+    dt_key = "simulation.dt" if sim.dt else "noise.tau0"
+    # the result's parts that grow with keys: recorded noise, histograms (int64, float64)
+    result = 8.0 * sim.record_noise + 16.0 * len(sim.observe) * (sim.histogram_bins + 2)
+    return JobCost(
+        node_steps=float(n) * r * steps,
+        steps_what=f"{n} nodes x {r} realisations x {steps:.3g} steps of {dt:g} s",
+        time_keys=f"simulation.duration, simulation.realisations or {dt_key}",
+        memory=_KERNEL_PLANES * 8.0 * n * r + result,
+        memory_what=f"the integrator's state and sums of {n} nodes x {r} realisations",
+        memory_keys="simulation.realisations",
+    )
+
+
+#: (N, R) float64 planes of the RK4 kernel: θ, ω, the moment sums (5), the stages (5).
+_KERNEL_PLANES = 12
 
 
 # --- the result template -------------------------------------------------------------------
