@@ -10,8 +10,9 @@ placements`` random placements). It times, in this one process (the client):
   and hashed), the integrity check, the local cluster's start;
 - up to the first finished job (the first submits and the first results);
 
-and the client's peak resident memory (RSS, sampled every 0.05 s; the local cluster's
-scheduler runs in this process). It stops the sweep after the first results and removes
+the client's CPU time up to the first submit (less sensitive than the wall time to a
+loaded machine), and its peak resident memory (RSS, sampled every 0.05 s; the local
+cluster's scheduler runs in this process). It stops the sweep after the first results and removes
 the store. ``--beyond-limits`` lifts :data:`sweep.MAX_JOBS` and :data:`sweep.MAX_DRAWS`
 (which refuse such spaces up front) for the run. Timings depend on how loaded the
 machine is.
@@ -68,13 +69,14 @@ class PeakRss:
 class Marks:
     """Progress hook: notes the first call (before the first submit) and the first result."""
 
-    def __init__(self, start: float) -> None:
-        self.start, self.first_call, self.first_result = start, None, None
+    def __init__(self, start: float, cpu: float) -> None:
+        self.start, self.cpu, self.first_call, self.first_result = start, cpu, None, None
+        self.cpu_first_call = None
 
     def __call__(self, done: int, failed: int, total: int) -> None:
         now = time.perf_counter() - self.start
         if self.first_call is None:
-            self.first_call = now
+            self.first_call, self.cpu_first_call = now, time.process_time() - self.cpu
         elif done + failed:
             self.first_result = now
             raise _Stop
@@ -104,7 +106,7 @@ def main() -> None:
     ]
     rss = PeakRss()
     print(f"cpu: {cpu()}")
-    start = time.perf_counter()
+    start, cpu0 = time.perf_counter(), time.process_time()
     prepared = prepare_sweep(CONFIG, overrides)
     prepare = time.perf_counter() - start
     space, cfg = prepared.space, prepared.cfg
@@ -113,7 +115,7 @@ def main() -> None:
         f"prepare_sweep {prepare:.1f} s, RSS {rss.now():.0f} MB"
     )
     root = Path(tempfile.mkdtemp(prefix="planning-scale-"))
-    marks = Marks(start)
+    marks = Marks(start, cpu0)
     try:
         run_sweep(
             space,
@@ -131,7 +133,10 @@ def main() -> None:
     finally:
         shutil.rmtree(root, ignore_errors=True)
         rss.close()
-    print(f"config to first submit: {marks.first_call:.1f} s")
+    print(
+        f"config to first submit: {marks.first_call:.1f} s "
+        f"(this process's CPU time: {marks.cpu_first_call:.1f} s)"
+    )
     print(f"config to first result: {marks.first_result:.1f} s")
     print(f"client peak RSS: {rss.peak:.0f} MB")
 

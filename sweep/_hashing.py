@@ -32,6 +32,8 @@ def to_builtin(value: Any) -> Any:
     TypeError
         If a leaf has no JSON representation.
     """
+    if type(value) in (tuple, list) and all(type(v) in (int, str) for v in value):
+        return list(value)  # the common case (a placement's bus indices), at C speed
     if isinstance(value, np.ndarray):
         return [to_builtin(v) for v in value.tolist()]
     if isinstance(value, np.generic):

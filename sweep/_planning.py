@@ -9,8 +9,8 @@ microseconds each). Jobs are then built and submitted one batch at a time. A spa
 client's memory; such a sweep is split into several stores.
 
 The limits come from ``python benchmarks/planning_scale.py`` (a gridnoise sweep on
-case118, from its config to its first job submitted), on a 2-core AMD EPYC under load
-~15 (see :data:`MAX_JOBS` and :data:`MAX_DRAWS`).
+case118, from its config to its first job submitted) on a 2-core AMD EPYC under load
+10-19, where wall times ran several times the client's CPU time.
 """
 
 from __future__ import annotations
@@ -20,13 +20,13 @@ from ._space import ParameterSpace
 __all__ = ["MAX_DRAWS", "MAX_JOBS", "SpaceTooLargeError", "check_plannable"]
 
 #: The most jobs one space (one store) may hold. Measured: 1,200,000 jobs (12,000 random
-#: draws) went from the config to the first job submitted in 61 s with a client peak RSS
-#: of 670 MB; the store's skeleton and its per-chunk files grow with the jobs.
+#: draws) went from the config to the first job submitted in 6.2 s of the client's CPU
+#: time (41 s of wall time under load 19), with a client peak RSS of 446 MB.
 MAX_JOBS = 1_000_000
 #: The most random draws one space may make (all of them are made in the client, and
-#: kept, to fingerprint the store). Measured: 80-100 µs a draw (a placement of up to 118
-#: buses drawn and hashed), so 200,000 draws take about 20 s of the planning.
-MAX_DRAWS = 200_000
+#: kept, to fingerprint the store). Measured: 51 µs of CPU a draw (placements of 1 to 118
+#: buses, drawn and hashed), so 100,000 draws take about 5 s of the planning.
+MAX_DRAWS = 100_000
 
 
 class SpaceTooLargeError(ValueError):

@@ -314,6 +314,8 @@ class ParameterSpace:
                         f"which is not an explicit axis of the space {names}"
                     )
         self._draws: dict[tuple[str, int, tuple[int, ...]], Any] = {}
+        self._digests: dict[tuple, int] = {}  # digest_int of names and labels, by value
+        self._fingerprint: str | None = None
 
     # -- shape -----------------------------------------------------------------------------
     @property
@@ -406,10 +408,19 @@ class ParameterSpace:
         self, axis: RandomAxis, k: int, dep_labels: Mapping[str, Any]
     ) -> np.random.SeedSequence:
         """Seed of draw ``k`` of ``axis`` for the given labels of its ``depends_on`` axes."""
-        key: tuple[int, ...] = (_DRAW_STREAM, digest_int(axis.name), k)
+        key: tuple[int, ...] = (_DRAW_STREAM, self._digest(axis.name), k)
         if axis.depends_on and not axis.nested:
-            key += (digest_int(dict(dep_labels)),)
+            key += (self._digest(dict(dep_labels)),)
         return np.random.SeedSequence(self.seed, spawn_key=key)
+
+    def _digest(self, value: str | dict[str, Any]) -> int:
+        """:func:`digest_int` of an axis name or of labels, computed once per value (its
+        type in the key: ``1``, ``1.0`` and ``True`` are equal keys but other JSON)."""
+        items = value.items() if isinstance(value, dict) else (("", value),)
+        key = tuple((k, type(v), v) for k, v in items)
+        if key not in self._digests:
+            self._digests[key] = digest_int(value)
+        return self._digests[key]
 
     def _explicit(self, name: str) -> Axis:
         """The explicit axis ``name`` (a random axis depends only on those: checked at init)."""
@@ -434,7 +445,12 @@ class ParameterSpace:
         return {"seed": self.seed, "axes": [a.describe() for a in self._axes]}
 
     def fingerprint(self) -> str:
-        """Digest of the axes, the root seed and every random draw's value."""
+        """Digest of the axes, the root seed and every random draw's value (made once)."""
+        if self._fingerprint is None:
+            self._fingerprint = self._make_fingerprint()
+        return self._fingerprint
+
+    def _make_fingerprint(self) -> str:
         draws = []
         for axis in self._axes:
             if isinstance(axis, RandomAxis):

@@ -13,7 +13,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 import xarray as xr
 
@@ -230,11 +229,21 @@ def test_a_worker_memory_comes_from_the_limit_the_host_or_the_cluster():
 
 
 SHIPPED = sorted(p for p in (ROOT / "configs").glob("*.yaml") if p.stem != "cluster-slurm")
+SLURM = ROOT / "configs" / "cluster-slurm.yaml"
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("config", SHIPPED, ids=[p.stem for p in SHIPPED])
 def test_every_shipped_config_passes_the_cost_bounds(config):
+    """On local workers (this host), and in the sample SLURM cluster's workers (64 GB per
+    batch job over 32 processes)."""
+    import yaml
+
+    from gridnoise.jobs import check_job_cost, kind_for
+
     prepared = prepare_sweep(config, placement="local")
-    assert prepared.space.size >= 1
-    assert np.isfinite(prepared.space.size)
+    cfg, ctx = prepared.cfg, prepared.ctx
+    cost = kind_for(cfg).job_cost(cfg, ctx)
+    assert 0 <= cost.seconds <= cfg.limits.job_seconds
+    section = yaml.safe_load(SLURM.read_text())["cluster"]
+    check_job_cost(cfg.model_copy(update={"cluster": section}), cost, "config")

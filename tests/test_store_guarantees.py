@@ -389,7 +389,8 @@ def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
             "sources: {n_sources: [1], placements: 1}",
         ).replace(
             "simulation: false",
-            "simulation: {dt: 0.01, duration: 1.0e+7, realisations: 2}\n"
+            # 7.1 s at the cost bound's 1e9 node-steps/s (accepted), ~30 s at a real rate
+            "simulation: {dt: 0.01, duration: 3.0e+5, realisations: 2}\n"
             "limits: {job_seconds: 8, job_memory: 4 GiB}",
         )
     )
