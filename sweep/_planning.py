@@ -19,13 +19,17 @@ from ._space import ParameterSpace
 
 __all__ = ["MAX_DRAWS", "MAX_JOBS", "SpaceTooLargeError", "check_plannable"]
 
-#: The most jobs one space (one store) may hold. Measured: 1,200,000 jobs (12,000 random
-#: draws) went from the config to the first job submitted in 6.2 s of the client's CPU
-#: time (41 s of wall time under load 19), with a client peak RSS of 446 MB.
-MAX_JOBS = 1_000_000
+#: The most jobs one space (one store) may hold. Measured from the config to the first
+#: job submitted (12,000 random draws each): 12,000 jobs 5.6 s of the client's CPU time
+#: and 430 MB of peak RSS, 1,200,000 jobs 6.2 s and 446 MB, 3,600,000 jobs 7.3 s and
+#: 476 MB (wall times 30, 41 and 70 s under load 19): about 0.5 µs and 14 bytes a job.
+#: The limit leaves a margin of 1.8 below the largest space measured.
+MAX_JOBS = 2_000_000
 #: The most random draws one space may make (all of them are made in the client, and
-#: kept, to fingerprint the store). Measured: 51 µs of CPU a draw (placements of 1 to 118
-#: buses, drawn and hashed), so 100,000 draws take about 5 s of the planning.
+#: kept, to fingerprint the store). Measured: 118,000 draws (placements of 1 to 118
+#: buses) took the planning from 5.6 s to 15.8 s of the client's CPU time (the
+#: fingerprint alone 51 µs a draw) and its peak RSS from 430 to 623 MB; 100,000 draws
+#: thus cost about 10 s and 160 MB.
 MAX_DRAWS = 100_000
 
 

@@ -417,7 +417,7 @@ class ParameterSpace:
         """:func:`digest_int` of an axis name or of labels, computed once per value (its
         type in the key: ``1``, ``1.0`` and ``True`` are equal keys but other JSON)."""
         items = value.items() if isinstance(value, dict) else (("", value),)
-        key = tuple((k, type(v), v) for k, v in items)
+        key = (isinstance(value, dict), *((k, type(v), v) for k, v in items))
         if key not in self._digests:
             self._digests[key] = digest_int(value)
         return self._digests[key]

@@ -53,13 +53,14 @@ CASES = [
         "placements 1e12",
         QUICKSTART,
         ["sources.placements=1000000000000"],
-        "more than the 1,000,000 one store plans (sweep.MAX_JOBS)",
+        "more than the 2,000,000 one store plans (sweep.MAX_JOBS)",
     ),
     (
         "118 x 10^4 placements (1.18 M jobs)",
         QUICKSTART,
         [*SINGLE, f"sources.n_sources={ALL_BUSES}", "sources.placements=10000"],
-        "the sweep has 1,180,000 jobs (1 inertia x 1 tau0 x 118 n_sources x 10000 placement)",
+        "sources.placements: the sweep draws 1,180,000 random placements (1 inertia x 1 tau0"
+        " x 118 n_sources x 10000 placement), more than the 100,000",
     ),
     (
         "118 x 2000 random placements",
@@ -158,11 +159,11 @@ def test_config_refuses_the_same_costs_as_run(capsys):
 
 
 def test_a_space_past_the_planning_limits_is_refused_at_once(tmp_path, capsys):
-    """1.18 M jobs are refused from their sizes alone, never drawn or listed."""
+    """1.18 M placements are refused from the sizes alone, never drawn or listed."""
     overrides = [*SINGLE, f"sources.n_sources={ALL_BUSES}", "sources.placements=10000"]
     prepare_sweep(QUICKSTART, SINGLE)  # the grid and imports warm: what is left is the check
     t0 = time.process_time()
-    with pytest.raises(ValueError, match="sweep.MAX_JOBS"):
+    with pytest.raises(ValueError, match="sweep.MAX_DRAWS"):
         prepare_sweep(QUICKSTART, overrides)
     refused = time.process_time() - t0
     t0 = time.process_time()

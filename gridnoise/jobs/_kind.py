@@ -19,9 +19,10 @@ class JobKind(Protocol):
     """One kind of sweep job (a module such as :mod:`gridnoise.jobs.noise` satisfies it).
 
     The pipeline (:func:`gridnoise.jobs.prepare_sweep`, ``gridnoise run``) calls these in
-    order: :meth:`validate_for_grid`, :meth:`build_space`, :meth:`job_cost`, :meth:`job_template`,
-    :meth:`store_depends_on` and :meth:`store_attrs` in the client; :meth:`run` (through
-    ``run_job``, which sweep workers get pickled by reference) once per job.
+    order: :meth:`validate_for_grid`, :meth:`build_space`, :meth:`job_cost`,
+    :meth:`job_template`, :meth:`store_depends_on` and :meth:`store_attrs` in the client;
+    :meth:`run` (through ``run_job``, which sweep workers get pickled by reference) once
+    per job.
     """
 
     def build_space(self, cfg: SweepConfig, ctx: JobContext) -> Any:

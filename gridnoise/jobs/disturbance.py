@@ -24,6 +24,7 @@ from gridnoise.contract import (
     VARIABLES,
 )
 from gridnoise.jobs._context import JobContext, check_stable_step, context, inertia_axis, systems
+from gridnoise.jobs._costs import JobCost
 
 __all__ = [
     "LAYOUT_VARIABLES",
@@ -84,7 +85,7 @@ def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
                 raise ConfigError(f"disturbance.{key}: {exc} (inertia {entry.name!r})") from None
 
 
-def job_cost(cfg: SweepConfig, ctx: JobContext):
+def job_cost(cfg: SweepConfig, ctx: JobContext) -> JobCost:
     """A lower bound of the largest job's cost (:class:`~gridnoise.jobs.JobCost`).
 
     One trajectory of ``duration / dt`` steps of every node, of which the steps from
@@ -93,8 +94,6 @@ def job_cost(cfg: SweepConfig, ctx: JobContext):
     (:func:`gridnoise.dynamics.step_response`); and the result's ``max_rocof``, 8 bytes
     a node and window.
     """
-    from gridnoise.jobs._costs import JobCost
-
     dist, n = cfg.disturbance, ctx.grid.n_buses
     dts = [_resolve(cfg, ctx, entry.name)[1] for entry in cfg.inertia]
     dt = min(dts)

@@ -43,6 +43,7 @@ from gridnoise.contract import (
 )
 from gridnoise.jobs import _observables as observables
 from gridnoise.jobs._context import JobContext, check_stable_step, context, inertia_axis, systems
+from gridnoise.jobs._costs import JobCost
 from gridnoise.jobs._placement import clustered_draw
 
 __all__ = [
@@ -328,7 +329,7 @@ def _check_theory_cost(cfg: SweepConfig, ctx: JobContext) -> None:
             )
 
 
-def job_cost(cfg: SweepConfig, ctx: JobContext):
+def job_cost(cfg: SweepConfig, ctx: JobContext) -> JobCost:
     """A lower bound of the largest job's integration (:class:`~gridnoise.jobs.JobCost`).
 
     Its steps are ``duration / dt`` at the given ``simulation.dt``, or at the largest step
@@ -340,7 +341,6 @@ def job_cost(cfg: SweepConfig, ctx: JobContext):
     theory is counted. Theory only (``simulation: false``): no integration.
     """
     from gridnoise.dynamics._timestep import STEPS_PER_SCALE, STEPS_PER_TAU, T_INTEREST
-    from gridnoise.jobs._costs import JobCost
 
     if not cfg.simulate:
         return JobCost()
