@@ -116,7 +116,8 @@ def check_scheduler(address: str, timeout: float = 5.0) -> None:
     why = _handshake(address, timeout)
     if why is not None:
         raise SchedulerAddressError(
-            f"{address}: {why}; is it a dask scheduler's address (port 8786 by default)?"
+            f"{address}: {why}; is it a dask scheduler's address (port 8786 by default, "
+            "not the dashboard's 8787)?"
         )
 
 
