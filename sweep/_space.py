@@ -314,6 +314,8 @@ class ParameterSpace:
                         f"which is not an explicit axis of the space {names}"
                     )
         self._draws: dict[tuple[str, int, tuple[int, ...]], Any] = {}
+        self._digests: dict[tuple, int] = {}  # digest_int of names and labels, by value
+        self._fingerprint: str | None = None
 
     # -- shape -----------------------------------------------------------------------------
     @property
@@ -338,6 +340,26 @@ class ParameterSpace:
 
     def __len__(self) -> int:
         return self.size
+
+    @property
+    def draw_count(self) -> int:
+        """Number of random draws the space makes (and its :meth:`fingerprint` hashes):
+        per random axis, its ``n_draws`` times the lengths of its ``depends_on`` axes.
+
+        Examples
+        --------
+        >>> space = ParameterSpace(
+        ...     [Axis("m", [1, 2, 3]), RandomAxis("p", 10, lambda rng, k, p: k, depends_on="m")],
+        ...     seed=0,
+        ... )
+        >>> space.size, space.draw_count
+        (30, 30)
+        """
+        return sum(
+            a.n_draws * math.prod(len(self[d]) for d in a.depends_on)
+            for a in self._axes
+            if isinstance(a, RandomAxis)
+        )
 
     def __getitem__(self, name: str) -> AxisLike:
         return self._axes[self._pos[name]]
@@ -367,11 +389,10 @@ class ParameterSpace:
         params: dict[str, Any] = {}
         labels: dict[str, Any] = {}
         for axis, i in zip(self._axes, index, strict=True):
-            labels[axis.name] = axis.labels[i]
             if isinstance(axis, Axis):
-                params[axis.name] = axis.values[i]
-            else:
-                params[axis.name] = self._draw(axis, i, index)
+                labels[axis.name], params[axis.name] = axis.labels[i], axis.values[i]
+            else:  # a draw's label is its index (not the whole tuple of them, per job)
+                labels[axis.name], params[axis.name] = i, self._draw(axis, i, index)
         seed = np.random.SeedSequence(self.seed, spawn_key=(_JOB_STREAM, *index))
         return Job(index=index, params=params, labels=labels, key=digest(labels), seed=seed)
 
@@ -387,10 +408,19 @@ class ParameterSpace:
         self, axis: RandomAxis, k: int, dep_labels: Mapping[str, Any]
     ) -> np.random.SeedSequence:
         """Seed of draw ``k`` of ``axis`` for the given labels of its ``depends_on`` axes."""
-        key: tuple[int, ...] = (_DRAW_STREAM, digest_int(axis.name), k)
+        key: tuple[int, ...] = (_DRAW_STREAM, self._digest(axis.name), k)
         if axis.depends_on and not axis.nested:
-            key += (digest_int(dict(dep_labels)),)
+            key += (self._digest(dict(dep_labels)),)
         return np.random.SeedSequence(self.seed, spawn_key=key)
+
+    def _digest(self, value: str | dict[str, Any]) -> int:
+        """:func:`digest_int` of an axis name or of labels, computed once per value (its
+        type in the key: ``1``, ``1.0`` and ``True`` are equal keys but other JSON)."""
+        items = value.items() if isinstance(value, dict) else (("", value),)
+        key = (isinstance(value, dict), *((k, type(v), v) for k, v in items))
+        if key not in self._digests:
+            self._digests[key] = digest_int(value)
+        return self._digests[key]
 
     def _explicit(self, name: str) -> Axis:
         """The explicit axis ``name`` (a random axis depends only on those: checked at init)."""
@@ -415,7 +445,12 @@ class ParameterSpace:
         return {"seed": self.seed, "axes": [a.describe() for a in self._axes]}
 
     def fingerprint(self) -> str:
-        """Digest of the axes, the root seed and every random draw's value."""
+        """Digest of the axes, the root seed and every random draw's value (made once)."""
+        if self._fingerprint is None:
+            self._fingerprint = self._make_fingerprint()
+        return self._fingerprint
+
+    def _make_fingerprint(self) -> str:
         draws = []
         for axis in self._axes:
             if isinstance(axis, RandomAxis):
