@@ -339,11 +339,35 @@ def _readable_store(store: str):
     return ds
 
 
+#: The store attributes ``gridnoise show`` lists (``--config`` adds the config's text).
+_SHOWN_ATTRS = (
+    "title",
+    "grid",
+    "grid_source",
+    "grid_licence",
+    "job",
+    "noise_model",
+    "noise_sigma",
+    "source_candidates",
+    "source_placement",
+    "seed",
+    "overrides",
+)
+
+
 def _cmd_show(args: argparse.Namespace) -> int:
     from sweep import summarize_store
 
     _readable_store(args.store)
-    print(summarize_store(args.store))
+    summary = summarize_store(args.store)
+    print(summary.format(variables=False, attrs=_SHOWN_ATTRS))
+    print(f"variables: {len(summary.variables)} (read them with xarray.open_zarr)")
+    config = summary.attrs.get("config")
+    if args.config and config:
+        print("config: |")
+        print("\n".join(f"  {line}" for line in str(config).rstrip("\n").splitlines()))
+    elif config:
+        print(f"config: {str(config).count(chr(10))} lines (gridnoise show {args.store} --config)")
     return 0
 
 
@@ -405,8 +429,9 @@ def _add_sweep_commands(sub) -> None:
     s.add_argument("overrides", nargs="*", metavar="KEY=VALUE", help="as for run")
     s.set_defaults(func=_cmd_config)
 
-    s = sub.add_parser("show", help="print what a store holds (axes, done/failed, config)")
+    s = sub.add_parser("show", help="print what a store holds (axes, done/failed, grid)")
     s.add_argument("store")
+    s.add_argument("--config", action="store_true", help="print the store's full config too")
     s.set_defaults(func=_cmd_show)
 
     s = sub.add_parser("report", help="write figures and a Markdown summary of a store")

@@ -9,6 +9,7 @@ anything is written.
 from __future__ import annotations
 
 import enum
+import os
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -21,8 +22,10 @@ from pydantic import (
     ConfigDict,
     Field,
     PlainSerializer,
+    PrivateAttr,
     StrictInt,
     ValidationError,
+    ValidationInfo,
     field_validator,
     model_serializer,
     model_validator,
@@ -41,6 +44,7 @@ __all__ = [
     "ConfigError",
     "SweepConfig",
     "GridConfig",
+    "GRID_SOURCES",
     "InertiaConfig",
     "LevyNoiseConfig",
     "LognormalNoiseConfig",
@@ -113,23 +117,72 @@ class Placement(enum.StrEnum):
     clustered = "clustered"  # n_sources candidates within `radius` hops of a random centre
 
 
+#: The keys of ``grid:`` that name where a grid comes from, and what each holds.
+GRID_SOURCES = {
+    "case": "a shipped grid",
+    "file": "a MATPOWER .m file",
+    "pandapower": "a pandapower JSON net",
+    "pypsa": "a PyPSA netCDF network",
+}
+
+
+def _resolved(path: Path, info: ValidationInfo) -> Path:
+    """A path of a config as the loaders read it, absolute: a relative one from the config
+    file's folder (validation context ``base``), else from the current folder."""
+    base = (info.context or {}).get("base")
+    path = path.expanduser()
+    return Path(os.path.abspath(Path(base or Path.cwd()) / path))
+
+
 class GridConfig(_Frozen):
-    """``grid:`` — a shipped case or a MATPOWER file, and its preparation."""
+    """``grid:`` — where the grid comes from (one of :data:`GRID_SOURCES`) and its preparation.
+
+    A relative path is read from the config file's folder (:attr:`path` is absolute); the
+    config, its dump and its fingerprint keep the path as spelt.
+    """
 
     case: str | None = None
     file: Path | None = None
+    pandapower: Path | None = None
+    pypsa: Path | None = None
     kron: KronMode = KronMode.NEGATIVE
     merge_below: PositiveFloat | None = None
+    _path: Path | None = PrivateAttr(default=None)
 
     @model_validator(mode="after")
-    def _one_source(self):
-        if (self.case is None) == (self.file is None):
-            raise ValueError("give exactly one of 'case' (a shipped grid) or 'file' (a .m path)")
+    def _one_source(self, info: ValidationInfo):
+        given = [k for k in GRID_SOURCES if getattr(self, k) is not None]
+        if len(given) != 1:
+            choices = ", ".join(f"{k!r} ({what})" for k, what in GRID_SOURCES.items())
+            raise ValueError(f"give exactly one of {choices}")
+        if given[0] != "case":
+            self._path = _resolved(getattr(self, given[0]), info)
         return self
+
+    @model_serializer(mode="wrap")
+    def _dump(self, handler):
+        """Leave ``pandapower`` and ``pypsa`` out where unset: a ``case`` or ``file`` config
+        dumps (and fingerprints) as before they existed."""
+        out = handler(self)
+        for key in ("pandapower", "pypsa"):
+            if out.get(key) is None:
+                out.pop(key, None)
+        return out
+
+    @property
+    def kind(self) -> str:
+        """The source key given: ``case``, ``file``, ``pandapower`` or ``pypsa``."""
+        return next(k for k in GRID_SOURCES if getattr(self, k) is not None)
+
+    @property
+    def path(self) -> Path | None:
+        """The grid file the loaders read (absolute); None for a shipped ``case``."""
+        return self._path
 
     @property
     def spec(self) -> str:
-        return self.case if self.case is not None else str(self.file)
+        """The shipped case's name, or the absolute path of the grid file."""
+        return self.case if self.case is not None else str(self._path)
 
 
 #: The profile parameters an ``inertia:`` entry can give (a subset of each profile's
@@ -155,6 +208,7 @@ class InertiaConfig(_Frozen):
     droop: Annotated[float, Field(ge=0, lt=1)] | None = None  # pu; 0: no primary control
     m_v: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None  # s
     d_v: PositiveFloat | None = None  # pu power per pu frequency
+    _path: Path | None = PrivateAttr(default=None)  # ``path`` as read: absolute
 
     @field_validator("m", "d")
     @classmethod
@@ -168,7 +222,7 @@ class InertiaConfig(_Frozen):
         return v
 
     @model_validator(mode="after")
-    def _params(self):
+    def _params(self, info: ValidationInfo):
         # the profile's parameters (gridnoise.inertia's table) that a config entry can give
         allowed = PROFILE_PARAMETERS[self.profile] & set(_PROFILE_KEYS)
         given = {k for k in _PROFILE_KEYS if getattr(self, k) is not None}
@@ -185,6 +239,8 @@ class InertiaConfig(_Frozen):
             )
         if (self.m_v is None) != (self.d_v is None):
             raise ValueError("give both 'm_v' and 'd_v' (grid-forming inverters) or neither")
+        if self.path is not None:
+            self._path = _resolved(self.path, info)
         if self.profile in _DROOP_PROFILES and self.droop is None:
             # the effective droop, so that a dumped config parses back to an equal one
             object.__setattr__(self, "droop", DEFAULT_DROOP)
@@ -202,7 +258,15 @@ class InertiaConfig(_Frozen):
         return out
 
     def params(self) -> dict[str, Any]:
-        """Profile parameters for :func:`gridnoise.inertia.inertia_profile`."""
+        """Profile parameters for :func:`gridnoise.inertia.inertia_profile` (``path``
+        absolute: a relative one is read from the config file's folder)."""
+        out = self._given()
+        if "path" in out:
+            out["path"] = self._path
+        return out
+
+    def _given(self) -> dict[str, Any]:
+        """The profile parameters as the config spells them."""
         return {k: getattr(self, k) for k in _PROFILE_KEYS if getattr(self, k) is not None}
 
     @property
@@ -211,7 +275,7 @@ class InertiaConfig(_Frozen):
         where it differs from the default 5 %: ``realistic`` is ``realistic(droop=0.05)``)."""
         if self.label:
             return self.label
-        shown = {k: v for k, v in self.params().items() if k != "droop" or v != DEFAULT_DROOP}
+        shown = {k: v for k, v in self._given().items() if k != "droop" or v != DEFAULT_DROOP}
         p = ",".join(f"{k}={v}" for k, v in shown.items())
         return f"{self.profile.value}({p})" if p else self.profile.value
 
@@ -791,10 +855,14 @@ def read_mapping(text: str, source: str = "<config>") -> dict:
     return data
 
 
-def parse_config(text: str, source: str = "<config>") -> SweepConfig:
+def parse_config(
+    text: str, source: str = "<config>", *, base: str | Path | None = None
+) -> SweepConfig:
     """Parse and validate YAML text.
 
-    A key given twice in one mapping is an error (plain YAML keeps the last).
+    A key given twice in one mapping is an error (plain YAML keeps the last). Relative
+    paths (``grid.file``, ``grid.pandapower``, ``grid.pypsa``, an inertia ``path``) are read
+    from the folder ``base`` (default: the current folder); the config keeps them as spelt.
 
     Raises
     ------
@@ -803,13 +871,16 @@ def parse_config(text: str, source: str = "<config>") -> SweepConfig:
     """
     data = read_mapping(text, source)
     try:
-        return SweepConfig.model_validate(data)
+        return SweepConfig.model_validate(data, context={"base": base})
     except ValidationError as exc:
         raise ConfigError(f"{source}: {_format(exc)}") from None
 
 
 def load_config(path: str | Path) -> tuple[SweepConfig, str]:
-    """Read and validate a YAML sweep file: ``(config, text)``."""
+    """Read and validate a YAML sweep file: ``(config, text)``.
+
+    Relative paths in the file are read from the file's folder, not the current one.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -821,7 +892,7 @@ def load_config(path: str | Path) -> tuple[SweepConfig, str]:
             f"{p}: line {line} not UTF-8 text (byte {exc.object[exc.start]:#04x}); "
             "save the config as UTF-8"
         ) from None
-    return parse_config(text, str(p)), text
+    return parse_config(text, str(p), base=p.absolute().parent), text
 
 
 def parse_inertia_label(text: str) -> InertiaConfig:

@@ -26,7 +26,7 @@ import yaml
 
 from gridnoise.config import ConfigError, SweepConfig, load_config, parse_config, read_mapping
 
-__all__ = ["apply_overrides", "dump_config", "load_effective", "parse_override"]
+__all__ = ["apply_overrides", "dump_config", "load_effective", "parse_override", "path_values"]
 
 #: Keys of a noise config that a disturbance config does not use (and must not give).
 _NOISE_ONLY = ("noise", "sources", "simulation", "theory")
@@ -103,16 +103,54 @@ def apply_overrides(text: str, overrides: Sequence[str], source: str = "<config>
     if not overrides:
         return text
     data = read_mapping(text, source)  # one line for bad YAML, a repeated key, no mapping
+    before = path_values(data)
     for item in overrides:
         parts, value = parse_override(item)
         _set(data, parts, value, ".".join(parts))
+    for where, value in path_values(data).items():  # a command line's paths: from the shell
+        if before.get(where) != value and not Path(value).expanduser().is_absolute():
+            _set(data, list(where), str(Path.cwd() / Path(value).expanduser()), ".".join(where))
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
+
+
+def path_values(data: Any) -> dict[tuple[str, ...], str]:
+    """The file paths of a config mapping, by location: ``grid.file`` (``pandapower``,
+    ``pypsa``) and every inertia entry's ``path``, where given as text.
+
+    Examples
+    --------
+    >>> path_values({"grid": {"file": "x.m"}, "inertia": [{"profile": "file", "path": "m.csv"}]})
+    {('grid', 'file'): 'x.m', ('inertia', '0', 'path'): 'm.csv'}
+    """
+    out: dict[tuple[str, ...], str] = {}
+    if not isinstance(data, dict):
+        return out
+    grid = data.get("grid")
+    if isinstance(grid, dict):
+        for key in ("file", "pandapower", "pypsa"):
+            if isinstance(grid.get(key), str):
+                out["grid", key] = grid[key]
+    inertia = data.get("inertia")
+    entries = [inertia] if isinstance(inertia, dict) else inertia
+    if isinstance(entries, list):
+        for k, entry in enumerate(entries):
+            if isinstance(entry, dict) and isinstance(entry.get("path"), str):
+                where = (
+                    ("inertia", "path")
+                    if isinstance(inertia, dict)
+                    else ("inertia", str(k), "path")
+                )
+                out[where] = entry["path"]
+    return out
 
 
 def load_effective(path: str | Path, overrides: Sequence[str] = ()) -> tuple[SweepConfig, str]:
     """Read a config file, apply ``overrides``, validate: ``(config, effective text)``.
 
-    The file need not be valid on its own: only the effective config is validated.
+    The file need not be valid on its own: only the effective config is validated. A
+    relative path in the file is read from the file's folder; one given in an override
+    (``grid.file=x.m``), from the current folder, as a shell user expects: the effective
+    text holds it absolute.
     """
     p = Path(path)
     if not overrides:
@@ -122,7 +160,7 @@ def load_effective(path: str | Path, overrides: Sequence[str] = ()) -> tuple[Swe
     except OSError:
         return load_config(p)  # raises the one-line error for an unreadable file
     effective = apply_overrides(text, overrides, str(p))
-    return parse_config(effective, f"{p} with overrides"), effective
+    return parse_config(effective, f"{p} with overrides", base=p.absolute().parent), effective
 
 
 def dump_config(cfg: SweepConfig) -> str:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import textwrap
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -77,6 +78,19 @@ class StoreSummary:
         return self.total - self.done - self.failed
 
     def __str__(self) -> str:
+        return self.format()
+
+    def format(self, *, variables: bool = True, attrs: Sequence[str] | None = None) -> str:
+        """The report: ``str()`` of the summary is ``format()``, everything.
+
+        Parameters
+        ----------
+        variables : bool
+            List the data variables with their dimensions.
+        attrs : sequence of str, optional
+            The dataset attributes to list, in this order (those the store has); default
+            all of them.
+        """
         lines = [
             f"store: {self.path}",
             f"created: {self.created}   fingerprint: {self.fingerprint}",
@@ -85,8 +99,9 @@ class StoreSummary:
             "axes:",
         ]
         lines += [f"  {a}" for a in self.axes]
-        lines.append("variables:")
-        lines += [f"  {name} ({', '.join(dims)})" for name, dims in self.variables.items()]
+        if variables:
+            lines.append("variables:")
+            lines += [f"  {name} ({', '.join(dims)})" for name, dims in self.variables.items()]
         if self.integrity is not None:
             lines.append(f"integrity: {self.integrity.summary()}")
             shown = self.integrity.bad_chunks[:_MAX_ERRORS]
@@ -109,9 +124,12 @@ class StoreSummary:
                 f"{last.get('wall_seconds', 0):.1f} s on "
                 f"{len(last.get('workers', {}))} workers"
             )
-        if self.attrs:
+        listed = (
+            self.attrs if attrs is None else {k: self.attrs[k] for k in attrs if k in self.attrs}
+        )
+        if listed:
             lines.append("attrs:")
-            for key, value in self.attrs.items():
+            for key, value in listed.items():
                 text = value if isinstance(value, str) else json.dumps(value)
                 if "\n" in text.strip():
                     lines.append(f"  {key}: |")

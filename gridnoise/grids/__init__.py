@@ -1,11 +1,12 @@
-"""Grid models: shipped transmission cases, MATPOWER files, synthetic graphs.
+"""Grid models: shipped transmission cases, MATPOWER files, pandapower JSON nets, PyPSA
+networks, synthetic graphs.
 
 Every bus keeps the case's integer bus number (``Grid.bus_numbers``), the ``node`` coordinate
 of results. See :func:`load_grid`.
 """
 
 from ._catalog import CATALOG, CaseInfo, case_info
-from ._load import load_grid, load_raw
+from ._load import load_grid, load_raw, source_kind
 from ._model import Grid, GridError
 from ._prepare import (
     KronMode,
@@ -37,5 +38,6 @@ __all__ = [
     "prepare",
     "random_geometric",
     "ring",
+    "source_kind",
     "square_lattice",
 ]

@@ -16,6 +16,7 @@ from ._model import Grid, GridError
 __all__ = [
     "net_from_case",
     "net_from_matpower_file",
+    "net_from_json",
     "grid_from_net",
     "aggregate_edges",
     "aggregate_branches",
@@ -50,6 +51,34 @@ def net_from_case(loader: str):
         warnings.simplefilter("ignore")
         logging.getLogger("pandapower").setLevel(logging.ERROR)
         return getattr(pn, loader)()
+
+
+def net_from_json(path: Path):
+    """Read a pandapower net saved with ``pandapower.to_json``.
+
+    Raises
+    ------
+    GridError
+        Naming the file when it is missing or not a pandapower JSON net.
+    """
+    import pandapower as pp
+
+    path = Path(path)
+    if not path.is_file():
+        raise GridError(f"pandapower net {str(path)!r} does not exist")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            logging.getLogger("pandapower").setLevel(logging.ERROR)
+            net = pp.from_json(str(path))
+    except Exception as exc:  # any reader failure is a user's data problem here
+        raise GridError(
+            f"pandapower net {str(path)!r} is not a readable pandapower JSON net "
+            f"({type(exc).__name__}: {exc})"
+        ) from None
+    if not hasattr(net, "bus") or not len(net.bus):
+        raise GridError(f"pandapower net {str(path)!r} has no buses")
+    return net
 
 
 @dataclass(frozen=True)

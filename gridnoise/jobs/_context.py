@@ -8,12 +8,21 @@ client builds the same context from the config it parsed (:func:`build_context`)
 from __future__ import annotations
 
 import functools
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import yaml
 
-from gridnoise.config import ConfigError, LimitsConfig, ReportConfig, SweepConfig, parse_config
+from gridnoise.config import (
+    ConfigError,
+    InertiaConfig,
+    LimitsConfig,
+    ReportConfig,
+    SweepConfig,
+    parse_config,
+)
 from gridnoise.contract import AXES, INERTIA
 from gridnoise.grids import Grid, load_grid
 from gridnoise.operating_point import OperatingPoint, solve_operating_point
@@ -103,7 +112,7 @@ def _candidates(cfg: SweepConfig, grid: Grid) -> np.ndarray:
     return out
 
 
-def job_config_text(config_text: str) -> str:
+def job_config_text(config_text: str, base: str | Path | None = None) -> str:
     """The part of a config that shapes results: what the jobs get (YAML text).
 
     The config without its :data:`EXECUTION_KEYS` (``report`` keeps ``map: true`` when set).
@@ -113,12 +122,28 @@ def job_config_text(config_text: str) -> str:
     ----------
     config_text : str
         A valid sweep config (YAML text).
+    base : path, optional
+        The config file's folder: relative paths in the text become absolute ones from it
+        (an inertia entry so changed keeps its axis label), so that a worker in another
+        folder reads the same files.
     """
+    from gridnoise.overrides import path_values
+
     data = yaml.safe_load(config_text)
     report = data.get("report") or {}
     data = {k: v for k, v in data.items() if k not in EXECUTION_KEYS}
     if isinstance(report, dict) and report.get("map"):
         data["report"] = {"map": True}
+    for where, value in path_values(data).items() if base is not None else ():
+        if Path(value).expanduser().is_absolute():
+            continue
+        *up, key = where
+        node = data
+        for part in up:
+            node = node[int(part)] if isinstance(node, list) else node[part]
+        if where[0] == "inertia" and not node.get("label"):
+            node["label"] = InertiaConfig.model_validate(node).name  # the label as spelt
+        node[key] = os.path.abspath(Path(base) / Path(value).expanduser())
     return yaml.safe_dump(data, sort_keys=False)
 
 
@@ -131,7 +156,7 @@ def job_config(cfg: SweepConfig) -> SweepConfig:
 def build_context(cfg: SweepConfig) -> JobContext:
     """The job context of a parsed job config (:func:`job_config`): grid, operating point."""
     g = cfg.grid
-    grid = load_grid(g.spec, kron=g.kron, merge_below=g.merge_below)
+    grid = load_grid(g.spec, kind=g.kind, kron=g.kron, merge_below=g.merge_below)
     return JobContext(
         cfg=cfg, grid=grid, op=solve_operating_point(grid), candidates=_candidates(cfg, grid)
     )

@@ -9,6 +9,7 @@ import os
 import platform
 from collections.abc import Callable, Sequence
 from datetime import UTC, datetime
+from pathlib import Path
 from typing import Any, NamedTuple
 
 import xarray as xr
@@ -71,7 +72,8 @@ def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ())
     space = kind.build_space(cfg, ctx)
     template = kind.job_template(ctx.cfg, ctx)
     # workers never see `cluster:` (nor report, limits)
-    job_fn = functools.partial(kind.run, config_text=job_config_text(text))
+    base = Path(config_path).absolute().parent  # the folder relative paths are read from
+    job_fn = functools.partial(kind.run, config_text=job_config_text(text, base))
     return PreparedSweep(cfg, text, ctx, space, template, job_fn)
 
 
