@@ -1,4 +1,5 @@
-"""The ``gridnoise`` command line: ``grids``, ``grid``, ``run``, ``config``, ``show``, ``report``.
+"""The ``gridnoise`` command line: ``grids``, ``grid``, ``example``, ``run``, ``config``,
+``show``, ``report``.
 
 User mistakes (bad names, unreadable files, invalid configs) print one line
 ``gridnoise: error: ...`` and exit with code 2, without a traceback.
@@ -133,7 +134,9 @@ def _parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_grids)
 
     s = sub.add_parser("grid", help="summarise one grid after preparation")
-    s.add_argument("grid", help="shipped grid name or MATPOWER .m file")
+    s.add_argument(
+        "grid", help="shipped grid name, or a MATPOWER .m, pandapower .json or PyPSA .nc file"
+    )
     s.add_argument(
         "--kron",
         default="negative",
@@ -157,10 +160,40 @@ def _parser() -> argparse.ArgumentParser:
     )
     s.set_defaults(func=_cmd_grid)
 
+    s = sub.add_parser("example", help="list the shipped example configs, or write one")
+    s.add_argument("name", nargs="?", help="the config to write (without: list them)")
+    s.add_argument("-o", "--output", help="file or folder to write to (default: ./NAME.yaml)")
+    s.set_defaults(func=_cmd_example)
+
     _add_sweep_commands(sub)
     for s in sub.choices.values():
         _add_verbosity(s, "_sub")
     return p
+
+
+def _cmd_example(args: argparse.Namespace) -> int:
+    from gridnoise.example_configs import describe, example_names, write_example
+
+    if args.name is None:
+        if args.output is not None:
+            raise UserError(
+                "-o: give the NAME of the config to write, e.g. gridnoise example quickstart"
+            )
+        names = example_names()
+        width = max(map(len, names))
+        for name in names:
+            print(f"{name:<{width}}  {describe(name)}")
+        return 0
+    try:
+        path = write_example(args.name, args.output)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    except FileExistsError as exc:
+        raise UserError(f"{exc.filename} exists; not overwritten (remove it or give -o)") from None
+    except OSError as exc:
+        raise UserError(f"cannot write {exc.filename or args.output}: {exc.strerror}") from None
+    print(f"wrote {path}; run it with: gridnoise run {path}")
+    return 0
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -168,8 +201,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         fingerprint,
         kind_for,
         prepare_sweep,
+        repeat_warnings,
         sample_budgets,
         store_attributes,
+        stored_placement_rule,
     )
     from sweep import DifferentSweepError, TqdmProgress, run_sweep
 
@@ -178,14 +213,24 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers: must be at least 1, got {args.workers}")
     prepared = prepare_sweep(args.config, args.overrides)
-    cfg, ctx, space = prepared.cfg, prepared.ctx, prepared.space
-    store = Path(args.output) if args.output else Path(f"{cfg.name}.zarr")
+    store = Path(args.output) if args.output else Path(f"{prepared.cfg.name}.zarr")
     _check_output(store)
+    rule = None if args.overwrite else stored_placement_rule(store)
+    if rule is not None and rule != prepared.ctx.placement_rule:  # keep the store's draws
+        log.warning(
+            "%s: resuming with the placement rule it was begun with (%d; new stores: %d)",
+            store,
+            rule,
+            prepared.ctx.placement_rule,
+        )
+        prepared = prepare_sweep(args.config, args.overrides, placement_rule=rule)
+    cfg, ctx, space = prepared.cfg, prepared.ctx, prepared.space
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     attrs = store_attributes(prepared, args.overrides)
     depends = kind_for(cfg).store_depends_on(cfg, prepared.template)
     short = [b.warning() for b in sample_budgets(cfg, ctx) if not b.enough]
+    short += repeat_warnings(space)
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
     try:
         result = run_sweep(

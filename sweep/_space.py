@@ -15,15 +15,17 @@ from typing import Any
 
 import numpy as np
 
-from ._hashing import digest, digest_int, identity
+from ._hashing import canonical_json, digest, digest_int, identity
 
-__all__ = ["Axis", "Job", "ParameterSpace", "RandomAxis", "RESERVED_NAMES"]
+__all__ = ["Axis", "Job", "MAX_REDRAWS", "ParameterSpace", "RandomAxis", "RESERVED_NAMES"]
 
 #: Names the engine uses for its own variables in the store.
 RESERVED_NAMES = frozenset({"done", "failed", "error"})
 
 _JOB_STREAM = 0  # first spawn-key word of job seeds
 _DRAW_STREAM = 1  # first spawn-key word of the random axes' draws
+#: Most new draws of one repeated draw of a ``distinct`` random axis before the repeat stays.
+MAX_REDRAWS = 1000
 
 
 def _check_name(name: object) -> str:
@@ -175,6 +177,14 @@ class RandomAxis:
         its own independent stream.
     units, long_name : str, optional
         Attributes of the coordinate.
+    distinct : callable, optional
+        ``distinct(params) -> int``: how many different values the draw can give for
+        these values of the ``depends_on`` axes. Where that is at least ``n_draws``, a
+        draw equal to an earlier one (``k' < k``) is drawn again, from a stream of its
+        own, until it differs (at most :data:`MAX_REDRAWS` times); elsewhere repeats
+        stay and :meth:`ParameterSpace.repeated_draws` counts them. With ``nested``, a
+        draw is drawn again for every ``depends_on`` value at once (the draws stay
+        nested) when it repeats at any value where distinct draws are possible.
 
     Notes
     -----
@@ -182,6 +192,8 @@ class RandomAxis:
     h(labels of depends_on)))`` (the last word omitted when ``nested``), with ``h``
     a 64-bit digest: it depends on the axis name and the *labels* of the axes it
     depends on, not on their positions, so extending an axis keeps earlier draws.
+    The ``r``-th new draw of a repeat appends ``r`` to that spawn key, so a draw that
+    repeats nothing is the same with and without ``distinct``.
     """
 
     name: str
@@ -191,6 +203,7 @@ class RandomAxis:
     nested: bool = False
     units: str | None = None
     long_name: str | None = None
+    distinct: Callable[[dict[str, Any]], int] | None = None
 
     def __post_init__(self) -> None:
         _check_name(self.name)
@@ -402,12 +415,64 @@ class ParameterSpace:
         dep_pos = tuple(index[self._pos[d]] for d in axis.depends_on)
         cache_key = (axis.name, k, dep_pos)
         if cache_key not in self._draws:
-            deps = [self._explicit(d) for d in axis.depends_on]
-            dep_labels = {a.name: a.labels[i] for a, i in zip(deps, dep_pos, strict=True)}
-            dep_values = {a.name: a.values[i] for a, i in zip(deps, dep_pos, strict=True)}
-            rng = np.random.default_rng(self.draw_seed(axis, k, dep_labels))
-            self._draws[cache_key] = axis.draw(rng, k, dep_values)
+            if axis.distinct is not None:
+                self._draw_distinct(axis, dep_pos)
+            else:
+                labels, values = self._dep(axis, dep_pos)
+                rng = np.random.default_rng(self.draw_seed(axis, k, labels))
+                self._draws[cache_key] = axis.draw(rng, k, values)
         return self._draws[cache_key]
+
+    def _dep(self, axis: RandomAxis, dep_pos: tuple[int, ...]) -> tuple[dict, dict]:
+        """Labels and values of ``axis``'s ``depends_on`` axes at positions ``dep_pos``."""
+        deps = [self._explicit(d) for d in axis.depends_on]
+        labels = {a.name: a.labels[i] for a, i in zip(deps, dep_pos, strict=True)}
+        values = {a.name: a.values[i] for a, i in zip(deps, dep_pos, strict=True)}
+        return labels, values
+
+    def _draw_distinct(self, axis: RandomAxis, dep_pos: tuple[int, ...]) -> None:
+        """Every draw of a ``distinct`` axis at ``dep_pos`` (all dep positions if nested)."""
+        every = itertools.product(*(range(len(self[d])) for d in axis.depends_on))
+        group = list(every) if axis.nested else [dep_pos]
+        deps = {pos: self._dep(axis, pos) for pos in group}
+        strict = {pos: axis.distinct(values) >= axis.n_draws for pos, (_, values) in deps.items()}
+        seen: dict[tuple, set[str]] = {pos: set() for pos in group}
+        for k in range(axis.n_draws):
+            for redraw in range(MAX_REDRAWS + 1):
+                drawn = {}
+                for pos, (labels, values) in deps.items():
+                    seed = self.draw_seed(axis, k, labels)
+                    if redraw:
+                        seed = np.random.SeedSequence(
+                            self.seed, spawn_key=(*seed.spawn_key, redraw)
+                        )
+                    drawn[pos] = axis.draw(np.random.default_rng(seed), k, values)
+                if not any(strict[p] and canonical_json(v) in seen[p] for p, v in drawn.items()):
+                    break
+            for pos, value in drawn.items():
+                seen[pos].add(canonical_json(value))
+                self._draws[(axis.name, k, pos)] = value
+
+    def repeated_draws(self) -> dict[str, dict[tuple, int]]:
+        """Repeats of the ``distinct`` random axes: ``{axis: {labels of depends_on: count}}``.
+
+        A count is the number of draws equal to an earlier draw at those labels (where the
+        draw cannot give ``n_draws`` different values, or :data:`MAX_REDRAWS` new draws
+        all repeated); labels without repeats are left out.
+        """
+        out: dict[str, dict[tuple, int]] = {}
+        for axis in self._axes:
+            if not isinstance(axis, RandomAxis) or axis.distinct is None:
+                continue
+            for dep_pos in itertools.product(*(range(len(self[d])) for d in axis.depends_on)):
+                index = [0] * len(self._axes)
+                for d, i in zip(axis.depends_on, dep_pos, strict=True):
+                    index[self._pos[d]] = i
+                values = [canonical_json(self._draw(axis, k, tuple(index))) for k in axis.labels]
+                if len(set(values)) < len(values):
+                    labels = tuple(self._dep(axis, dep_pos)[0].values())
+                    out.setdefault(axis.name, {})[labels] = len(values) - len(set(values))
+        return out
 
     # -- identity --------------------------------------------------------------------------
     def describe(self) -> dict[str, Any]:

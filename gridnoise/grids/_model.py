@@ -182,7 +182,10 @@ class Grid:
         """Indices of the buses ``sources: {candidates: kind}`` draws from, ascending.
 
         ``all``; ``generators`` (synchronous or inverter-connected generation); ``loads``
-        (neither); ``renewables`` (:attr:`is_renewable`).
+        (buses with a nonzero load, :attr:`load_mw`, generation there or not; a
+        zero-injection busbar is none); ``renewables`` (:attr:`is_renewable`);
+        ``legacy_loads`` (buses without generation, zero-injection ones included: what
+        ``loads`` meant in stores begun before it meant buses with load).
 
         Raises
         ------
@@ -192,8 +195,9 @@ class Grid:
         masks = {
             "all": np.ones(self.n_buses, bool),
             "generators": self.is_generator | self.is_inverter,
-            "loads": ~self.is_generator & ~self.is_inverter,
+            "loads": self.load_mw != 0,
             "renewables": self.is_renewable,
+            "legacy_loads": ~self.is_generator & ~self.is_inverter,
         }
         if kind not in masks:
             raise GridError(f"candidates: {kind!r} is not one of {', '.join(masks)}")

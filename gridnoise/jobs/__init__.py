@@ -16,6 +16,7 @@ Kinds (one module each, each a :class:`JobKind`):
 from gridnoise.jobs import disturbance, noise
 from gridnoise.jobs._context import (
     EXECUTION_KEYS,
+    PLACEMENT_RULE,
     JobContext,
     build_context,
     context,
@@ -28,14 +29,17 @@ from gridnoise.jobs._prepare import (
     PreparedSweep,
     fingerprint,
     prepare_sweep,
+    repeat_warnings,
     result_keys,
     store_attributes,
+    stored_placement_rule,
     versions,
 )
 from gridnoise.jobs._samples import SampleBudget, sample_budgets
 
 __all__ = [
     "EXECUTION_KEYS",
+    "PLACEMENT_RULE",
     "JobContext",
     "JobKind",
     "PreparedSweep",
@@ -50,8 +54,10 @@ __all__ = [
     "kind_for",
     "noise",
     "prepare_sweep",
+    "repeat_warnings",
     "result_keys",
     "sample_budgets",
     "store_attributes",
+    "stored_placement_rule",
     "versions",
 ]

@@ -29,6 +29,7 @@ from gridnoise.operating_point import OperatingPoint, solve_operating_point
 
 __all__ = [
     "EXECUTION_KEYS",
+    "PLACEMENT_RULE",
     "JobContext",
     "build_context",
     "check_stable_step",
@@ -54,6 +55,7 @@ class JobContext:
     grid: Grid
     op: OperatingPoint
     candidates: np.ndarray
+    placement_rule: int = 2  # PLACEMENT_RULE, or 1 for a store begun before it
     _profiles: dict = field(default_factory=dict)
     _theory: dict = field(default_factory=dict)
     _modes: object = None
@@ -100,14 +102,26 @@ class JobContext:
         return self._theory[label]
 
 
-def _candidates(cfg: SweepConfig, grid: Grid) -> np.ndarray:
+#: How random placements are drawn (the store attribute ``source_placement_rule``): 2,
+#: ``candidates: loads`` are the buses with load and a placement repeats no earlier one
+#: where the candidates allow; 1 (stores without the attribute), the rule before:
+#: ``loads`` were the buses without generation, and placements could repeat.
+PLACEMENT_RULE = 2
+
+
+def _candidates(cfg: SweepConfig, grid: Grid, rule: int = PLACEMENT_RULE) -> np.ndarray:
     kind = cfg.sources.candidates.value if cfg.sources is not None else "all"
-    out = grid.candidate_buses(kind)
+    out = grid.candidate_buses("legacy_loads" if kind == "loads" and rule < 2 else kind)
     if kind == "renewables" and not len(out):
         raise ConfigError(
             f"sources.candidates: grid {grid.name!r} has no renewable buses (no static "
             "generators, no mpc.genfuel wind/solar/pv/wave/tidal generator); choose "
             "candidates: all, generators or loads"
+        )
+    if kind == "loads" and not len(out):
+        raise ConfigError(
+            f"sources.candidates: grid {grid.name!r} has no bus with a load; choose "
+            "candidates: all or generators"
         )
     return out
 
@@ -153,12 +167,19 @@ def job_config(cfg: SweepConfig) -> SweepConfig:
     return cfg.model_copy(update={"cluster": None, "limits": LimitsConfig(), "report": report})
 
 
-def build_context(cfg: SweepConfig) -> JobContext:
-    """The job context of a parsed job config (:func:`job_config`): grid, operating point."""
+def build_context(cfg: SweepConfig, placement_rule: int = PLACEMENT_RULE) -> JobContext:
+    """The job context of a parsed job config (:func:`job_config`): grid, operating point.
+
+    ``placement_rule`` (:data:`PLACEMENT_RULE`) picks the candidates of random placements.
+    """
     g = cfg.grid
     grid = load_grid(g.spec, kind=g.kind, kron=g.kron, merge_below=g.merge_below)
     return JobContext(
-        cfg=cfg, grid=grid, op=solve_operating_point(grid), candidates=_candidates(cfg, grid)
+        cfg=cfg,
+        grid=grid,
+        op=solve_operating_point(grid),
+        candidates=_candidates(cfg, grid, placement_rule),
+        placement_rule=placement_rule,
     )
 
 

@@ -9,6 +9,7 @@ Uniform draws are :func:`gridnoise.jobs.noise.draw_sources`.
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 import scipy.sparse as sp
@@ -17,7 +18,15 @@ from scipy.sparse.csgraph import dijkstra
 from gridnoise.config import ConfigError
 from gridnoise.grids import Grid
 
-__all__ = ["adjacency", "clustered_centres", "clustered_draw", "draw_clustered", "hop_distances"]
+__all__ = [
+    "adjacency",
+    "clustered_centres",
+    "clustered_draw",
+    "clustered_sets",
+    "draw_clustered",
+    "hop_distances",
+    "near_counts",
+]
 
 _CHUNK = 512  # rows of hop distances computed at once (512 x N float64)
 
@@ -52,11 +61,27 @@ def clustered_centres(adj: sp.csr_matrix, candidates: np.ndarray, radius: int, s
     most : int
         The largest number of candidates within ``radius`` of any candidate.
     """
+    counts = near_counts(adj, candidates, radius)
+    return candidates[counts >= size], int(counts.max(initial=0))
+
+
+def near_counts(adj: sp.csr_matrix, candidates: np.ndarray, radius: int) -> np.ndarray:
+    """How many candidates (itself included) lie within ``radius`` hops of each candidate."""
     counts = np.zeros(len(candidates), dtype=np.int64)
     for lo in range(0, len(candidates), _CHUNK):
         dist = hop_distances(adj, candidates[lo : lo + _CHUNK], radius)
         counts[lo : lo + _CHUNK] = np.isfinite(dist[:, candidates]).sum(axis=1)
-    return candidates[counts >= size], int(counts.max(initial=0))
+    return counts
+
+
+def clustered_sets(sizes: np.ndarray, params: dict) -> int:
+    """At most how many different clustered placements of ``n_sources`` buses there are:
+    the sets within reach of each eligible centre (``sizes``: candidates near each),
+    summed (sets that two centres reach count twice)."""
+    from gridnoise.contract import N_SOURCES
+
+    m = int(params[N_SOURCES])
+    return sum(math.comb(int(n), m) for n in sizes)
 
 
 def draw_clustered(
@@ -86,7 +111,8 @@ def draw_clustered(
 
 
 def clustered_draw(grid: Grid, candidates: np.ndarray, n_sources, radius: int):
-    """The draw function of ``placement: clustered`` for a RandomAxis.
+    """The draw function of ``placement: clustered`` for a RandomAxis, and its ``distinct``
+    (:func:`clustered_sets`).
 
     Raises
     ------
@@ -97,13 +123,15 @@ def clustered_draw(grid: Grid, candidates: np.ndarray, n_sources, radius: int):
     adj = adjacency(grid)
     candidates = np.asarray(candidates, dtype=np.int64)
     size = max(n_sources)
-    centres, most = clustered_centres(adj, candidates, radius, size)
+    counts = near_counts(adj, candidates, radius)
+    centres, most = candidates[counts >= size], int(counts.max(initial=0))
     if not len(centres):
         raise ConfigError(
             f"sources.radius: no candidate bus of {grid.name} has {size} candidates "
             f"(sources.n_sources) within {radius} hops, at most {most}; raise "
             "sources.radius or lower sources.n_sources"
         )
-    return functools.partial(
+    draw = functools.partial(
         draw_clustered, candidates=candidates, centres=centres, adj=adj, radius=radius
     )
+    return draw, functools.partial(clustered_sets, counts[counts >= size])

@@ -17,6 +17,7 @@ import xarray as xr
 from gridnoise.config import SweepConfig, parse_config
 from gridnoise.jobs._context import (
     EXECUTION_KEYS,
+    PLACEMENT_RULE,
     JobContext,
     build_context,
     job_config,
@@ -28,7 +29,9 @@ __all__ = [
     "PreparedSweep",
     "fingerprint",
     "prepare_sweep",
+    "repeat_warnings",
     "result_keys",
+    "stored_placement_rule",
     "store_attributes",
     "versions",
 ]
@@ -49,14 +52,21 @@ class PreparedSweep(NamedTuple):
     job_fn: Callable[..., xr.Dataset]
 
 
-def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ()) -> PreparedSweep:
+def prepare_sweep(
+    config_path: str | os.PathLike,
+    overrides: Sequence[str] = (),
+    *,
+    placement_rule: int = PLACEMENT_RULE,
+) -> PreparedSweep:
     """Validate a config against its grid: ``(cfg, text, ctx, space, template, job_fn)``.
 
     ``text`` is the effective config (the file with ``KEY=VALUE`` ``overrides`` applied,
     :mod:`gridnoise.overrides`); the jobs get it without its execution keys
     (:func:`~gridnoise.jobs.job_config_text`). The config is parsed once here; every worker
     parses the job text once per process (:func:`~gridnoise.jobs.context`). Everything that
-    can be wrong with a config is found here, before a store exists.
+    can be wrong with a config is found here, before a store exists. ``placement_rule``
+    (:data:`~gridnoise.jobs.PLACEMENT_RULE`) is how random placements are drawn: 1 for a
+    store begun before that rule (its ``source_placement_rule`` attribute missing).
 
     Raises
     ------
@@ -67,7 +77,7 @@ def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ())
 
     cfg, text = load_effective(config_path, overrides)
     kind = kind_for(cfg)
-    ctx = build_context(job_config(cfg))
+    ctx = build_context(job_config(cfg), placement_rule)
     kind.validate_for_grid(cfg, ctx)
     space = kind.build_space(cfg, ctx)
     template = kind.job_template(ctx.cfg, ctx)
@@ -75,6 +85,33 @@ def prepare_sweep(config_path: str | os.PathLike, overrides: Sequence[str] = ())
     base = Path(config_path).absolute().parent  # the folder relative paths are read from
     job_fn = functools.partial(kind.run, config_text=job_config_text(text, base))
     return PreparedSweep(cfg, text, ctx, space, template, job_fn)
+
+
+def stored_placement_rule(store: str | os.PathLike) -> int | None:
+    """The placement rule of an existing store's random placements: its
+    ``source_placement_rule`` attribute, 1 where a store of random placements has none
+    (begun before the rule was recorded), None where there is no such store."""
+    try:
+        meta = json.loads((Path(store) / "zarr.json").read_text(encoding="utf-8"))
+        attrs = meta["attributes"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    if not isinstance(attrs, dict) or "source_candidates" not in attrs:
+        return None
+    return int(attrs.get("source_placement_rule", 1))
+
+
+def repeat_warnings(space) -> list[str]:
+    """One line per random axis whose draws repeat (:meth:`sweep.ParameterSpace.repeated_draws`)."""
+    lines = []
+    for axis, counts in space.repeated_draws().items():
+        where = ", ".join(f"{'/'.join(map(str, k))}: {n}" for k, n in counts.items())
+        lines.append(
+            f"sources.placements: {sum(counts.values())} random placements repeat an earlier "
+            f"source set (by {' '.join(space[axis].depends_on)}, {where}): the candidates "
+            "give fewer sets than placements"
+        )
+    return lines
 
 
 def result_keys(cfg: SweepConfig) -> dict:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import json
 import logging
+import math
 
 import numpy as np
 import xarray as xr
@@ -128,6 +129,11 @@ def draw_sources(rng: np.random.Generator, k: int, params: dict, *, candidates: 
     return tuple(sorted(int(c) for c in rng.permutation(np.asarray(candidates))[:m]))
 
 
+def _source_sets(n_candidates: int, params: dict) -> int:
+    """How many different sets of ``n_sources`` buses ``n_candidates`` candidates give."""
+    return math.comb(n_candidates, int(params[N_SOURCES]))
+
+
 def _explicit_sources(rng, k: int, params: dict, *, sets: dict) -> tuple:
     return sets[int(params[N_SOURCES])][k]
 
@@ -167,8 +173,9 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
         ]
     else:
         draw = functools.partial(draw_sources, candidates=tuple(int(c) for c in ctx.candidates))
+        distinct = functools.partial(_source_sets, len(ctx.candidates))
         if src.placement is Placement.clustered:
-            draw = clustered_draw(ctx.grid, ctx.candidates, src.n_sources, src.radius)
+            draw, distinct = clustered_draw(ctx.grid, ctx.candidates, src.n_sources, src.radius)
         units, name = AXES[PLACEMENT]
         axes += [
             Axis(N_SOURCES, list(src.n_sources), units=m_units, long_name=m_name),
@@ -180,6 +187,7 @@ def build_space(cfg: SweepConfig, ctx: JobContext):
                 nested=src.nested,
                 units=units,
                 long_name=name,
+                distinct=distinct if ctx.placement_rule >= 2 else None,
             ),
         ]
     return ParameterSpace(axes, seed=cfg.seed)
@@ -208,9 +216,10 @@ def _check_sources(cfg: SweepConfig, ctx: JobContext) -> None:
     if src.nodes is None:
         too_many = [m for m in src.n_sources if m > len(ctx.candidates)]
         if too_many:
+            which = "buses with load" if src.candidates.value == "loads" else "candidate buses"
             raise ConfigError(
                 f"sources.n_sources: {too_many[0]} exceeds the {len(ctx.candidates)} "
-                f"candidate buses (candidates: {src.candidates.value})"
+                f"{which} of {grid.name} (candidates: {src.candidates.value})"
             )
         return
     for s in src.nodes:
@@ -429,6 +438,7 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
     if cfg.sources.nodes is None:  # the buses random placements draw from ("all": every node)
         attrs.update(source_candidates=cfg.sources.candidates.value)
         attrs.update(source_candidate_count=len(ctx.candidates))
+        attrs.update(source_placement_rule=ctx.placement_rule)
         if cfg.sources.placement is Placement.clustered:
             attrs.update(source_placement="clustered", source_radius=cfg.sources.radius)
         if cfg.sources.candidates.value != "all":
