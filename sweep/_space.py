@@ -178,13 +178,13 @@ class RandomAxis:
     units, long_name : str, optional
         Attributes of the coordinate.
     distinct : callable, optional
-        ``distinct(params) -> int``: how many different values the draw can give for
-        these values of the ``depends_on`` axes. Where that is at least ``n_draws``, a
-        draw equal to an earlier one (``k' < k``) is drawn again, from a stream of its
-        own, until it differs (at most :data:`MAX_REDRAWS` times); elsewhere repeats
-        stay and :meth:`ParameterSpace.repeated_draws` counts them. With ``nested``, a
-        draw is drawn again for every ``depends_on`` value at once (the draws stay
-        nested) when it repeats at any value where distinct draws are possible.
+        ``distinct(params) -> int``: how many different values ``V`` the draw can give
+        for these values of the ``depends_on`` axes. Draw ``k < V`` equal to an earlier
+        one is drawn again, from a stream of its own, until it differs (at most
+        :data:`MAX_REDRAWS` times): the first ``min(V, n_draws)`` draws are distinct,
+        later ones may repeat, and :meth:`ParameterSpace.repeated_draws` counts the
+        repeats. With ``nested``, a draw is drawn again for every ``depends_on`` value at
+        once (the draws stay nested) when it repeats at any value where a new one exists.
 
     Notes
     -----
@@ -435,7 +435,7 @@ class ParameterSpace:
         every = itertools.product(*(range(len(self[d])) for d in axis.depends_on))
         group = list(every) if axis.nested else [dep_pos]
         deps = {pos: self._dep(axis, pos) for pos in group}
-        strict = {pos: axis.distinct(values) >= axis.n_draws for pos, (_, values) in deps.items()}
+        n_values = {pos: axis.distinct(values) for pos, (_, values) in deps.items()}
         seen: dict[tuple, set[str]] = {pos: set() for pos in group}
         for k in range(axis.n_draws):
             for redraw in range(MAX_REDRAWS + 1):
@@ -447,7 +447,8 @@ class ParameterSpace:
                             self.seed, spawn_key=(*seed.spawn_key, redraw)
                         )
                     drawn[pos] = axis.draw(np.random.default_rng(seed), k, values)
-                if not any(strict[p] and canonical_json(v) in seen[p] for p, v in drawn.items()):
+                strict = [p for p, v in drawn.items() if k < n_values[p]]  # a new value exists
+                if not any(canonical_json(drawn[p]) in seen[p] for p in strict):
                     break
             for pos, value in drawn.items():
                 seen[pos].add(canonical_json(value))
@@ -457,8 +458,8 @@ class ParameterSpace:
         """Repeats of the ``distinct`` random axes: ``{axis: {labels of depends_on: count}}``.
 
         A count is the number of draws equal to an earlier draw at those labels (where the
-        draw cannot give ``n_draws`` different values, or :data:`MAX_REDRAWS` new draws
-        all repeated); labels without repeats are left out.
+        draw gives fewer than ``n_draws`` different values, or :data:`MAX_REDRAWS` new
+        draws all repeated); labels without repeats are left out.
         """
         out: dict[str, dict[tuple, int]] = {}
         for axis in self._axes:
