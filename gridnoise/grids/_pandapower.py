@@ -53,6 +53,12 @@ def net_from_case(loader: str):
         return getattr(pn, loader)()
 
 
+def _first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (a reader's can run over several)."""
+    lines = str(exc).strip().splitlines()
+    return lines[0] if lines else ""
+
+
 def net_from_json(path: Path):
     """Read a pandapower net saved with ``pandapower.to_json``.
 
@@ -74,7 +80,7 @@ def net_from_json(path: Path):
     except Exception as exc:  # any reader failure is a user's data problem here
         raise GridError(
             f"pandapower net {str(path)!r} is not a readable pandapower JSON net "
-            f"({type(exc).__name__}: {exc})"
+            f"({type(exc).__name__}: {_first_line(exc)})"
         ) from None
     if not hasattr(net, "bus") or not len(net.bus):
         raise GridError(f"pandapower net {str(path)!r} has no buses")

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ._model import Grid, GridError
-from ._pandapower import FileDispatch, _is_renewable_fuel, grid_from_net
+from ._pandapower import FileDispatch, _first_line, _is_renewable_fuel, grid_from_net
 
 __all__ = ["grid_from_pypsa", "read_pypsa"]
 
@@ -51,7 +51,7 @@ def read_pypsa(path: Path):
     except Exception as exc:  # netCDF and PyPSA fail in many ways on other files
         raise GridError(
             f"PyPSA network {str(path)!r} is not a readable PyPSA netCDF network "
-            f"({type(exc).__name__}: {exc})"
+            f"({type(exc).__name__}: {_first_line(exc)})"
         ) from None
 
 
