@@ -218,7 +218,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     rule = None if args.overwrite else stored_placement_rule(store)
     if rule is not None and rule != prepared.ctx.placement_rule:  # keep the store's draws
         log.warning(
-            "%s: resuming with the placement rule it was begun with (%d; new stores: %d)",
+            "%s: begun under placement rule %d (candidates: loads were the buses without "
+            "generation, placements could repeat); resuming with its own placements "
+            "(--overwrite starts afresh under rule %d)",
             store,
             rule,
             prepared.ctx.placement_rule,

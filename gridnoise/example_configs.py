@@ -64,7 +64,9 @@ def describe(name: str) -> str:
     text = " ".join(lines)
     while re.search(r"\([^()]*\)", text):
         text = re.sub(r"\s*\([^()]*\)", "", text)
-    text = re.split(r"(?<!Fig\.)(?<!Eq\.)(?<=\.)\s+(?=[A-Z`])", text, maxsplit=1)[0].replace(" :", ":")
+    text = re.split(r"(?<!Fig\.)(?<!Eq\.)(?<=\.)\s+(?=[A-Z`])", text, maxsplit=1)[0].replace(
+        " :", ":"
+    )
     if len(text) > _WIDTH:
         text = text[: _WIDTH - 1].rsplit(" ", 1)[0].rstrip(",;:") + "…"
     return text

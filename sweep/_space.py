@@ -435,7 +435,9 @@ class ParameterSpace:
         every = itertools.product(*(range(len(self[d])) for d in axis.depends_on))
         group = list(every) if axis.nested else [dep_pos]
         deps = {pos: self._dep(axis, pos) for pos in group}
-        n_values = {pos: axis.distinct(values) for pos, (_, values) in deps.items()}
+        count = axis.distinct
+        assert count is not None  # called for distinct axes only
+        n_values = {pos: count(values) for pos, (_, values) in deps.items()}
         seen: dict[tuple, set[str]] = {pos: set() for pos in group}
         for k in range(axis.n_draws):
             for redraw in range(MAX_REDRAWS + 1):

@@ -95,7 +95,8 @@ def test_a_bus_merge_keeps_a_renewable_flag_of_any_merged_bus():
 def test_gridnoise_grid_prints_the_candidate_counts(capsys):
     assert main(["grid", str(GENFUEL)]) == 0
     out = capsys.readouterr().out
-    assert "candidates  generators 3, loads 3, renewables 2 (sources.candidates)" in out
+    # loads: the buses with load, 3 (beside a generator) to 6
+    assert "candidates  generators 3, loads 4, renewables 2 (sources.candidates)" in out
 
 
 _CONFIG = textwrap.dedent("""\

@@ -129,7 +129,8 @@ def test_a_store_begun_under_the_earlier_rule_resumes_with_its_own_draws(tmp_pat
     assert _run(config, old) == 0  # resumed, not refused as another sweep
     out = capsys.readouterr()
     assert "0 computed, 3 already done" in out.out
-    assert "resuming with the placement rule it was begun with" in caplog.text
+    assert "begun under placement rule 1" in caplog.text
+    assert "resuming with its own placements" in caplog.text
     assert _source_sets(old) == before
     assert "source_placement_rule" not in xr.open_zarr(old).attrs
     assert np.all(xr.open_zarr(old)["done"].values)
