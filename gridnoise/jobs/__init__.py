@@ -16,6 +16,7 @@ Kinds (one module each, each a :class:`JobKind`):
 from gridnoise.jobs import disturbance, noise
 from gridnoise.jobs._context import (
     EXECUTION_KEYS,
+    PLACEMENT_RULE,
     JobContext,
     build_context,
     context,
@@ -36,8 +37,10 @@ from gridnoise.jobs._prepare import (
     PreparedSweep,
     fingerprint,
     prepare_sweep,
+    repeat_warnings,
     result_keys,
     store_attributes,
+    stored_placement_rule,
     versions,
 )
 from gridnoise.jobs._samples import SampleBudget, sample_budgets
@@ -46,6 +49,7 @@ __all__ = [
     "EXECUTION_KEYS",
     "MAX_HOST_MEMORY",
     "NODE_STEPS_PER_SECOND",
+    "PLACEMENT_RULE",
     "JobContext",
     "JobCost",
     "JobKind",
@@ -63,9 +67,11 @@ __all__ = [
     "kind_for",
     "noise",
     "prepare_sweep",
+    "repeat_warnings",
     "result_keys",
     "sample_budgets",
     "store_attributes",
+    "stored_placement_rule",
     "versions",
     "worker_memory",
 ]

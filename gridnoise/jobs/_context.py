@@ -8,18 +8,28 @@ client builds the same context from the config it parsed (:func:`build_context`)
 from __future__ import annotations
 
 import functools
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import yaml
 
-from gridnoise.config import ConfigError, LimitsConfig, ReportConfig, SweepConfig, parse_config
+from gridnoise.config import (
+    ConfigError,
+    InertiaConfig,
+    LimitsConfig,
+    ReportConfig,
+    SweepConfig,
+    parse_config,
+)
 from gridnoise.contract import AXES, INERTIA
 from gridnoise.grids import Grid, load_grid
 from gridnoise.operating_point import OperatingPoint, solve_operating_point
 
 __all__ = [
     "EXECUTION_KEYS",
+    "PLACEMENT_RULE",
     "JobContext",
     "build_context",
     "check_stable_step",
@@ -45,6 +55,7 @@ class JobContext:
     grid: Grid
     op: OperatingPoint
     candidates: np.ndarray
+    placement_rule: int = 2  # PLACEMENT_RULE, or 1 for a store begun before it
     _profiles: dict = field(default_factory=dict)
     _theory: dict = field(default_factory=dict)
     _modes: object = None
@@ -91,19 +102,31 @@ class JobContext:
         return self._theory[label]
 
 
-def _candidates(cfg: SweepConfig, grid: Grid) -> np.ndarray:
+#: How random placements are drawn (the store attribute ``source_placement_rule``): 2,
+#: ``candidates: loads`` are the buses with load and a placement repeats no earlier one
+#: where the candidates allow; 1 (stores without the attribute), the rule before:
+#: ``loads`` were the buses without generation, and placements could repeat.
+PLACEMENT_RULE = 2
+
+
+def _candidates(cfg: SweepConfig, grid: Grid, rule: int = PLACEMENT_RULE) -> np.ndarray:
     kind = cfg.sources.candidates.value if cfg.sources is not None else "all"
-    out = grid.candidate_buses(kind)
+    out = grid.candidate_buses("legacy_loads" if kind == "loads" and rule < 2 else kind)
     if kind == "renewables" and not len(out):
         raise ConfigError(
             f"sources.candidates: grid {grid.name!r} has no renewable buses (no static "
             "generators, no mpc.genfuel wind/solar/pv/wave/tidal generator); choose "
             "candidates: all, generators or loads"
         )
+    if kind == "loads" and not len(out):
+        raise ConfigError(
+            f"sources.candidates: grid {grid.name!r} has no bus with a load; choose "
+            "candidates: all or generators"
+        )
     return out
 
 
-def job_config_text(config_text: str) -> str:
+def job_config_text(config_text: str, base: str | Path | None = None) -> str:
     """The part of a config that shapes results: what the jobs get (YAML text).
 
     The config without its :data:`EXECUTION_KEYS` (``report`` keeps ``map: true`` when set).
@@ -113,12 +136,28 @@ def job_config_text(config_text: str) -> str:
     ----------
     config_text : str
         A valid sweep config (YAML text).
+    base : path, optional
+        The config file's folder: relative paths in the text become absolute ones from it
+        (an inertia entry so changed keeps its axis label), so that a worker in another
+        folder reads the same files.
     """
+    from gridnoise.overrides import path_values
+
     data = yaml.safe_load(config_text)
     report = data.get("report") or {}
     data = {k: v for k, v in data.items() if k not in EXECUTION_KEYS}
     if isinstance(report, dict) and report.get("map"):
         data["report"] = {"map": True}
+    for where, value in path_values(data).items() if base is not None else ():
+        if Path(value).expanduser().is_absolute():
+            continue
+        *up, key = where
+        node = data
+        for part in up:
+            node = node[int(part)] if isinstance(node, list) else node[part]
+        if where[0] == "inertia" and not node.get("label"):
+            node["label"] = InertiaConfig.model_validate(node).name  # the label as spelt
+        node[key] = os.path.abspath(Path(base) / Path(value).expanduser())
     return yaml.safe_dump(data, sort_keys=False)
 
 
@@ -128,12 +167,19 @@ def job_config(cfg: SweepConfig) -> SweepConfig:
     return cfg.model_copy(update={"cluster": None, "limits": LimitsConfig(), "report": report})
 
 
-def build_context(cfg: SweepConfig) -> JobContext:
-    """The job context of a parsed job config (:func:`job_config`): grid, operating point."""
+def build_context(cfg: SweepConfig, placement_rule: int = PLACEMENT_RULE) -> JobContext:
+    """The job context of a parsed job config (:func:`job_config`): grid, operating point.
+
+    ``placement_rule`` (:data:`PLACEMENT_RULE`) picks the candidates of random placements.
+    """
     g = cfg.grid
-    grid = load_grid(g.spec, kron=g.kron, merge_below=g.merge_below)
+    grid = load_grid(g.spec, kind=g.kind, kron=g.kron, merge_below=g.merge_below)
     return JobContext(
-        cfg=cfg, grid=grid, op=solve_operating_point(grid), candidates=_candidates(cfg, grid)
+        cfg=cfg,
+        grid=grid,
+        op=solve_operating_point(grid),
+        candidates=_candidates(cfg, grid, placement_rule),
+        placement_rule=placement_rule,
     )
 
 
