@@ -1,4 +1,5 @@
-"""The ``gridnoise`` command line: ``grids``, ``grid``, ``run``, ``config``, ``show``, ``report``.
+"""The ``gridnoise`` command line: ``grids``, ``grid``, ``run``, ``config``, ``show``, ``export``,
+``report``.
 
 User mistakes (bad names, unreadable files, invalid configs) print one line
 ``gridnoise: error: ...`` and exit with code 2, without a traceback.
@@ -371,8 +372,46 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_export(args: argparse.Namespace) -> int:
+    from gridnoise.export import export_netcdf
+    from sweep import read_runs
+
+    ds = _readable_store(args.store)
+    out = Path(args.output)
+    _check_export_target(out, args.overwrite)
+    try:
+        export_netcdf(ds, out, read_runs(Path(args.store)))
+    except (OSError, ValueError) as exc:
+        raise UserError(f"{out}: export failed, nothing written ({exc})") from None
+    done = int(ds["done"].sum())
+    print(
+        f"gridnoise: wrote {out} (NetCDF-4, {out.stat().st_size / 1e6:.3g} MB; "
+        f"{done} of {ds['done'].size} jobs done)"
+    )
+    return 0
+
+
+def _check_export_target(out: Path, overwrite: bool) -> None:
+    """The export's file can be written: no folder there, a file only with --overwrite."""
+    import tempfile
+
+    if out.is_dir():
+        raise UserError(f"{out}: a folder is there, not a file")
+    if out.exists() and not overwrite:
+        raise UserError(f"{out} exists: pass --overwrite to replace it")
+    parent = out.absolute().parent
+    if not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise UserError(f"{out}: {parent} {what}")
+    try:
+        with tempfile.TemporaryFile(dir=parent):
+            pass
+    except OSError as exc:
+        raise UserError(f"{out}: cannot write in {parent} ({exc.strerror})") from None
+
+
 def _add_sweep_commands(sub) -> None:
-    """Register ``run``, ``config``, ``show``, ``report`` on the CLI's subparsers."""
+    """Register ``run``, ``config``, ``show``, ``export``, ``report`` on the CLI's subparsers."""
     s = sub.add_parser("run", help="run (or resume) a sweep from a YAML config")
     s.add_argument("config", help="sweep config (YAML), e.g. configs/quickstart.yaml")
     s.add_argument(
@@ -408,6 +447,12 @@ def _add_sweep_commands(sub) -> None:
     s = sub.add_parser("show", help="print what a store holds (axes, done/failed, config)")
     s.add_argument("store")
     s.set_defaults(func=_cmd_show)
+
+    s = sub.add_parser("export", help="write a store as one NetCDF-4 file")
+    s.add_argument("store")
+    s.add_argument("output", help="the NetCDF file to write, e.g. quickstart.nc")
+    s.add_argument("--overwrite", action="store_true", help="replace the file if it exists")
+    s.set_defaults(func=_cmd_export)
 
     s = sub.add_parser("report", help="write figures and a Markdown summary of a store")
     s.add_argument("store")

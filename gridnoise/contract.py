@@ -6,9 +6,12 @@ job's result from :data:`VARIABLES`, and the readers (:mod:`gridnoise.analysis`,
 constants here. A new observable is a new entry in :data:`VARIABLES` (and a group such as
 :data:`SIMULATED` if readers handle it as one), filled by the job kind that computes it.
 
-``units`` follow UDUNITS spelling (``rad2``, ``rad s-2``, ``1`` for dimensionless);
-``None`` means no ``units`` attribute (booleans, counts, node indices). A ``long_name``
-with ``{…}`` fields is completed by the template from the config (e.g. the window length).
+``units`` are UDUNITS-2 strings, as the CF conventions ask (``rad2``, ``rad s-2``, ``Hz2``,
+``1/h``, ``1`` for dimensionless); quantities per unit of the case's base (powers, flows,
+impedances) are dimensionless, ``1``, and their ``long_name`` says "pu" (``pu`` itself
+would parse as a picodalton). ``None`` means no ``units`` attribute (booleans, counts,
+node indices). A ``long_name`` with ``{…}`` fields is completed by the template from the
+config (e.g. the window length). :func:`pretty_units` writes a unit for an axis label.
 
 Examples
 --------
@@ -16,6 +19,8 @@ Examples
 {'units': 'rad2', 'long_name': 'variance kappa2 of the angle deviation'}
 >>> VARIABLES["max_rocof"].dims
 ('window', 'node')
+>>> pretty_units(VARIABLES["variance"].units), pretty_units("1")
+('rad²', '')
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from dataclasses import dataclass
 __all__ = [
     "AXES",
     "BRANCH",
+    "CONVENTIONS",
     "COORDINATES",
     "DISTURBANCE_DIMS",
     "DISTURBANCE_DISTANCE",
@@ -55,7 +61,12 @@ __all__ = [
     "THEORY",
     "VARIABLES",
     "Variable",
+    "pretty_units",
 ]
+
+#: The root attribute ``Conventions`` of a store: its units are UDUNITS-2 strings, its
+#: variables carry ``units`` and ``long_name``, its coordinates are marked as such.
+CONVENTIONS = "CF-1.10"
 
 # --- dimensions ---------------------------------------------------------------------------
 INERTIA, TAU0, N_SOURCES, PLACEMENT = "inertia", "tau0", "n_sources", "placement"
@@ -116,7 +127,7 @@ _STATISTICS = {  # statistic: (power of the observable's unit, None: dimensionle
 }
 _OBSERVABLES = {  # observable: (dims, unit, what it is)
     "frequency": (_N, "Hz", "frequency deviation theta'/2pi (absolute)"),
-    "flow": (_L, "pu", "line-flow deviation (from -> to, pu on the case's base)"),
+    "flow": (_L, "1", "line-flow deviation (from -> to, pu on the case's base)"),
 }
 
 
@@ -125,7 +136,7 @@ def _moments(name: str) -> dict[str, Variable]:
     dims, unit, what = _OBSERVABLES[name]
     out = {}
     for stat, (power, text) in _STATISTICS.items():
-        units = "1" if power is None else unit + power
+        units = "1" if power is None or unit == "1" else unit + power
         out[f"{name}_{stat}"] = Variable(dims, units, text.format(what=what))
         out[f"{name}_{stat}_stderr"] = Variable(
             dims, units, f"standard error of {name}_{stat} (batch means)"
@@ -168,7 +179,7 @@ VARIABLES: dict[str, Variable] = {
     ),
     # noise jobs: the source placement and the profile
     "resistance_distance": Variable(
-        _N, "1/pu", "resistance distance to the nearest source (rad per pu power)"
+        _N, "1", "resistance distance to the nearest source (pu impedance: rad per pu power)"
     ),
     "participation_number": Variable(
         _N,
@@ -182,9 +193,9 @@ VARIABLES: dict[str, Variable] = {
     **{
         f"green_g{p}": Variable(
             _N,
-            "pu-1",
+            "1",
             f"{p}-particle Green's function summed over the "
-            f"sources, sum_s G_{p}(s, i) (unweighted Laplacian modes)",
+            f"sources, sum_s G_{p}(s, i) (unweighted Laplacian modes; per pu)",
         )
         for p in range(1, 5)
     },
@@ -224,8 +235,8 @@ VARIABLES: dict[str, Variable] = {
     ),
     "noise_series": Variable(
         ("step",),
-        "pu",
-        "sample of the job's noise process dP, held step "
+        "1",
+        "sample of the job's noise process dP (pu), held step "
         "values (first source's process, own random stream)",
     ),
     "noise_dt": Variable((), "s", "time step of noise_series"),
@@ -360,3 +371,24 @@ MAP_VARIABLES = ("bus_x", "bus_y", "branch_from", "branch_to")
 DISTURBANCE_DISTANCE = Variable(_N, "1", "hops to the disturbed bus")
 #: What a disturbance job computes (``distance`` is to the disturbed bus there).
 DISTURBANCE_VARIABLES = ("max_rocof", "arrival_time", "max_frequency_deviation", "rocof_at_step")
+
+
+_SUPERSCRIPTS = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def pretty_units(units: str | None) -> str:
+    """A UDUNITS string as an axis label writes it: powers as superscripts, ``""`` for none.
+
+    Examples
+    --------
+    >>> [pretty_units(u) for u in ("rad2", "rad s-2", "Hz2", "1/h", "s", "1", None)]
+    ['rad²', 'rad s⁻²', 'Hz²', '1/h', 's', '', '']
+    """
+    if units is None or units.strip() in ("", "1"):
+        return ""
+    words = units.split()
+    out = []
+    for word in words:
+        stem = word.rstrip("-0123456789")
+        out.append(stem + word[len(stem) :].translate(_SUPERSCRIPTS) if stem else word)
+    return " ".join(out)

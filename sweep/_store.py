@@ -11,6 +11,7 @@ configuration only.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as dt
 import glob
 import json
@@ -54,6 +55,14 @@ logger = logging.getLogger(__name__)
 FORMAT = "sweep-store/1"
 LOG_GROUP = "_sweep"
 _STRING = np.dtypes.StringDType()
+#: The job messages over the space dims (a coordinate in stores written since it is one).
+ERROR = "error"
+#: ``{name: (long_name, fill, dtype)}`` of the job status arrays over the space dims.
+MASKS: dict[str, tuple[str, Any, Any]] = {
+    "done": ("job finished and its results written", False, bool),
+    "failed": ("job raised; its message is in `error`", False, bool),
+    ERROR: ("error message of the failed job, empty if none", "", _STRING),
+}
 
 
 @contextmanager
@@ -158,17 +167,14 @@ def _skeleton(
         if v.dtype.kind in "fc" or "_FillValue" in template[v.name].encoding:
             encoding[v.name]["_FillValue"] = v.fill
             encoding[v.name]["fill_value"] = v.fill  # chunks never written read as it too
-    masks: dict[str, tuple[str, Any, Any]] = {
-        "done": ("job finished and its results written", False, bool),
-        "failed": ("job raised; its message is in `error`", False, bool),
-        "error": ("error message of the failed job, empty if none", "", _STRING),
-    }
-    for name, (long_name, fill, dtype) in masks.items():
-        data_vars[name] = (
+    for name, (long_name, fill, dtype) in MASKS.items():
+        var = (
             space.dims,
             da.full(space.shape, fill, dtype=dtype, chunks=-1),
             {"long_name": long_name},
         )
+        # the messages are a coordinate: ``ds.where(ds.done)`` masks numbers, not strings
+        (coords if name == ERROR else data_vars)[name] = var
         encoding[name] = {"chunks": chunks}
         _add_shards(encoding[name], space.shape, np.dtype(dtype))
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)
@@ -257,9 +263,44 @@ def open_checked(
         )
     structure = structure_fingerprint(space, schema)
     if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
-        why = _describe_difference(stored, space, structure, config_fingerprint)
-        raise DifferentSweepError(str(path), why)
+        if not _same_but_descriptions(group, stored, space, schema, config_fingerprint):
+            why = _describe_difference(stored, space, structure, config_fingerprint)
+            raise DifferentSweepError(str(path), why)
+        logger.info(
+            "%s: resuming a store whose variables' attributes (units, long names) an "
+            "earlier version wrote; they are kept as they are",
+            path,
+        )
     return group
+
+
+#: Attributes xarray adds to a variable it writes (not the template's own).
+_WRITTEN_ATTRS = frozenset({"coordinates", "_FillValue"})
+
+
+def _same_but_descriptions(
+    group: zarr.Group,
+    stored: Mapping[str, Any],
+    space: ParameterSpace,
+    schema: ResultSchema,
+    config_fp: str | None,
+) -> bool:
+    """Whether the store is this sweep's but for the variables' attributes.
+
+    Attributes describe (units, long names); a store written before they were reworded
+    is the same sweep when, with the attributes it holds in place of the template's, its
+    fingerprint is recomputed exactly.
+    """
+    specs = []
+    for v in schema.variables:
+        member = group.get(v.name)
+        if not isinstance(member, zarr.Array):
+            return False
+        attrs = {k: a for k, a in member.attrs.asdict().items() if k not in _WRITTEN_ATTRS}
+        specs.append(dataclasses.replace(v, attrs=attrs))
+    then = dataclasses.replace(schema, variables=tuple(specs))
+    structure = structure_fingerprint(space, then)
+    return stored.get("sweep_fingerprint") == _combined(structure, config_fp)
 
 
 def _is_sweep_store(path: Path) -> bool:

@@ -13,7 +13,8 @@ import numpy as np
 import xarray as xr
 
 from ._integrity import IntegrityReport, verify_store
-from ._store import quiet_zarr, read_runs
+from ._labels import with_label_indexes
+from ._store import ERROR, quiet_zarr, read_runs
 
 __all__ = ["AxisSummary", "StoreSummary", "open_store", "summarize_store"]
 
@@ -23,12 +24,29 @@ _MAX_ERRORS = 10
 def open_store(store: str | os.PathLike[str], **kwargs: Any) -> xr.Dataset:
     """Open a sweep store lazily (``xarray.open_zarr`` with consolidated metadata).
 
-    Plain ``xarray.open_zarr(path)`` works as well; this only silences zarr's
-    warning about consolidated v3 metadata.
+    Plain ``xarray.open_zarr(path)`` works as well. This also silences zarr's warning
+    about consolidated v3 metadata, reads ``error`` as a coordinate in stores written
+    before it was one (so that ``ds.where(ds.done)`` masks the numbers and leaves the
+    messages be), reads the masks ``done`` and ``failed`` into memory (one byte a job:
+    ``ds.where(ds.done, drop=True)`` needs them computed), and indexes each axis of string labels with a
+    :class:`~sweep._labels.LabelIndex`: the axis then also selects by the value of a
+    string coordinate along it where that value names one entry (a profile name:
+    ``ds.sel(inertia="homogeneous")``).
+
+    Examples
+    --------
+    >>> ds = open_store("quickstart.zarr")  # doctest: +SKIP
+    >>> ds.where(ds.done).sel(inertia="realistic", tau0=5.0).skewness  # doctest: +SKIP
     """
     kwargs.setdefault("consolidated", True)
     with quiet_zarr():
-        return xr.open_zarr(os.fspath(store), **kwargs)
+        ds = xr.open_zarr(os.fspath(store), **kwargs)
+    if ERROR in ds.data_vars:
+        ds = ds.set_coords(ERROR)
+    for mask in ("done", "failed"):  # one byte a job; lazy, `where(ds.done, drop=True)` fails
+        if mask in ds.data_vars:
+            ds[mask] = ds[mask].load()
+    return with_label_indexes(ds)
 
 
 def _builtin(value: Any) -> Any:

@@ -40,10 +40,10 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
-#: Coordinates a store has beside its dimension coordinates: the placement-only layout and
-#: the inertia entries' profile names.
+#: Coordinates a store has beside its dimension coordinates: the placement-only layout,
+#: the inertia entries' profile names and the failed jobs' messages.
 _LAYOUT_COORDS = PLACEMENT_COORDS
-_LABEL_COORDS = ("inertia_profile",)
+_LABEL_COORDS = ("inertia_profile", "error")
 #: Cumulant order p of each standardized statistic (variance is p = 2).
 STATISTIC_ORDER = {"variance": 2, "skewness": 3, "kurtosis": 4}
 
@@ -65,8 +65,8 @@ class NodeClass(enum.StrEnum):
 
 def as_variables(ds: xr.Dataset) -> xr.Dataset:
     """The dataset as the analyses read it: layout coordinates (``is_source``, ``distance``,
-    ``resistance_distance``) as data variables, label coordinates (``inertia_profile``)
-    dropped, so that the statistics carry their dimension coordinates only (and merge).
+    ``resistance_distance``) as data variables, label coordinates (``inertia_profile``,
+    ``error``) dropped, so that the statistics carry their dimension coordinates only (and merge).
     Stores written before the layout coordinates existed pass through unchanged."""
     layout = [c for c in _LAYOUT_COORDS if c in ds.coords]
     labels = [c for c in _LABEL_COORDS if c in ds.coords]

@@ -95,7 +95,7 @@ def store_attrs(cfg, attrs: dict) -> dict:
         out["loading_threshold"] = float(cfg.thresholds.loading)  # fraction of the rating
         out["frequency_convention"] = "absolute frequency deviation theta'/2pi in Hz"
     if cfg.angle_reference != "mean":
-        out["conventions"] = (
+        out["comment"] = (
             "angles relative to the centre of inertia (weights m; d where "
             "sum m = 0); kurtosis is the excess one"
         )

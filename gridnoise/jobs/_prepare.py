@@ -14,6 +14,7 @@ from typing import Any, NamedTuple
 import xarray as xr
 
 from gridnoise.config import SweepConfig, parse_config
+from gridnoise.contract import CONVENTIONS
 from gridnoise.jobs._context import (
     EXECUTION_KEYS,
     JobContext,
@@ -129,6 +130,7 @@ def store_attributes(sweep: PreparedSweep, overrides: Sequence[str] = ()) -> dic
     cfg, ctx = sweep.cfg, sweep.ctx
     meta = ctx.grid.metadata
     return {
+        "Conventions": CONVENTIONS,
         "config": sweep.text,
         "overrides": json.dumps(list(overrides)),
         "seed": cfg.seed,

@@ -132,7 +132,7 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
         "arrival_fraction": dist.arrival_fraction,
         "title": f"gridnoise disturbance {cfg.name!r} on {grid.name}: "
         f"{dist.delta_p:g} MW lost at bus {dist.bus}",
-        "conventions": "RoCoF = d2theta/dt2 in the frame rotating at the rated frequency "
+        "comment": "RoCoF = d2theta/dt2 in the frame rotating at the rated frequency "
         "(absolute, not relative to the network mean); times after the step",
     }
 

@@ -415,7 +415,7 @@ def store_attrs(cfg: SweepConfig, ctx: JobContext) -> dict:
         "noise_sigma": cfg.noise.sigma,
         "coordinates": " ".join(PLACEMENT_COORDS),  # read by xarray: these are coordinates
         "title": f"gridnoise sweep {cfg.name!r} on {ctx.grid.name}",
-        "conventions": "angles relative to the plain network mean; kurtosis is the excess one",
+        "comment": "angles relative to the plain network mean; kurtosis is the excess one",
     }
     if (
         cfg.noise.model == "levy"
