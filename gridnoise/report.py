@@ -361,7 +361,7 @@ def _agreement_table(ag: xr.Dataset) -> list[str]:
 def _decay_table(decays: dict, m) -> list[str]:
     rows = []
     for (source, metric), dd in decays.items():
-        units = "hops" if metric == "hops" else dd.decay_length.attrs.get("units") or "1/pu"
+        units = "hops" if metric == "hops" else "pu"  # resistance distance: pu impedance
         for stat in dd.statistic.values:
             for inertia in dd.inertia.values:
                 for tau in dd.tau0.values:

@@ -18,6 +18,8 @@ import numpy as np
 import xarray as xr
 from xarray.indexes import PandasIndex
 
+from ._space import RESERVED_NAMES
+
 __all__ = ["LabelIndex", "with_label_indexes"]
 
 
@@ -97,11 +99,15 @@ class LabelIndex(PandasIndex):
 
 
 def _naming_coords(ds: xr.Dataset, dim: Hashable) -> list[Hashable]:
-    """The string coordinates along ``dim`` alone, besides its own."""
+    """The string coordinates along ``dim`` alone, besides its own and the engine's
+    (``error``: the jobs' messages, along the only axis of a one-axis sweep)."""
     return [
         name
         for name, coord in ds.coords.items()
-        if name != dim and coord.dims == (dim,) and coord.dtype.kind in "UOT"
+        if name != dim
+        and name not in RESERVED_NAMES
+        and coord.dims == (dim,)
+        and coord.dtype.kind in "UOT"
     ]
 
 
@@ -111,13 +117,15 @@ def with_label_indexes(ds: xr.Dataset) -> xr.Dataset:
     The naming coordinates are the 1-D string coordinates along that axis alone (they are
     read: axes are short). Other indexes, and the data, are left as they are.
     """
-    for dim in list(ds.dims):
+    for dim in map(str, ds.dims):
         index = ds.xindexes.get(dim)
         coords = _naming_coords(ds, dim)
         if type(index) is not PandasIndex or ds[dim].dtype.kind not in "UO" or not coords:
             continue
-        columns = [np.asarray(ds[c].values).astype(str).tolist() for c in coords]
-        labels = np.asarray(ds[dim].values).astype(str).tolist()
-        names = {label: tuple(col[i] for col in columns) for i, label in enumerate(labels)}
+        columns = [[str(v) for v in ds[c].values.tolist()] for c in coords]
+        labels = [str(v) for v in ds[dim].values.tolist()]
+        names = {
+            label: tuple(col[i] for col in columns if col[i]) for i, label in enumerate(labels)
+        }
         ds = ds.drop_indexes(dim).set_xindex(dim, LabelIndex, names=names)
     return ds

@@ -168,13 +168,13 @@ def _skeleton(
             encoding[v.name]["_FillValue"] = v.fill
             encoding[v.name]["fill_value"] = v.fill  # chunks never written read as it too
     for name, (long_name, fill, dtype) in MASKS.items():
-        var = (
+        mask = (
             space.dims,
             da.full(space.shape, fill, dtype=dtype, chunks=-1),
             {"long_name": long_name},
         )
         # the messages are a coordinate: ``ds.where(ds.done)`` masks numbers, not strings
-        (coords if name == ERROR else data_vars)[name] = var
+        (coords if name == ERROR else data_vars)[name] = mask
         encoding[name] = {"chunks": chunks}
         _add_shards(encoding[name], space.shape, np.dtype(dtype))
     ds = xr.Dataset(data_vars, coords=coords, attrs=attrs)

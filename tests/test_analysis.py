@@ -132,7 +132,7 @@ def test_bootstrap_interval_covers_truth():
 def test_resistance_metric(ds):
     dd = distance_decay(ds, metric="resistance", source="theory", bins=8)
     assert dd.sizes["distance"] == 8
-    assert dd.distance.attrs["units"] == "1/pu"
+    assert dd.distance.attrs["units"] == "1"  # pu impedance: dimensionless
     ell = dd.decay_length.sel(n_sources=1, tau0=0.05)
     assert bool(np.isfinite(ell).all()) and bool((ell > 0).all())
     with pytest.raises(KeyError, match="resistance_distance"):

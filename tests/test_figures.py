@@ -172,7 +172,7 @@ def test_optional_job_outputs_are_in_the_store(tiny_store):
     assert ds.observer.values.tolist() == [69, 70, 100, 1, 5]
     counts = ds.histogram.sum("bin")
     assert bool((counts == counts.max()).all())  # every sample binned (with under/overflow)
-    assert ds.noise_series.sizes["step"] == 300 and ds.noise_series.attrs["units"] == "pu"
+    assert ds.noise_series.sizes["step"] == 300 and ds.noise_series.attrs["units"] == "1"
     assert bool(np.isfinite(ds.noise_series).all()) and float(ds.noise_dt.max()) == 0.01
     for p in (1, 2, 3, 4):
         assert ds[f"green_g{p}"].dims == ("n_sources", "placement", "node")

@@ -80,7 +80,7 @@ def test_summary_numbers_match_the_truth(built):
     assert row[9] == ""  # a bounded interval: constrained, not marked
     assert float(row[7]) > 10 * abs(float(row[8]))  # amplitude A against the offset c
     resistance = [r for r in _rows(text, "simulation") if r[1] == "resistance"]
-    assert resistance and all(r[5].endswith("1/pu") for r in resistance)
+    assert resistance and all(r[5].endswith(" pu") for r in resistance)
     # Berry–Esseen rows: statistic, nodes, inertia, τ0, sim, theory, sim P, theory P,
     # asymptotic; one per node class and τ0
     be = [r for r in _rows(text, "kurtosis") if len(r) == 9]

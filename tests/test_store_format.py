@@ -369,3 +369,13 @@ def test_an_export_that_fails_writing_leaves_nothing(six, tmp_path, capsys, monk
     assert main(["export", str(six[1]), str(tmp_path / "six.nc")]) == 2
     assert "No space left on device" in _one_error_line(capsys)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_contract_and_export_doctests():
+    import doctest
+
+    from gridnoise import contract, export
+
+    for module in (contract, export):
+        result = doctest.testmod(module)
+        assert result.attempted > 0 and result.failed == 0, module.__name__

@@ -107,3 +107,28 @@ def test_a_store_whose_variables_were_described_otherwise_resumes(address, tmp_p
     other["spread"] = other["spread"].astype(np.float64)
     with pytest.raises(StoreMismatchError, match="result template"):
         _run(path, address, template=other)
+
+
+def test_the_messages_along_the_only_axis_name_no_entry():
+    """In a one-axis sweep (a disturbance store) ``error`` is a string coordinate along
+    the axis alone: the jobs' messages are not names that select (a StringDType crashed)."""
+    from sweep._labels import with_label_indexes
+
+    messages = np.array(["", "b failed"], dtype=np.dtypes.StringDType())
+    ds = xr.Dataset(
+        {"x": ("p", [1.0, 2.0])},
+        coords={"p": ["a(k=1)", "b"], "kind": ("p", ["a", "b"]), "error": ("p", messages)},
+    )
+    ds = with_label_indexes(ds)
+    assert float(ds.x.sel(p="a")) == 1.0 and float(ds.x.sel(p="b")) == 2.0
+    with pytest.raises(KeyError):
+        ds.sel(p="b failed")
+
+
+def test_label_index_doctests():
+    import doctest
+
+    from sweep import _labels
+
+    result = doctest.testmod(_labels)
+    assert result.attempted > 0 and result.failed == 0

@@ -441,7 +441,7 @@ def _annotate(out: xr.Dataset, metric: Metric, ds: xr.Dataset) -> xr.Dataset:
     if metric is Metric.HOPS:
         units, long_name = "1", "hop distance to the nearest source"
     else:
-        units = ds["resistance_distance"].attrs.get("units", "1/pu")
+        units = ds["resistance_distance"].attrs.get("units", "1")  # pu impedance
         long_name = "resistance distance to the nearest source"
     for name in (
         "distance",

@@ -203,7 +203,7 @@ def synthetic_dataset(
     data["resistance_distance"] = (
         layout,
         resistance,
-        {"units": "1/pu", "long_name": "resistance distance to the nearest source"},
+        {"units": "1", "long_name": "resistance distance to the nearest source (pu impedance)"},
     )
     data["done"] = (job_dims, done, {"long_name": "job finished"})
     data["failed"] = (job_dims, is_failed, {"long_name": "job failed"})
