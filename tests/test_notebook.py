@@ -26,7 +26,7 @@ REPO = Path(__file__).resolve().parents[1]
 NOTEBOOK = REPO / "notebooks" / "explore.ipynb"
 DATA = Path(__file__).parent / "data"
 #: README: the notebook's command, run from the folder that holds quickstart.zarr.
-COMMAND = "jupyter nbconvert --to notebook --execute notebooks/explore.ipynb"
+COMMAND = "jupyter nbconvert --to notebook --execute {notebook}"
 
 SMALL = textwrap.dedent(f"""\
     name: small
@@ -61,14 +61,16 @@ def _clone_like(folder: Path) -> Path:
     return folder
 
 
-def _run_readme_command(folder: Path, store: str | None) -> subprocess.CompletedProcess:
+def _run_readme_command(
+    folder: Path, store: str | None, notebook: str = "notebooks/explore.ipynb"
+) -> subprocess.CompletedProcess:
     """The README's command in a shell started in ``folder`` (which sets PWD, as a user's
     shell does), with ``GRIDNOISE_STORE=store`` unless None."""
     env = {k: v for k, v in os.environ.items() if k not in ("GRIDNOISE_STORE", "PWD")}
     env.update(MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join([str(REPO), env.get("PYTHONPATH", "")]))
     if store is not None:
         env["GRIDNOISE_STORE"] = store
-    jupyter = f"{shlex.quote(sys.executable)} -m {COMMAND}"
+    jupyter = f"{shlex.quote(sys.executable)} -m {COMMAND.format(notebook=notebook)}"
     return subprocess.run(
         ["bash", "-c", f"cd {shlex.quote(str(folder))} && {jupyter}"],
         env=env,
@@ -78,8 +80,8 @@ def _run_readme_command(folder: Path, store: str | None) -> subprocess.Completed
     )
 
 
-def _outputs(folder: Path) -> str:
-    nb = nbformat.read(folder / "notebooks" / "explore.nbconvert.ipynb", as_version=4)
+def _outputs(clone: Path) -> str:
+    nb = nbformat.read(clone / "notebooks" / "explore.nbconvert.ipynb", as_version=4)
     return "\n".join(
         str(out.get("text", "")) + str(out.get("data", {}).get("text/plain", ""))
         for cell in nb.cells
@@ -112,14 +114,16 @@ def test_the_readme_command_finds_quickstart_zarr_in_the_folder_it_runs_in(store
 
 
 def test_the_readme_command_reads_relative_and_absolute_store_paths(stores, tmp_path):
-    folder = _clone_like(tmp_path / "clone")
-    shutil.copytree(stores[1], folder / "runs" / "theory.zarr")
-    relative = _run_readme_command(folder, "runs/theory.zarr")
+    """A relative path from the folder the command runs in, wherever the notebook is."""
+    clone, elsewhere = _clone_like(tmp_path / "clone"), tmp_path / "work"
+    shutil.copytree(stores[1], elsewhere / "runs" / "theory.zarr")
+    notebook = "../clone/notebooks/explore.ipynb"
+    relative = _run_readme_command(elsewhere, "runs/theory.zarr", notebook)
     assert relative.returncode == 0, relative.stderr[-3000:]
-    assert f"store: {folder / 'runs' / 'theory.zarr'}" in _outputs(folder)
-    absolute = _run_readme_command(folder, str(stores[1]))
+    assert f"store: {elsewhere / 'runs' / 'theory.zarr'}" in _outputs(clone)
+    absolute = _run_readme_command(elsewhere, str(stores[1]), notebook)
     assert absolute.returncode == 0, absolute.stderr[-3000:]
-    text = _outputs(folder)
+    text = _outputs(clone)
     assert f"store: {stores[1]}" in text and "theory-only store: nothing to compare" in text
     assert "realistic, M = 1: decay_length" in text
 
