@@ -12,8 +12,9 @@ Store contract
   attributes, and any non-dimension coordinates the axis declares (``Axis(coords=...)``);
 - every template variable over the space dims it depends on, then its own dims;
   cells of jobs not done hold the fill value (NaN for floats);
-- ``done`` and ``failed`` (bool) and ``error`` (str) over the space dims; a job
-  that raises :class:`JobFailed` is failed and keeps the results it carries;
+- ``done`` and ``failed`` (bool) over the space dims, and the coordinate ``error`` (str,
+  the failed jobs' messages; a coordinate so that ``ds.where(ds.done)`` masks the numbers
+  only); a job that raises :class:`JobFailed` is failed and keeps the results it carries;
 - dataset attrs: the caller's ``attrs`` plus ``sweep_fingerprint``,
   ``sweep_config_fingerprint``, ``sweep_root_seed``, ``sweep_space``,
   ``sweep_created``, ``sweep_versions``, ...;
