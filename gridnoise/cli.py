@@ -1,4 +1,5 @@
-"""The ``gridnoise`` command line: ``grids``, ``grid``, ``run``, ``config``, ``show``, ``report``.
+"""The ``gridnoise`` command line: ``grids``, ``grid``, ``run``, ``config``, ``show``, ``report``,
+``verify``.
 
 User mistakes (bad names, unreadable files, invalid configs) print one line
 ``gridnoise: error: ...`` and exit with code 2, without a traceback.
@@ -158,6 +159,7 @@ def _parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_cmd_grid)
 
     _add_sweep_commands(sub)
+    _add_verify_command(sub)
     for s in sub.choices.values():
         _add_verbosity(s, "_sub")
     return p
@@ -166,12 +168,13 @@ def _parser() -> argparse.ArgumentParser:
 def _cmd_run(args: argparse.Namespace) -> int:
     from gridnoise.jobs import (
         fingerprint,
+        input_files,
         kind_for,
         prepare_sweep,
         sample_budgets,
         store_attributes,
     )
-    from sweep import DifferentSweepError, TqdmProgress, run_sweep
+    from sweep import DifferentSweepError, InputChangedError, TqdmProgress, run_sweep
 
     if args.workers is not None and args.scheduler is not None:
         raise UserError("give either --workers or --scheduler, not both")
@@ -202,9 +205,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
             overwrite=args.overwrite,
             progress=_WarnFirst(short, None if args.no_progress else TqdmProgress(desc=cfg.name)),
             limits=cfg.limits.job_limits(),
+            inputs=input_files(cfg),
         )
     except DifferentSweepError as exc:
         raise UserError(_mismatch(store, cfg, exc)) from None
+    except InputChangedError as exc:
+        raise UserError(f"{exc.path} {exc.why}; rerun with --overwrite or restore it") from None
     print(result.summary())
     return 0 if result.ok else 1
 
@@ -425,6 +431,41 @@ def _add_sweep_commands(sub) -> None:
         help="resolution of PNG figures in dots per inch (default 200)",
     )
     s.set_defaults(func=_cmd_report)
+
+
+def _add_verify_command(sub) -> None:
+    """Register ``verify`` on the CLI's subparsers."""
+    s = sub.add_parser(
+        "verify",
+        help="check a store's metadata, coordinates, masks and data chunks; change nothing",
+    )
+    s.add_argument("store")
+    s.set_defaults(func=_cmd_verify)
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
+    """Print one line per damaged part of a store: exit 0 if sound, 1 if damaged, 2 if the
+    path is not a store."""
+    from sweep import StoreMismatchError, check_store
+
+    try:
+        check = check_store(args.store)
+    except StoreMismatchError as exc:
+        raise UserError(str(exc)) from None
+    for line in check.notes:
+        print(f"gridnoise: note: {line}", file=sys.stderr)
+    for line in check.problems:
+        print(line)
+    if check.ok:
+        read = check.integrity.chunks_read if check.integrity is not None else 0
+        print(f"{args.store}: sound ({read} chunks verified)")
+        return 0
+    print(
+        f"gridnoise: {args.store}: {len(check.problems)} damaged; `gridnoise run CONFIG -o "
+        f"{args.store}` repairs the metadata and recomputes the damaged jobs",
+        file=sys.stderr,
+    )
+    return 1
 
 
 #: ``gridnoise report --format`` choices (gridnoise.report.FORMATS, without importing it).

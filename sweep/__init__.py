@@ -18,14 +18,23 @@ Store contract
   ``sweep_config_fingerprint``, ``sweep_root_seed``, ``sweep_space``,
   ``sweep_created``, ``sweep_versions``, ...;
 - run records (wall times, workers) in the attributes of the ``_sweep`` group
-  (``xarray.open_zarr(store, group="_sweep").attrs["runs"]``).
+  (``xarray.open_zarr(store, group="_sweep").attrs["runs"]``);
+- a manifest ``_sweep/manifest.json``: checksums of every metadata document, coordinate
+  chunk and mask chunk, written last; a resume verifies it first, rebuilds what the
+  sweep's definition determines, re-derives the masks from the data where they do not
+  match, and refuses a store whose identity cannot be told (:func:`check_store` checks
+  alone); ``sweep_inputs``: the SHA-256 of the files the jobs read (``inputs=``), a
+  resume with one edited is refused.
 """
 
+from ._check import StoreCheck, check_store
 from ._cluster import JOBQUEUE_KINDS, check_jobqueue_spec, make_jobqueue_cluster
 from ._driver import SweepResult, run_sweep
 from ._errors import (
     DifferentSweepError,
+    InputChangedError,
     JobFailed,
+    StoreDamagedError,
     StoreLockedError,
     StoreMismatchError,
     SweepError,
@@ -44,12 +53,15 @@ __all__ = [
     "Axis",
     "DifferentSweepError",
     "AxisSummary",
+    "InputChangedError",
     "Job",
     "JobLimits",
     "JobFailed",
     "ParameterSpace",
     "ProgressHook",
     "RandomAxis",
+    "StoreCheck",
+    "StoreDamagedError",
     "ResultSchema",
     "StoreLockedError",
     "StoreMismatchError",
@@ -60,6 +72,7 @@ __all__ = [
     "TqdmProgress",
     "VariableSpec",
     "check_jobqueue_spec",
+    "check_store",
     "choose_chunks",
     "extract_result",
     "job_threads",

@@ -5,6 +5,7 @@ from __future__ import annotations
 import array
 import dataclasses
 import datetime as dt
+import functools
 import itertools
 import logging
 import os
@@ -31,7 +32,9 @@ from ._integrity import IntegrityReport, verify_store
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
 from ._limits import JobLimits
 from ._lock import StoreLock
+from ._manifest import refresh_masks, snapshot, write_manifest
 from ._progress import ProgressHook
+from ._repair import Reopened, input_digests
 from ._space import ParameterSpace
 from ._store import prepare_store, store_array, store_path, write_run
 from ._threads import local_layout
@@ -316,6 +319,7 @@ def _run_record(
     writer: StoreWriter,
     check: IntegrityReport,
     placement: Placement | None = None,
+    rebuilt: Sequence[str] = (),
 ) -> dict[str, Any]:
     record: dict[str, Any] = {
         "status": status,
@@ -336,6 +340,7 @@ def _run_record(
         "verify_seconds": round(check.seconds, 3),
         "bad_chunks": list(check.bad_chunks[:_MAX_ERRORS_KEPT]),
         "repaired": check.n_damaged,
+        "rebuilt_metadata": list(rebuilt),
     }
     if d is not None:
         seconds = np.asarray(d.job_seconds)
@@ -350,6 +355,26 @@ def _run_record(
             limits=dataclasses.asdict(d.limits) if d.limits is not None else None,
         )
     return record
+
+
+def _verified(path: Path, group: Any, reopened: Reopened) -> IntegrityReport:
+    """Verify the data chunks, write the verified masks back, then the manifest."""
+    check = verify_store(path, derive=not reopened.masks_trusted)
+    for rel in check.unreadable:  # their jobs are recomputed; zarr rewrites them whole
+        (path / rel).unlink(missing_ok=True)
+    if not check.ok:
+        for name, mask in (("failed", check.failed), ("done", check.done)):
+            store_array(group, name).with_config({"write_empty_chunks": True})[...] = mask
+    write_manifest(
+        path,
+        snapshot(
+            path,
+            chunks=reopened.chunks,
+            arrays=reopened.arrays,
+            coordinates=reopened.coordinates,
+        ),
+    )
+    return check
 
 
 def run_sweep(
@@ -373,6 +398,7 @@ def run_sweep(
     flush_interval: float = 5.0,
     jobs_per_chunk: int | None = None,
     limits: JobLimits | None = None,
+    inputs: Sequence[str | os.PathLike[str]] = (),
 ) -> SweepResult:
     """Run every job of a parameter space not yet done, streaming results into a Zarr store.
 
@@ -428,6 +454,10 @@ def run_sweep(
         recorded failed (its message names the limit) and the sweep goes on. The
         workers the sweep starts then run without dask's profiler, which cannot see
         into the children (:func:`sweep._cluster.connect`).
+    inputs : sequence of path, optional
+        Files the jobs read (a data table, a model file). Their SHA-256 digests are
+        recorded in the store (root attribute ``sweep_inputs``, ``{path: digest}`` as
+        JSON); a resume with one of them edited is refused (:class:`InputChangedError`).
 
     Returns
     -------
@@ -437,8 +467,9 @@ def run_sweep(
     Raises
     ------
     StoreMismatchError
-        If ``store`` holds another sweep (different fingerprint) and not
-        ``overwrite``, or is not a sweep store.
+        If ``store`` holds another sweep (different fingerprint), was written from
+        other input files (:class:`InputChangedError`) or is damaged beyond repair
+        (:class:`StoreDamagedError`), and not ``overwrite``; or is not a sweep store.
     StoreLockedError
         If another live process is running a sweep on ``store``.
     TemplateError
@@ -459,7 +490,7 @@ def run_sweep(
     schema = make_schema(template, space.dims, depends_on)
     chunks = choose_chunks(space.shape, bytes_per_job(schema), jobs_per_chunk)
     with StoreLock(path), _sigterm_as_exit():
-        group = prepare_store(
+        group, reopened = prepare_store(
             path,
             space,
             schema,
@@ -468,13 +499,18 @@ def run_sweep(
             attrs=attrs or {},
             config_fingerprint=fingerprint,
             overwrite=overwrite,
+            inputs=input_digests(inputs),
         )
         chunks = tuple(store_array(group, "done").chunks)
-        check = verify_store(path)
-        for rel in check.unreadable:  # their jobs are recomputed; zarr rewrites them whole
-            (path / rel).unlink(missing_ok=True)
+        check = _verified(path, group, reopened)
         writer = StoreWriter(
-            group, space.dims, space.shape, chunks, schema, masks=(check.done, check.failed)
+            group,
+            space.dims,
+            space.shape,
+            chunks,
+            schema,
+            masks=(check.done, check.failed),
+            on_flush=functools.partial(refresh_masks, path),
         )
         todo = np.flatnonzero(~writer.done.ravel())
         skipped = space.size - len(todo)
@@ -516,7 +552,15 @@ def run_sweep(
                     index = write_run(
                         path,
                         _run_record(
-                            "running", started, address, None, 0.0, writer, check, placement
+                            "running",
+                            started,
+                            address,
+                            None,
+                            0.0,
+                            writer,
+                            check,
+                            placement,
+                            reopened.repairs,
                         ),
                     )
                     dispatcher = _Dispatcher(
@@ -551,6 +595,7 @@ def run_sweep(
                             writer,
                             check,
                             placement,
+                            reopened.repairs,
                         ),
                         index,
                     )

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 __all__ = [
     "DifferentSweepError",
+    "InputChangedError",
     "JobFailed",
     "StoreLockedError",
+    "StoreDamagedError",
     "StoreMismatchError",
     "SweepError",
     "TemplateError",
@@ -45,6 +47,34 @@ class DifferentSweepError(StoreMismatchError):
 
     def __reduce__(self):
         return type(self), (self.store, self.why)
+
+
+class InputChangedError(StoreMismatchError):
+    """A file the sweep reads differs from the one its store was written with.
+
+    Attributes
+    ----------
+    path : str
+        The file, as the sweep names it.
+    why : str
+        What is wrong with it, e.g. ``"was edited since the store ... was written"``.
+    """
+
+    def __init__(self, path: str, why: str) -> None:
+        self.path, self.why = str(path), why
+        super().__init__(
+            f"{path} {why}; rerun with overwrite=True to restart the store, or restore it"
+        )
+
+    def __reduce__(self):
+        return type(self), (self.path, self.why)
+
+
+class StoreDamagedError(StoreMismatchError):
+    """A store's metadata is damaged beyond what can be rebuilt from the sweep's definition.
+
+    Raised before anything is written: the store is left as it was.
+    """
 
 
 class StoreLockedError(SweepError):

@@ -9,8 +9,12 @@ chunk that holds a finished job's data once and finds
 - jobs marked done whose cells hold the fill value in every variable over all space
   dimensions: ``done`` set while the data never reached the disk (a forced mask).
 
-The jobs touched by either lose their ``done`` (or ``failed``) mark, so that a resume
-recomputes exactly them, and only them.
+- jobs whose marks disagree with their error message (``failed`` without one, ``done``
+  with one): their marks are re-derived from the data, as are all of them when the masks
+  themselves are untrusted (``derive=True``: their manifest entry does not match).
+
+The jobs touched by any of these lose their ``done`` (or ``failed``) mark, so that a
+resume recomputes exactly them, and only them.
 """
 
 from __future__ import annotations
@@ -57,6 +61,9 @@ class IntegrityReport:
         zarr cannot write into a shard whose index is damaged.
     unwritten : int
         Jobs marked done whose data cells all hold the fill value.
+    corrected : int
+        Jobs not damaged whose masks on disk differ from the verified ones (a failed
+        job marked done, a done job marked failed or pending): to write back.
     chunks_read : int
         Chunks read and decoded.
     seconds : float
@@ -69,6 +76,7 @@ class IntegrityReport:
     bad_chunks: tuple[str, ...]
     unreadable: tuple[str, ...]
     unwritten: int
+    corrected: int
     chunks_read: int
     seconds: float
 
@@ -79,16 +87,21 @@ class IntegrityReport:
 
     @property
     def ok(self) -> bool:
-        return not self.bad_chunks and not self.damaged.any()
+        return not self.bad_chunks and not self.damaged.any() and not self.corrected
 
     def summary(self) -> str:
         """One line: chunks read, bad chunks, jobs to recompute."""
         head = f"{self.chunks_read} chunks verified in {self.seconds:.2f} s"
         if self.ok:
             return f"{head}: all present and readable"
+        corrected = (
+            f", {self.corrected} jobs whose done/failed marks disagree with their data"
+            if self.corrected
+            else ""
+        )
         return (
             f"{head}: {len(self.bad_chunks)} bad chunks, {self.unwritten} jobs marked done "
-            f"without data; {self.n_damaged} jobs to recompute"
+            f"without data{corrected}; {self.n_damaged} jobs to recompute"
         )
 
 
@@ -179,8 +192,9 @@ class _Verifier:
         self.unreadable: list[str] = []
         self.read = 0
 
-    def _chunks(self, arr: zarr.Array, name: str, need: np.ndarray):
-        """``(region, values or None)`` for every stored unit of ``arr`` where ``need``."""
+    def _chunks(self, arr: zarr.Array, name: str, need: np.ndarray, expect: np.ndarray):
+        """``(region, values or None)`` for every stored unit of ``arr`` where ``need``;
+        a missing unit is damage where ``expect`` (jobs marked resolved), else just absent."""
         unit = tuple(getattr(arr, "shards", None) or arr.chunks)
         k = need.ndim
         files = _chunk_files(self.path / name)
@@ -193,7 +207,8 @@ class _Verifier:
             key = encode(cid + (0,) * (arr.ndim - k))
             if key not in files:
                 if self.complete:
-                    self.bad.append(f"{name}/{key}: missing")
+                    if expect[region].any():
+                        self.bad.append(f"{name}/{key}: missing")
                     yield region, None
                 else:
                     yield (
@@ -235,48 +250,93 @@ class _Verifier:
                 lost[region] = True
         return out, lost
 
-    def run(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-        # a lost mask chunk leaves its jobs unmarked: pending, so run again
-        done, lost_done = self._mask("done")
-        failed, lost_failed = self._mask("failed")
-        damaged = lost_done | lost_failed
-        if failed.any():  # the messages of failed jobs must be readable
-            for region, values in self._chunks(store_array(self.group, "error"), "error", failed):
-                if values is None:
-                    damaged[region] |= failed[region]
+    def _messages(self, need: np.ndarray, expect: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per job: a non-empty error message, and whether its message is unknown."""
+        message = np.zeros(self.shape, dtype=bool)
+        unknown = np.zeros(self.shape, dtype=bool)
+        arr = store_array(self.group, "error")
+        for region, values in self._chunks(arr, "error", need, expect):
+            if values is None:
+                unknown[region] = True
+            else:
+                message[region] = np.asarray(values) != ""
+        return message, unknown
+
+    def _data(self, done: np.ndarray, expect: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per job: a chunk of its results is missing or unreadable, and every cell of its
+        results over all space dims holds the fill value."""
+        lost = np.zeros(self.shape, dtype=bool)
         all_fill = done.copy()
         for name, space_dims in self.depends.items():
             axes = tuple(self.dims.index(d) for d in space_dims)
             others = tuple(a for a in range(len(self.dims)) if a not in axes)
             need = done.any(axis=others) if others else done
+            hope = expect.any(axis=others) if others else expect
             arr = store_array(self.group, name)
             full = len(axes) == len(self.dims)
-            for region, values in self._chunks(arr, name, np.asarray(need)):
+            for region, values in self._chunks(arr, name, np.asarray(need), np.asarray(hope)):
                 spots = [slice(None)] * len(self.dims)
                 for a, r in zip(axes, region, strict=True):
                     spots[a] = r
                 where = tuple(spots)
                 if values is None:
-                    damaged[where] |= done[where]
+                    lost[where] |= done[where]
                 elif full:
                     all_fill[where] &= _is_fill(values, arr.fill_value, arr.ndim - len(axes))
         if not any(len(d) == len(self.dims) for d in self.depends.values()):
             all_fill[...] = False  # no variable over every dimension: nothing to tell by
-        unwritten = int((all_fill & ~damaged).sum())
-        damaged |= all_fill
-        return done & ~damaged, failed & ~damaged, damaged, unwritten
+        return lost, all_fill
+
+    def run(self, derive: bool) -> dict[str, Any]:
+        """The verified masks; ``derive``: from the data alone (the masks are untrusted).
+
+        A job is failed if its error message is not empty, done if its message is empty
+        and its results are on disk and not all fill values; jobs whose masks disagree
+        with their message, or whose mask chunk is lost, are re-derived so.
+        """
+        stored_done, lost_done = self._mask("done")
+        stored_failed, lost_failed = self._mask("failed")
+        marked = stored_done | stored_failed
+        rederive = np.full(self.shape, derive) | lost_done | lost_failed
+        message, unknown = self._messages(marked | rederive, marked & ~rederive)
+        inconsistent = ~rederive & ~unknown & ((stored_failed & ~message) | (stored_done & message))
+        rederive |= inconsistent
+        done = np.where(rederive, ~message, stored_done) & ~unknown
+        failed = np.where(rederive, message, stored_failed) & ~unknown & ~done
+        lost, all_fill = self._data(done | stored_done, stored_done & ~rederive)
+        unwritten = int((stored_done & all_fill & ~lost).sum())
+        done &= ~lost & ~all_fill
+        damaged = (stored_done & ~done) | (stored_failed & ~failed & ~done)
+        changed = (done != stored_done) | (failed != stored_failed)
+        return {
+            "done": done,
+            "failed": failed,
+            "damaged": damaged,
+            "unwritten": unwritten,
+            "corrected": int((changed & ~damaged).sum()),
+        }
 
 
-def verify_store(store: str | os.PathLike[str]) -> IntegrityReport:
+def verify_store(
+    store: str | os.PathLike[str], *, derive: bool = False, log: bool = True
+) -> IntegrityReport:
     """Check that every job marked done (or failed) in a store has readable results.
 
     Reads each chunk holding a resolved job's data once (so its checksum is verified)
-    and checks that the chunks of done jobs exist and that their data is not all fill.
+    and checks that the chunks of done jobs exist and that their data is not all fill,
+    and that the masks agree with the error messages (a failed job has one, a done job
+    none); jobs whose masks disagree are judged by their data, as with ``derive``.
 
     Parameters
     ----------
     store : path
         A store written by :func:`sweep.run_sweep`.
+    derive : bool, optional
+        Ignore the ``done``/``failed`` masks (they are untrusted: their manifest entry
+        does not match) and derive them from the data: a job is failed if its message
+        is not empty, done if its results are on disk, readable and not all fill.
+    log : bool, optional
+        Log the finding (a warning naming the bad chunks, if any).
 
     Returns
     -------
@@ -285,17 +345,16 @@ def verify_store(store: str | os.PathLike[str]) -> IntegrityReport:
     """
     start = time.perf_counter()
     v = _Verifier(Path(os.fspath(store)))
-    done, failed, damaged, unwritten = v.run()
+    found = v.run(derive)
     report = IntegrityReport(
-        done=done,
-        failed=failed,
-        damaged=damaged,
+        **found,
         bad_chunks=tuple(v.bad),
         unreadable=tuple(v.unreadable),
-        unwritten=unwritten,
         chunks_read=v.read,
         seconds=time.perf_counter() - start,
     )
+    if not log:
+        return report
     (logger.info if report.ok else logger.warning)("store %s: %s", store, report.summary())
     for line in report.bad_chunks[:20]:
         logger.warning("store %s: %s", store, line)

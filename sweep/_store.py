@@ -25,7 +25,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import dask.array as da
 import numpy as np
@@ -35,11 +35,25 @@ import zarr
 from ._errors import DifferentSweepError, StoreMismatchError
 from ._hashing import digest, to_builtin
 from ._layout import CHUNK_COMPRESSORS, COMPLETE_CHUNKS, ResultSchema, choose_shards
+from ._manifest import (
+    MANIFEST_ATTR,
+    ManifestError,
+    read_document,
+    read_manifest,
+    refresh_documents,
+    snapshot,
+    write_manifest,
+)
 from ._space import ParameterSpace
+
+if TYPE_CHECKING:
+    from ._repair import Reopened
 
 __all__ = [
     "FORMAT",
+    "INPUTS_ATTR",
     "LOG_GROUP",
+    "check_identity",
     "create_store",
     "open_checked",
     "prepare_store",
@@ -53,16 +67,23 @@ logger = logging.getLogger(__name__)
 
 FORMAT = "sweep-store/1"
 LOG_GROUP = "_sweep"
+#: Root attribute: ``{path: SHA-256}`` (JSON) of the files the sweep's jobs read.
+INPUTS_ATTR = "sweep_inputs"
 _STRING = np.dtypes.StringDType()
+#: The consolidated metadata of a group without members, as zarr writes it.
+_EMPTY_CONSOLIDATED = {"kind": "inline", "must_understand": False, "metadata": {}}
 
 
 @contextmanager
 def quiet_zarr() -> Iterator[None]:
-    """Silence zarr's by-design warnings: consolidated v3 metadata, and fixed-width
-    strings (the axis labels: NumPy ``<U``, so they read back as plain ``str``)."""
+    """Silence zarr's by-design warnings: consolidated v3 metadata, fixed-width strings
+    (the axis labels: NumPy ``<U``, so they read back as plain ``str``), and the manifest
+    file found where zarr looks for groups and arrays."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part")
         warnings.filterwarnings("ignore", message=r"The data type \(FixedLengthUTF32")
+        # the manifest, a file among the run records' group (zarr lists it, not ours)
+        warnings.filterwarnings("ignore", message="Object at manifest.json is not recognized")
         yield
 
 
@@ -94,7 +115,11 @@ def _versions() -> str:
 
 
 def _root_attrs(
-    space: ParameterSpace, schema: ResultSchema, attrs: Mapping[str, Any], config_fp: str | None
+    space: ParameterSpace,
+    schema: ResultSchema,
+    attrs: Mapping[str, Any],
+    config_fp: str | None,
+    inputs: Mapping[str, str],
 ) -> dict[str, Any]:
     bad = sorted(k for k in attrs if not isinstance(k, str) or k.startswith("sweep_"))
     if bad:
@@ -118,6 +143,8 @@ def _root_attrs(
         sweep_versions=_versions(),
     )
     root[COMPLETE_CHUNKS[0]] = COMPLETE_CHUNKS[1]
+    root[MANIFEST_ATTR[0]] = MANIFEST_ATTR[1]
+    root[INPUTS_ATTR] = json.dumps(dict(inputs), sort_keys=True)
     return root
 
 
@@ -187,14 +214,16 @@ def create_store(
     *,
     attrs: Mapping[str, Any],
     config_fingerprint: str | None,
+    inputs: Mapping[str, str] | None = None,
 ) -> None:
     """Create the skeleton of a store at ``path``, replacing what is there.
 
     The new store is written beside ``path`` and renamed into place; a store
     already at ``path`` is renamed away first and deleted last, so that a crash
-    at any moment leaves either the old store, the new one, or none.
+    at any moment leaves either the old store, the new one, or none. Its manifest
+    (:mod:`sweep._manifest`) is written last, before the rename.
     """
-    root_attrs = _root_attrs(space, schema, attrs, config_fingerprint)
+    root_attrs = _root_attrs(space, schema, attrs, config_fingerprint, inputs or {})
     ds, encoding = _skeleton(space, schema, template, chunks, root_attrs)
     tmp = path.with_name(f".{path.name}.creating-{uuid.uuid4().hex[:8]}")
     with quiet_zarr():
@@ -203,6 +232,8 @@ def create_store(
         )
         zarr.open_group(str(tmp / LOG_GROUP), mode="w", zarr_format=3, attributes={"runs": []})
         zarr.consolidate_metadata(str(tmp))  # with `_sweep`: xr.open_zarr(group=...) opens it
+    manifest = snapshot(tmp, chunks=chunks, arrays=map(str, ds.variables), coordinates=ds.coords)
+    write_manifest(tmp, manifest)
     old = None
     if path.exists():
         old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
@@ -231,6 +262,32 @@ def _describe_difference(
     return "; ".join(parts) or "fingerprints differ"
 
 
+def check_identity(
+    path: Path,
+    stored: Mapping[str, Any],
+    space: ParameterSpace,
+    schema: ResultSchema,
+    config_fingerprint: str | None,
+) -> None:
+    """Refuse a store whose root attributes ``stored`` are not those of this sweep.
+
+    Raises
+    ------
+    StoreMismatchError
+        If they are not a sweep store's; DifferentSweepError if of another sweep.
+    """
+    if stored.get("sweep_format") != FORMAT:
+        raise StoreMismatchError(
+            f"{path} exists and is not a sweep store "
+            f"(sweep_format={stored.get('sweep_format')!r}); "
+            "remove it or choose another path"
+        )
+    structure = structure_fingerprint(space, schema)
+    if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
+        why = _describe_difference(stored, space, structure, config_fingerprint)
+        raise DifferentSweepError(str(path), why)
+
+
 def open_checked(
     path: Path, space: ParameterSpace, schema: ResultSchema, config_fingerprint: str | None
 ) -> zarr.Group:
@@ -249,31 +306,29 @@ def open_checked(
         raise StoreMismatchError(
             f"{path} exists and is not a sweep store ({exc}); remove it or choose another path"
         ) from exc
-    if stored.get("sweep_format") != FORMAT:
-        raise StoreMismatchError(
-            f"{path} exists and is not a sweep store "
-            f"(sweep_format={stored.get('sweep_format')!r}); "
-            "remove it or choose another path"
-        )
-    structure = structure_fingerprint(space, schema)
-    if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
-        why = _describe_difference(stored, space, structure, config_fingerprint)
-        raise DifferentSweepError(str(path), why)
+    check_identity(path, stored, space, schema, config_fingerprint)
     return group
 
 
 def _is_sweep_store(path: Path) -> bool:
+    """The root document says so, or (root damaged) the store's intact manifest does."""
     try:
         meta = json.loads((path / "zarr.json").read_text())
-    except (OSError, ValueError):
+        if isinstance(meta, dict) and meta.get("attributes", {}).get("sweep_format") == FORMAT:
+            return True
+    except (OSError, ValueError, AttributeError):
+        pass
+    try:
+        manifest = read_manifest(path)
+    except (ManifestError, OSError):
         return False
-    return isinstance(meta, dict) and meta.get("attributes", {}).get("sweep_format") == FORMAT
+    return manifest is not None and manifest.attributes.get("sweep_format") == FORMAT
 
 
 #: zarr's temporary chunk files (``<key>.<uuid4 hex>.partial``, renamed into place when whole)
 _ZARR_PARTIAL = re.compile(r"\.[0-9a-f]{32}\.partial$")
 #: our temporary stores beside ``path`` (:func:`create_store`)
-_OUR_TEMPS = re.compile(r"\.(creating|old)-[0-9a-f]{8}$")
+_OUR_TEMPS = re.compile(r"\.(creating-|old-|derived-)[0-9a-z_]{8}$")
 
 
 def _remove_debris(path: Path) -> None:
@@ -313,33 +368,46 @@ def prepare_store(
     attrs: Mapping[str, Any],
     config_fingerprint: str | None,
     overwrite: bool,
-) -> zarr.Group:
+    inputs: Mapping[str, str] | None = None,
+) -> tuple[zarr.Group, Reopened]:
     """Create, restart or reopen the store of a sweep (the caller holds its lock).
 
     Nothing at ``path`` is touched before it is known to be a sweep store (or
-    missing, or an empty folder): anything else is refused as it is.
+    missing, or an empty folder) of this sweep, with the same input files: anything
+    else is refused as it is. A store reopened has its metadata and coordinates
+    verified and, where damaged, rebuilt (:func:`sweep._repair.reopen_store`).
 
     Returns
     -------
     zarr.Group
         The root group, open for writing.
+    Reopened
+        What the reopening found (nothing, for a new store).
 
     Raises
     ------
     StoreMismatchError
         If ``path`` exists and is not a sweep store, or (unless ``overwrite``)
-        holds another sweep.
+        holds another sweep, was written from other input files, or cannot be repaired.
     """
+    from ._repair import Reopened, reopen_store
+
+    inputs = dict(inputs or {})
     kind = _kind(path)
     if kind == "other":
         what = "a file, not a sweep store" if path.is_file() else "not a sweep store"
         raise StoreMismatchError(
             f"{path} exists and is {what}; nothing was changed: remove it or choose another path"
         )
-    _remove_debris(path)
-    if kind == "store" and overwrite:
-        logger.info("overwriting store %s", path)
-    if overwrite or kind == "new":
+    if kind == "store" and not overwrite:
+        reopened = reopen_store(
+            path, space, schema, template, config_fingerprint=config_fingerprint, inputs=inputs
+        )
+        _remove_debris(path)
+    else:
+        _remove_debris(path)
+        if kind == "store":
+            logger.info("overwriting store %s", path)
         if path.is_dir() and not any(path.iterdir()):
             path.rmdir()
         create_store(
@@ -350,9 +418,13 @@ def prepare_store(
             chunks,
             attrs=attrs,
             config_fingerprint=config_fingerprint,
+            inputs=inputs,
         )
+        manifest = read_manifest(path)
+        assert manifest is not None  # just written
+        reopened = Reopened(True, (), manifest.chunks, manifest.arrays, manifest.coordinates)
     with quiet_zarr():
-        return open_checked(path, space, schema, config_fingerprint)
+        return open_checked(path, space, schema, config_fingerprint), reopened
 
 
 def read_runs(path: Path) -> list[dict[str, Any]]:
@@ -379,9 +451,24 @@ def write_run(path: Path, record: Mapping[str, Any], index: int | None = None) -
     else:
         runs[index] = to_builtin(dict(record))
     group.attrs["runs"] = runs
-    with quiet_zarr():  # keep the consolidated copy of the records current
-        zarr.consolidate_metadata(str(path))
+    _update_consolidated_log(Path(path))
+    refresh_documents(path)
     return index
+
+
+def _update_consolidated_log(path: Path) -> None:
+    """Keep the consolidated copy of the run records current: only the ``_sweep`` entry
+    of the root document changes (the arrays' entries stay those verified at reopening,
+    whatever happened to the arrays' own documents since)."""
+    root, log = read_document(path / "zarr.json"), read_document(path / LOG_GROUP / "zarr.json")
+    entries = ((root or {}).get("consolidated_metadata") or {}).get("metadata")
+    if not isinstance(entries, dict) or log is None:
+        logger.warning("store %s: root metadata unreadable; a resume rebuilds it", path)
+        return
+    entries[LOG_GROUP] = {**log, "consolidated_metadata": _EMPTY_CONSOLIDATED}
+    tmp = path / f".zarr.json.{uuid.uuid4().hex[:8]}.tmp"
+    tmp.write_text(json.dumps(root, indent=2, allow_nan=True))
+    os.replace(tmp, path / "zarr.json")
 
 
 def store_path(store: str | os.PathLike[str]) -> Path:

@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._integrity import IntegrityReport, verify_store
+from ._check import check_store
+from ._integrity import IntegrityReport
 from ._store import quiet_zarr, read_runs
 
 __all__ = ["AxisSummary", "StoreSummary", "open_store", "summarize_store"]
@@ -70,6 +71,7 @@ class StoreSummary:
     errors: tuple[tuple[dict[str, Any], str], ...] = ()
     runs: tuple[dict[str, Any], ...] = field(default=(), repr=False)
     integrity: IntegrityReport | None = field(default=None, repr=False)
+    damage: tuple[str, ...] = ()
 
     @property
     def pending(self) -> int:
@@ -93,8 +95,16 @@ class StoreSummary:
             lines += [f"  corrupt chunk {line}" for line in shown]
             if len(self.integrity.bad_chunks) > len(shown):
                 lines.append(f"  ... and {len(self.integrity.bad_chunks) - len(shown)} more")
-            if not self.integrity.ok:
-                lines.append("  (a resume, e.g. `gridnoise run` again, recomputes those jobs)")
+            chunks = set(self.integrity.bad_chunks)
+            damage = [d for d in self.damage if d not in chunks]
+            lines += [f"  damaged {line}" for line in damage[:_MAX_ERRORS]]
+            if len(damage) > _MAX_ERRORS:
+                lines.append(f"  ... and {len(damage) - _MAX_ERRORS} more")
+            if not self.integrity.ok or damage:
+                lines.append(
+                    "  (a resume, e.g. `gridnoise run` again, repairs the metadata and "
+                    "recomputes those jobs)"
+                )
         if self.errors:
             lines.append(f"failures (first {len(self.errors)} of {self.failed}):")
             for labels, message in self.errors:
@@ -129,15 +139,19 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
     store : path
         A store written by :func:`sweep.run_sweep`.
 
-    Every chunk holding a finished job's data is read once and its checksum verified
-    (:func:`sweep._integrity.verify_store`); the summary names the corrupt chunks.
+    Every chunk holding a finished job's data is read once and its checksum verified,
+    and the metadata, coordinates and masks are checked against the store's manifest
+    (:func:`sweep.check_store`); the summary names what is damaged.
 
     Returns
     -------
     StoreSummary
     """
     ds = open_store(store)
-    integrity = verify_store(store)
+    check = check_store(store)
+    integrity = check.integrity
+    if integrity is None:
+        raise ValueError(f"{store}: {'; '.join(check.problems)}")
     done, failed = integrity.done, integrity.failed  # damaged jobs count as pending
     dims = tuple(map(str, ds["done"].dims))
     axes = tuple(
@@ -170,4 +184,5 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
         errors=tuple(errors),
         runs=tuple(read_runs(Path(os.fspath(store)))),
         integrity=integrity,
+        damage=check.problems,
     )

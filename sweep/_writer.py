@@ -14,7 +14,7 @@ import logging
 import re
 import time
 from collections import OrderedDict
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib.metadata import version
 
@@ -98,6 +98,9 @@ class StoreWriter:
         The store's masks as verified (:func:`sweep._integrity.verify_store`): jobs
         not marked done here are run again and their chunks rewritten from scratch;
         default: read from the store.
+    on_flush : callable, optional
+        Called after each flush, once the masks are written (the driver records their
+        checksums in the store's manifest).
 
     Attributes
     ----------
@@ -117,9 +120,11 @@ class StoreWriter:
         chunks: tuple[int, ...],
         schema: ResultSchema,
         masks: tuple[np.ndarray, np.ndarray] | None = None,
+        on_flush: Callable[[], None] | None = None,
     ) -> None:
         _check_zarr_writes_atomically()
         self._group = group
+        self._on_flush = on_flush
         self._dims, self._shape, self._chunks = space_dims, space_shape, chunks
         # every chunk is written, all-fill ones too: a missing chunk is damage (_integrity)
         self._arrays = {
@@ -287,6 +292,8 @@ class StoreWriter:
         for buf in main:
             self._arrays["failed"][buf.region] = self.failed[buf.region]
             self._arrays["done"][buf.region] = self.done[buf.region]
+        if self._on_flush is not None:
+            self._on_flush()
         for written in (*main, *subs):
             written.dirty = False
         for cid in [c for c, b in self._main.items() if b.complete]:

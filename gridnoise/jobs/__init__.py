@@ -27,6 +27,7 @@ from gridnoise.jobs._kind import JobKind, kind_for
 from gridnoise.jobs._prepare import (
     PreparedSweep,
     fingerprint,
+    input_files,
     prepare_sweep,
     result_keys,
     store_attributes,
@@ -45,6 +46,7 @@ __all__ = [
     "disturbance",
     "fingerprint",
     "inertia_axis",
+    "input_files",
     "job_config",
     "job_config_text",
     "kind_for",

@@ -26,6 +26,7 @@ from gridnoise.jobs._kind import kind_for
 __all__ = [
     "PreparedSweep",
     "fingerprint",
+    "input_files",
     "prepare_sweep",
     "result_keys",
     "store_attributes",
@@ -99,6 +100,19 @@ def fingerprint(cfg: SweepConfig | str) -> str:
     if isinstance(cfg, str):
         cfg = parse_config(cfg)
     return hashlib.sha256(json.dumps(result_keys(cfg), sort_keys=True).encode()).hexdigest()[:16]
+
+
+def input_files(cfg: SweepConfig) -> tuple[str, ...]:
+    """The files a config names, as it names them: the case file (``grid.file``) and
+    every inertia profile's CSV (``inertia[k].path``).
+
+    Not part of :func:`fingerprint` (which names them, not their contents): the engine
+    records their SHA-256 beside it and refuses to resume a store from edited ones
+    (``sweep.run_sweep(inputs=...)``).
+    """
+    files = [str(cfg.grid.file)] if cfg.grid.file is not None else []
+    files += [str(i.path) for i in cfg.inertia if i.path is not None]
+    return tuple(dict.fromkeys(files))
 
 
 def versions() -> dict[str, str]:
