@@ -98,7 +98,7 @@ def _legacy_problems(store: Path, notes: list[str]) -> list[str]:
     copies = ((root.get("consolidated_metadata") or {}).get("metadata")) or {}
     out = []
     for name, copy in sorted(copies.items()):
-        if copy.get("node_type") != "array":
+        if not isinstance(copy, dict) or copy.get("node_type") != "array":
             continue
         doc = read_document(store / name / "zarr.json")
         if doc is None:

@@ -33,10 +33,11 @@ from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
 from ._limits import JobLimits
 from ._lock import StoreLock
 from ._manifest import refresh_masks, snapshot, write_manifest
+from ._prepare import prepare_store
 from ._progress import ProgressHook
 from ._repair import Reopened, input_digests
 from ._space import ParameterSpace
-from ._store import prepare_store, store_array, store_path, write_run
+from ._store import store_array, store_path, write_run
 from ._threads import local_layout
 from ._worker import format_error, run_batch
 from ._writer import StoreWriter

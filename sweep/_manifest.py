@@ -36,6 +36,9 @@ __all__ = [
     "ManifestError",
     "document_digest",
     "file_digest",
+    "mask_digests",
+    "mask_names",
+    "chunk_files",
     "read_document",
     "read_manifest",
     "refresh_documents",
@@ -245,3 +248,8 @@ def refresh_documents(store: Path) -> None:
 def mask_names() -> tuple[str, ...]:
     """The arrays whose chunk files the manifest records as masks."""
     return _MASKS
+
+
+def mask_digests(store: Path) -> dict[str, str]:
+    """``{path: file_digest}`` of the masks' chunk files as they are now."""
+    return _digests(Path(store), _MASKS)

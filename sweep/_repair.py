@@ -40,17 +40,19 @@ from ._manifest import (
     Manifest,
     ManifestError,
     document_digest,
+    file_digest,
+    mask_digests,
     read_document,
     read_manifest,
 )
 from ._space import ParameterSpace
+from ._store import INPUTS_ATTR, _skeleton, check_identity, quiet_zarr
 
 __all__ = ["Reopened", "input_digests", "reopen_store"]
 
 logger = logging.getLogger(__name__)
 
 _ROOT, _LOG = "zarr.json", "_sweep/zarr.json"
-INPUTS_ATTR = "sweep_inputs"
 
 
 @dataclass(frozen=True)
@@ -85,8 +87,6 @@ def input_digests(inputs) -> dict[str, str]:
     InputChangedError
         If a file cannot be read.
     """
-    from ._manifest import file_digest
-
     out = {}
     for item in inputs:
         key = os.fspath(item)
@@ -125,13 +125,19 @@ def _trusted_root(
     return root, attrs, problem
 
 
-def _check_inputs(path: Path, stored: Mapping[str, Any], inputs: Mapping[str, str]) -> None:
+def _recorded_inputs(stored: Mapping[str, Any]) -> dict[str, str]:
+    """The input digests a store records (none for a store older than them)."""
     try:
         recorded = json.loads(str(stored.get(INPUTS_ATTR) or "{}"))
     except ValueError:
-        recorded = {}
+        return {}
+    return {str(k): str(v) for k, v in recorded.items()} if isinstance(recorded, dict) else {}
+
+
+def _check_inputs(path: Path, stored: Mapping[str, Any], inputs: Mapping[str, str]) -> None:
+    recorded = _recorded_inputs(stored)
     for name, now in inputs.items():
-        then = recorded.get(name) if isinstance(recorded, dict) else None
+        then = recorded.get(name)
         if then is not None and then != now:
             raise InputChangedError(
                 name,
@@ -279,8 +285,6 @@ class _Plan:
         _write_json(
             self.path / _ROOT, {"attributes": attrs, "zarr_format": 3, "node_type": "group"}
         )
-        from ._store import quiet_zarr
-
         with quiet_zarr():
             zarr.consolidate_metadata(str(self.path))
 
@@ -305,8 +309,6 @@ def reopen_store(
     StoreDamagedError
         If the store's identity or chunk shape cannot be told from what survives.
     """
-    from ._store import _skeleton, check_identity, quiet_zarr
-
     manifest, problem = _load_manifest(path)
     root, attrs, problem = _trusted_root(path, manifest, problem)
     check_identity(path, attrs, space, schema, config_fingerprint)
@@ -314,18 +316,26 @@ def reopen_store(
     chunks = _chunks(manifest, root, path, len(space.dims))
     if problem is not None:
         logger.warning("store %s: %s; the masks are re-derived from the data", path, problem)
-    # writes from here on
-    attrs = {**attrs, MANIFEST_ATTR[0]: MANIFEST_ATTR[1]}
-    recorded = json.loads(str(attrs.get(INPUTS_ATTR) or "{}") or "{}")
-    attrs[INPUTS_ATTR] = json.dumps({**inputs, **recorded}, sort_keys=True)
+    # every refusal is behind: writes from here on. A store older than input digests
+    # records the files as they are now (their earlier contents cannot be known).
+    recorded = {**inputs, **_recorded_inputs(attrs)}
+    attrs = {
+        **attrs,
+        MANIFEST_ATTR[0]: MANIFEST_ATTR[1],
+        INPUTS_ATTR: json.dumps(recorded, sort_keys=True),
+    }
     with tempfile.TemporaryDirectory(prefix=f".{path.name}.derived-", dir=path.parent) as tmp:
         skeleton = Path(tmp) / "store.zarr"
         ds, encoding = _skeleton(space, schema, template, chunks, attrs)
         with quiet_zarr():
             ds.to_zarr(
-                skeleton, mode="w-", compute=False, consolidated=False, zarr_format=3,
+                skeleton,
+                mode="w-",
+                compute=False,  # metadata and coordinates: no data chunk
+                consolidated=False,
+                zarr_format=3,
                 encoding=encoding,
-            )  # fmt: skip
+            )
         arrays = tuple(sorted(map(str, ds.variables)))
         coordinates = tuple(sorted(map(str, ds.coords)))
         plan = _Plan(path, skeleton, manifest, root, attrs)
@@ -347,6 +357,4 @@ def reopen_store(
 
 
 def _masks_match(path: Path, manifest: Manifest) -> bool:
-    from ._manifest import _digests, mask_names
-
-    return _digests(path, mask_names()) == manifest.masks
+    return mask_digests(path) == manifest.masks

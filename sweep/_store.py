@@ -1,5 +1,8 @@
 """The Zarr (v3) store of a sweep: skeleton creation, identity checks, run log.
 
+:func:`sweep._prepare.prepare_store` creates a store or reopens one
+(:func:`sweep._repair.reopen_store`) with these.
+
 The skeleton (every variable, coordinate and attribute, no data chunks) is built
 in a temporary directory and renamed into place, so a store either does not
 exist or opens; its metadata is consolidated once, at creation. Variables of
@@ -25,7 +28,7 @@ from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import dask.array as da
 import numpy as np
@@ -46,9 +49,6 @@ from ._manifest import (
 )
 from ._space import ParameterSpace
 
-if TYPE_CHECKING:
-    from ._repair import Reopened
-
 __all__ = [
     "FORMAT",
     "INPUTS_ATTR",
@@ -56,7 +56,6 @@ __all__ = [
     "check_identity",
     "create_store",
     "open_checked",
-    "prepare_store",
     "quiet_zarr",
     "read_runs",
     "structure_fingerprint",
@@ -232,7 +231,9 @@ def create_store(
         )
         zarr.open_group(str(tmp / LOG_GROUP), mode="w", zarr_format=3, attributes={"runs": []})
         zarr.consolidate_metadata(str(tmp))  # with `_sweep`: xr.open_zarr(group=...) opens it
-    manifest = snapshot(tmp, chunks=chunks, arrays=map(str, ds.variables), coordinates=ds.coords)
+    manifest = snapshot(
+        tmp, chunks=chunks, arrays=map(str, ds.variables), coordinates=map(str, ds.coords)
+    )
     write_manifest(tmp, manifest)
     old = None
     if path.exists():
@@ -350,81 +351,17 @@ def _remove_debris(path: Path) -> None:
 
 
 def _kind(path: Path) -> str:
-    """``"new"`` (missing or an empty folder), ``"store"`` (a sweep store) or ``"other"``."""
+    """``"new"`` (missing or an empty folder), ``"store"`` (a sweep store), ``"damaged"``
+    (the folders of one, but neither its root document nor its manifest readable) or
+    ``"other"``."""
     if not path.exists() and not path.is_symlink():
         return "new"
     if path.is_dir() and not any(path.iterdir()):
         return "new"
-    return "store" if _is_sweep_store(path) else "other"
-
-
-def prepare_store(
-    path: Path,
-    space: ParameterSpace,
-    schema: ResultSchema,
-    template: xr.Dataset,
-    chunks: tuple[int, ...],
-    *,
-    attrs: Mapping[str, Any],
-    config_fingerprint: str | None,
-    overwrite: bool,
-    inputs: Mapping[str, str] | None = None,
-) -> tuple[zarr.Group, Reopened]:
-    """Create, restart or reopen the store of a sweep (the caller holds its lock).
-
-    Nothing at ``path`` is touched before it is known to be a sweep store (or
-    missing, or an empty folder) of this sweep, with the same input files: anything
-    else is refused as it is. A store reopened has its metadata and coordinates
-    verified and, where damaged, rebuilt (:func:`sweep._repair.reopen_store`).
-
-    Returns
-    -------
-    zarr.Group
-        The root group, open for writing.
-    Reopened
-        What the reopening found (nothing, for a new store).
-
-    Raises
-    ------
-    StoreMismatchError
-        If ``path`` exists and is not a sweep store, or (unless ``overwrite``)
-        holds another sweep, was written from other input files, or cannot be repaired.
-    """
-    from ._repair import Reopened, reopen_store
-
-    inputs = dict(inputs or {})
-    kind = _kind(path)
-    if kind == "other":
-        what = "a file, not a sweep store" if path.is_file() else "not a sweep store"
-        raise StoreMismatchError(
-            f"{path} exists and is {what}; nothing was changed: remove it or choose another path"
-        )
-    if kind == "store" and not overwrite:
-        reopened = reopen_store(
-            path, space, schema, template, config_fingerprint=config_fingerprint, inputs=inputs
-        )
-        _remove_debris(path)
-    else:
-        _remove_debris(path)
-        if kind == "store":
-            logger.info("overwriting store %s", path)
-        if path.is_dir() and not any(path.iterdir()):
-            path.rmdir()
-        create_store(
-            path,
-            space,
-            schema,
-            template,
-            chunks,
-            attrs=attrs,
-            config_fingerprint=config_fingerprint,
-            inputs=inputs,
-        )
-        manifest = read_manifest(path)
-        assert manifest is not None  # just written
-        reopened = Reopened(True, (), manifest.chunks, manifest.arrays, manifest.coordinates)
-    with quiet_zarr():
-        return open_checked(path, space, schema, config_fingerprint), reopened
+    if _is_sweep_store(path):
+        return "store"
+    looks = all((path / name / "zarr.json").exists() for name in ("done", "failed", "error"))
+    return "damaged" if looks and (path / LOG_GROUP).is_dir() else "other"
 
 
 def read_runs(path: Path) -> list[dict[str, Any]]:

@@ -78,6 +78,29 @@ class StoreSummary:
         """Jobs neither done nor failed."""
         return self.total - self.done - self.failed
 
+    def _integrity_lines(self) -> list[str]:
+        lines = []
+        chunks: set[str] = set()
+        if self.integrity is not None:
+            lines.append(f"integrity: {self.integrity.summary()}")
+            shown = self.integrity.bad_chunks[:_MAX_ERRORS]
+            lines += [f"  corrupt chunk {line}" for line in shown]
+            if len(self.integrity.bad_chunks) > len(shown):
+                lines.append(f"  ... and {len(self.integrity.bad_chunks) - len(shown)} more")
+            chunks = set(self.integrity.bad_chunks)
+        elif self.damage:
+            lines.append("integrity: data chunks not verified")
+        damage = [d for d in self.damage if d not in chunks]
+        lines += [f"  damaged {line}" for line in damage[:_MAX_ERRORS]]
+        if len(damage) > _MAX_ERRORS:
+            lines.append(f"  ... and {len(damage) - _MAX_ERRORS} more")
+        if damage or (self.integrity is not None and not self.integrity.ok):
+            lines.append(
+                "  (a resume, e.g. `gridnoise run` again, repairs the metadata and "
+                "recomputes those jobs)"
+            )
+        return lines
+
     def __str__(self) -> str:
         lines = [
             f"store: {self.path}",
@@ -89,22 +112,7 @@ class StoreSummary:
         lines += [f"  {a}" for a in self.axes]
         lines.append("variables:")
         lines += [f"  {name} ({', '.join(dims)})" for name, dims in self.variables.items()]
-        if self.integrity is not None:
-            lines.append(f"integrity: {self.integrity.summary()}")
-            shown = self.integrity.bad_chunks[:_MAX_ERRORS]
-            lines += [f"  corrupt chunk {line}" for line in shown]
-            if len(self.integrity.bad_chunks) > len(shown):
-                lines.append(f"  ... and {len(self.integrity.bad_chunks) - len(shown)} more")
-            chunks = set(self.integrity.bad_chunks)
-            damage = [d for d in self.damage if d not in chunks]
-            lines += [f"  damaged {line}" for line in damage[:_MAX_ERRORS]]
-            if len(damage) > _MAX_ERRORS:
-                lines.append(f"  ... and {len(damage) - _MAX_ERRORS} more")
-            if not self.integrity.ok or damage:
-                lines.append(
-                    "  (a resume, e.g. `gridnoise run` again, repairs the metadata and "
-                    "recomputes those jobs)"
-                )
+        lines += self._integrity_lines()
         if self.errors:
             lines.append(f"failures (first {len(self.errors)} of {self.failed}):")
             for labels, message in self.errors:
@@ -150,9 +158,10 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
     ds = open_store(store)
     check = check_store(store)
     integrity = check.integrity
-    if integrity is None:
-        raise ValueError(f"{store}: {'; '.join(check.problems)}")
-    done, failed = integrity.done, integrity.failed  # damaged jobs count as pending
+    if integrity is None:  # its chunks could not be verified: the damage says why
+        done, failed = np.asarray(ds["done"].values), np.asarray(ds["failed"].values)
+    else:
+        done, failed = integrity.done, integrity.failed  # damaged jobs count as pending
     dims = tuple(map(str, ds["done"].dims))
     axes = tuple(
         AxisSummary(

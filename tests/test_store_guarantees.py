@@ -273,10 +273,25 @@ def test_done_forced_true_without_data_is_recomputed(address, reference, tmp_pat
     assert_stores_equal(path, reference)
 
 
-def test_a_damaged_mask_chunk_reruns_its_jobs(address, reference, chunked):
+def test_a_damaged_mask_chunk_is_rederived_from_the_verified_data(address, reference, chunked):
+    """The jobs of a lost ``done`` chunk are judged by their data: on disk, readable, not
+    all fill, no error message: done, and not run again."""
     path, log = chunked
     chunk = path / "done" / "c" / "2" / "1" / "0" / "0"
     chunk.write_bytes(chunk.read_bytes()[:3])
+    check = verify_store(path)
+    assert (check.corrected, check.n_damaged, bool(check.done.all())) == (2, 0, True)
+    _rerun(path, address, log)
+    assert _executions(log) == []
+    assert_stores_equal(path, reference)
+    assert verify_store(path).ok
+
+
+def test_a_damaged_mask_chunk_over_lost_data_reruns_its_jobs(address, reference, chunked):
+    path, log = chunked
+    chunk = path / "done" / "c" / "2" / "1" / "0" / "0"
+    chunk.write_bytes(chunk.read_bytes()[:3])
+    (path / "mean" / "c" / "2" / "1" / "0" / "0" / "0").unlink()
     _rerun(path, address, log)
     assert _executions(log) == [(2, 1, 0, 0), (2, 1, 0, 1)]
     assert_stores_equal(path, reference)

@@ -208,7 +208,7 @@ def test_an_edited_config_attribute_is_restored_not_trusted(
 
 
 def test_a_store_whose_identity_cannot_be_told_is_refused_and_left_as_it_was(
-    inputs, address, store, capsys
+    inputs, address, reference, store, capsys
 ):
     (store / "zarr.json").write_text("{")
     (store / "_sweep" / "manifest.json").unlink()
@@ -216,8 +216,14 @@ def test_a_store_whose_identity_cannot_be_told_is_refused_and_left_as_it_was(
     rc, out, err = _run(inputs, store, address, capsys)
     assert rc == 2
     (line,) = err.strip().splitlines()
-    assert line.startswith("gridnoise: error: ") and "nothing was changed" in line
+    assert line.startswith("gridnoise: error: ") and "cannot be told" in line
+    assert "nothing was changed" in line
     assert _tree(store) == before
+    assert _verify(store, capsys)[0] == 2
+    rc = main(["run", str(inputs / "sweep.yaml"), "-o", str(store), "--scheduler", address,
+               "--no-progress", "--overwrite"])  # fmt: skip
+    assert rc == 0
+    assert_stores_equal(store, reference, check_attrs=False)
 
 
 # ------------------------------------------------------------ coordinates and masks
