@@ -329,7 +329,8 @@ def _is_sweep_store(path: Path) -> bool:
 #: zarr's temporary chunk files (``<key>.<uuid4 hex>.partial``, renamed into place when whole)
 _ZARR_PARTIAL = re.compile(r"\.[0-9a-f]{32}\.partial$")
 #: our temporary stores beside ``path`` (:func:`create_store`)
-_OUR_TEMPS = re.compile(r"\.(creating-|old-|derived-)[0-9a-z_]{8}$")
+#: and the derived skeletons of sweep._repair (``tempfile`` names: 8 of [a-z0-9_])
+_OUR_TEMPS = re.compile(r"\.(?:(?:creating|old)-[0-9a-f]{8}|derived-[0-9a-z_]{8})$")
 
 
 def _remove_debris(path: Path) -> None:
@@ -337,7 +338,8 @@ def _remove_debris(path: Path) -> None:
 
     Only inside a verified sweep store (``path``), only zarr's temporary chunk files
     (``*.<32 hex digits>.partial``) in the store's own variable folders; beside it, only
-    this module's temporary stores ``.<name>.creating-<8 hex>`` / ``.<name>.old-<8 hex>``.
+    this module's temporary stores ``.<name>.creating-<8 hex>`` / ``.<name>.old-<8 hex>``
+    and a reopening's derived skeleton ``.<name>.derived-<8 characters>``.
     """
     if _is_sweep_store(path):
         for folder in [path, *(p for p in path.iterdir() if (p / "zarr.json").is_file())]:
