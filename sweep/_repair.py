@@ -46,7 +46,7 @@ from ._manifest import (
     read_manifest,
 )
 from ._space import ParameterSpace
-from ._store import INPUTS_ATTR, _skeleton, check_identity, quiet_zarr
+from ._store import INPUTS_ATTR, _skeleton, check_identity, derived_coordinates, quiet_zarr
 
 __all__ = ["Reopened", "input_digests", "reopen_store"]
 
@@ -337,7 +337,7 @@ def reopen_store(
                 encoding=encoding,
             )
         arrays = tuple(sorted(map(str, ds.variables)))
-        coordinates = tuple(sorted(map(str, ds.coords)))
+        coordinates = derived_coordinates(ds)
         plan = _Plan(path, skeleton, manifest, root, attrs)
         plan.documents(arrays)
         plan.coordinates(coordinates)

@@ -147,6 +147,17 @@ def _root_attrs(
     return root
 
 
+#: Arrays the engine writes as jobs finish: never derived from the sweep's definition,
+#: even where the store makes one of them a coordinate.
+STATUS_ARRAYS = ("done", "failed", "error")
+
+
+def derived_coordinates(ds: xr.Dataset) -> tuple[str, ...]:
+    """The coordinates of a store's skeleton that its definition fixes (axis labels, the
+    template's coordinates): all but the job status arrays."""
+    return tuple(sorted(str(c) for c in ds.coords if str(c) not in STATUS_ARRAYS))
+
+
 def _add_shards(encoding: dict, shape: tuple[int, ...], dtype: np.dtype) -> None:
     """Store tiny chunks of fixed-size dtypes several to a file (see choose_shards)."""
     if dtype.kind in "biufc":
@@ -232,7 +243,7 @@ def create_store(
         zarr.open_group(str(tmp / LOG_GROUP), mode="w", zarr_format=3, attributes={"runs": []})
         zarr.consolidate_metadata(str(tmp))  # with `_sweep`: xr.open_zarr(group=...) opens it
     manifest = snapshot(
-        tmp, chunks=chunks, arrays=map(str, ds.variables), coordinates=map(str, ds.coords)
+        tmp, chunks=chunks, arrays=map(str, ds.variables), coordinates=derived_coordinates(ds)
     )
     write_manifest(tmp, manifest)
     old = None
