@@ -1,5 +1,8 @@
 """The Zarr (v3) store of a sweep: skeleton creation, identity checks, run log.
 
+:func:`sweep._prepare.prepare_store` creates a store or reopens one
+(:func:`sweep._repair.reopen_store`) with these.
+
 The skeleton (every variable, coordinate and attribute, no data chunks) is built
 in a temporary directory and renamed into place, so a store either does not
 exist or opens; its metadata is consolidated once, at creation. Variables of
@@ -36,14 +39,24 @@ import zarr
 from ._errors import DifferentSweepError, StoreMismatchError
 from ._hashing import digest, to_builtin
 from ._layout import CHUNK_COMPRESSORS, COMPLETE_CHUNKS, ResultSchema, choose_shards
+from ._manifest import (
+    MANIFEST_ATTR,
+    ManifestError,
+    read_document,
+    read_manifest,
+    refresh_documents,
+    snapshot,
+    write_manifest,
+)
 from ._space import ParameterSpace
 
 __all__ = [
     "FORMAT",
+    "INPUTS_ATTR",
     "LOG_GROUP",
+    "check_identity",
     "create_store",
     "open_checked",
-    "prepare_store",
     "quiet_zarr",
     "read_runs",
     "structure_fingerprint",
@@ -54,6 +67,8 @@ logger = logging.getLogger(__name__)
 
 FORMAT = "sweep-store/1"
 LOG_GROUP = "_sweep"
+#: Root attribute: ``{path: SHA-256}`` (JSON) of the files the sweep's jobs read.
+INPUTS_ATTR = "sweep_inputs"
 _STRING = np.dtypes.StringDType()
 #: The job messages over the space dims (a coordinate in stores written since it is one).
 ERROR = "error"
@@ -63,15 +78,20 @@ MASKS: dict[str, tuple[str, Any, Any]] = {
     "failed": ("job raised; its message is in `error`", False, bool),
     ERROR: ("error message of the failed job, empty if none", "", _STRING),
 }
+#: The consolidated metadata of a group without members, as zarr writes it.
+_EMPTY_CONSOLIDATED = {"kind": "inline", "must_understand": False, "metadata": {}}
 
 
 @contextmanager
 def quiet_zarr() -> Iterator[None]:
-    """Silence zarr's by-design warnings: consolidated v3 metadata, and fixed-width
-    strings (the axis labels: NumPy ``<U``, so they read back as plain ``str``)."""
+    """Silence zarr's by-design warnings: consolidated v3 metadata, fixed-width strings
+    (the axis labels: NumPy ``<U``, so they read back as plain ``str``), and the manifest
+    file found where zarr looks for groups and arrays."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message="Consolidated metadata is currently not part")
         warnings.filterwarnings("ignore", message=r"The data type \(FixedLengthUTF32")
+        # the manifest, a file among the run records' group (zarr lists it, not ours)
+        warnings.filterwarnings("ignore", message="Object at manifest.json is not recognized")
         yield
 
 
@@ -103,7 +123,11 @@ def _versions() -> str:
 
 
 def _root_attrs(
-    space: ParameterSpace, schema: ResultSchema, attrs: Mapping[str, Any], config_fp: str | None
+    space: ParameterSpace,
+    schema: ResultSchema,
+    attrs: Mapping[str, Any],
+    config_fp: str | None,
+    inputs: Mapping[str, str],
 ) -> dict[str, Any]:
     bad = sorted(k for k in attrs if not isinstance(k, str) or k.startswith("sweep_"))
     if bad:
@@ -127,7 +151,20 @@ def _root_attrs(
         sweep_versions=_versions(),
     )
     root[COMPLETE_CHUNKS[0]] = COMPLETE_CHUNKS[1]
+    root[MANIFEST_ATTR[0]] = MANIFEST_ATTR[1]
+    root[INPUTS_ATTR] = json.dumps(dict(inputs), sort_keys=True)
     return root
+
+
+#: Arrays the engine writes as jobs finish: never derived from the sweep's definition,
+#: even where the store makes one of them a coordinate.
+STATUS_ARRAYS = ("done", "failed", "error")
+
+
+def derived_coordinates(ds: xr.Dataset) -> tuple[str, ...]:
+    """The coordinates of a store's skeleton that its definition fixes (axis labels, the
+    template's coordinates): all but the job status arrays."""
+    return tuple(sorted(str(c) for c in ds.coords if str(c) not in STATUS_ARRAYS))
 
 
 def _add_shards(encoding: dict, shape: tuple[int, ...], dtype: np.dtype) -> None:
@@ -193,14 +230,16 @@ def create_store(
     *,
     attrs: Mapping[str, Any],
     config_fingerprint: str | None,
+    inputs: Mapping[str, str] | None = None,
 ) -> None:
     """Create the skeleton of a store at ``path``, replacing what is there.
 
     The new store is written beside ``path`` and renamed into place; a store
     already at ``path`` is renamed away first and deleted last, so that a crash
-    at any moment leaves either the old store, the new one, or none.
+    at any moment leaves either the old store, the new one, or none. Its manifest
+    (:mod:`sweep._manifest`) is written last, before the rename.
     """
-    root_attrs = _root_attrs(space, schema, attrs, config_fingerprint)
+    root_attrs = _root_attrs(space, schema, attrs, config_fingerprint, inputs or {})
     ds, encoding = _skeleton(space, schema, template, chunks, root_attrs)
     tmp = path.with_name(f".{path.name}.creating-{uuid.uuid4().hex[:8]}")
     with quiet_zarr():
@@ -209,6 +248,10 @@ def create_store(
         )
         zarr.open_group(str(tmp / LOG_GROUP), mode="w", zarr_format=3, attributes={"runs": []})
         zarr.consolidate_metadata(str(tmp))  # with `_sweep`: xr.open_zarr(group=...) opens it
+    manifest = snapshot(
+        tmp, chunks=chunks, arrays=map(str, ds.variables), coordinates=derived_coordinates(ds)
+    )
+    write_manifest(tmp, manifest)
     old = None
     if path.exists():
         old = path.with_name(f".{path.name}.old-{uuid.uuid4().hex[:8]}")
@@ -237,6 +280,38 @@ def _describe_difference(
     return "; ".join(parts) or "fingerprints differ"
 
 
+def check_identity(
+    path: Path,
+    stored: Mapping[str, Any],
+    space: ParameterSpace,
+    schema: ResultSchema,
+    config_fingerprint: str | None,
+) -> None:
+    """Refuse a store whose root attributes ``stored`` are not those of this sweep.
+
+    Raises
+    ------
+    StoreMismatchError
+        If they are not a sweep store's; DifferentSweepError if of another sweep.
+    """
+    if stored.get("sweep_format") != FORMAT:
+        raise StoreMismatchError(
+            f"{path} exists and is not a sweep store "
+            f"(sweep_format={stored.get('sweep_format')!r}); "
+            "remove it or choose another path"
+        )
+    structure = structure_fingerprint(space, schema)
+    if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
+        if not _same_but_descriptions(path, stored, space, schema, config_fingerprint):
+            why = _describe_difference(stored, space, structure, config_fingerprint)
+            raise DifferentSweepError(str(path), why)
+        logger.info(
+            "%s: resuming a store whose variables' attributes (units, long names) an "
+            "earlier version wrote; they are kept as they are",
+            path,
+        )
+
+
 def open_checked(
     path: Path, space: ParameterSpace, schema: ResultSchema, config_fingerprint: str | None
 ) -> zarr.Group:
@@ -255,22 +330,7 @@ def open_checked(
         raise StoreMismatchError(
             f"{path} exists and is not a sweep store ({exc}); remove it or choose another path"
         ) from exc
-    if stored.get("sweep_format") != FORMAT:
-        raise StoreMismatchError(
-            f"{path} exists and is not a sweep store "
-            f"(sweep_format={stored.get('sweep_format')!r}); "
-            "remove it or choose another path"
-        )
-    structure = structure_fingerprint(space, schema)
-    if stored.get("sweep_fingerprint") != _combined(structure, config_fingerprint):
-        if not _same_but_descriptions(group, stored, space, schema, config_fingerprint):
-            why = _describe_difference(stored, space, structure, config_fingerprint)
-            raise DifferentSweepError(str(path), why)
-        logger.info(
-            "%s: resuming a store whose variables' attributes (units, long names) an "
-            "earlier version wrote; they are kept as they are",
-            path,
-        )
+    check_identity(path, stored, space, schema, config_fingerprint)
     return group
 
 
@@ -279,7 +339,7 @@ _WRITTEN_ATTRS = frozenset({"coordinates", "_FillValue"})
 
 
 def _same_but_descriptions(
-    group: zarr.Group,
+    path: Path,
     stored: Mapping[str, Any],
     space: ParameterSpace,
     schema: ResultSchema,
@@ -289,11 +349,19 @@ def _same_but_descriptions(
 
     Attributes describe (units, long names); a store written before they were reworded
     is the same sweep when, with the attributes it holds in place of the template's, its
-    fingerprint is recomputed exactly.
+    fingerprint is recomputed exactly. False where the arrays' documents cannot be read.
     """
+    try:
+        with quiet_zarr():
+            group = zarr.open_group(str(path), mode="r")
+    except (FileNotFoundError, ValueError, KeyError, zarr.errors.BaseZarrError):
+        return False
     specs = []
     for v in schema.variables:
-        member = group.get(v.name)
+        try:
+            member = group.get(v.name)
+        except (ValueError, KeyError, zarr.errors.BaseZarrError):
+            return False
         if not isinstance(member, zarr.Array):
             return False
         attrs = {k: a for k, a in member.attrs.asdict().items() if k not in _WRITTEN_ATTRS}
@@ -304,17 +372,25 @@ def _same_but_descriptions(
 
 
 def _is_sweep_store(path: Path) -> bool:
+    """The root document says so, or (root damaged) the store's intact manifest does."""
     try:
         meta = json.loads((path / "zarr.json").read_text())
-    except (OSError, ValueError):
+        if isinstance(meta, dict) and meta.get("attributes", {}).get("sweep_format") == FORMAT:
+            return True
+    except (OSError, ValueError, AttributeError):
+        pass
+    try:
+        manifest = read_manifest(path)
+    except (ManifestError, OSError):
         return False
-    return isinstance(meta, dict) and meta.get("attributes", {}).get("sweep_format") == FORMAT
+    return manifest is not None and manifest.attributes.get("sweep_format") == FORMAT
 
 
 #: zarr's temporary chunk files (``<key>.<uuid4 hex>.partial``, renamed into place when whole)
 _ZARR_PARTIAL = re.compile(r"\.[0-9a-f]{32}\.partial$")
 #: our temporary stores beside ``path`` (:func:`create_store`)
-_OUR_TEMPS = re.compile(r"\.(creating|old)-[0-9a-f]{8}$")
+#: and the derived skeletons of sweep._repair (``tempfile`` names: 8 of [a-z0-9_])
+_OUR_TEMPS = re.compile(r"\.(?:(?:creating|old)-[0-9a-f]{8}|derived-[0-9a-z_]{8})$")
 
 
 def _remove_debris(path: Path) -> None:
@@ -322,7 +398,8 @@ def _remove_debris(path: Path) -> None:
 
     Only inside a verified sweep store (``path``), only zarr's temporary chunk files
     (``*.<32 hex digits>.partial``) in the store's own variable folders; beside it, only
-    this module's temporary stores ``.<name>.creating-<8 hex>`` / ``.<name>.old-<8 hex>``.
+    this module's temporary stores ``.<name>.creating-<8 hex>`` / ``.<name>.old-<8 hex>``
+    and a reopening's derived skeleton ``.<name>.derived-<8 characters>``.
     """
     if _is_sweep_store(path):
         for folder in [path, *(p for p in path.iterdir() if (p / "zarr.json").is_file())]:
@@ -336,64 +413,17 @@ def _remove_debris(path: Path) -> None:
 
 
 def _kind(path: Path) -> str:
-    """``"new"`` (missing or an empty folder), ``"store"`` (a sweep store) or ``"other"``."""
+    """``"new"`` (missing or an empty folder), ``"store"`` (a sweep store), ``"damaged"``
+    (the folders of one, but neither its root document nor its manifest readable) or
+    ``"other"``."""
     if not path.exists() and not path.is_symlink():
         return "new"
     if path.is_dir() and not any(path.iterdir()):
         return "new"
-    return "store" if _is_sweep_store(path) else "other"
-
-
-def prepare_store(
-    path: Path,
-    space: ParameterSpace,
-    schema: ResultSchema,
-    template: xr.Dataset,
-    chunks: tuple[int, ...],
-    *,
-    attrs: Mapping[str, Any],
-    config_fingerprint: str | None,
-    overwrite: bool,
-) -> zarr.Group:
-    """Create, restart or reopen the store of a sweep (the caller holds its lock).
-
-    Nothing at ``path`` is touched before it is known to be a sweep store (or
-    missing, or an empty folder): anything else is refused as it is.
-
-    Returns
-    -------
-    zarr.Group
-        The root group, open for writing.
-
-    Raises
-    ------
-    StoreMismatchError
-        If ``path`` exists and is not a sweep store, or (unless ``overwrite``)
-        holds another sweep.
-    """
-    kind = _kind(path)
-    if kind == "other":
-        what = "a file, not a sweep store" if path.is_file() else "not a sweep store"
-        raise StoreMismatchError(
-            f"{path} exists and is {what}; nothing was changed: remove it or choose another path"
-        )
-    _remove_debris(path)
-    if kind == "store" and overwrite:
-        logger.info("overwriting store %s", path)
-    if overwrite or kind == "new":
-        if path.is_dir() and not any(path.iterdir()):
-            path.rmdir()
-        create_store(
-            path,
-            space,
-            schema,
-            template,
-            chunks,
-            attrs=attrs,
-            config_fingerprint=config_fingerprint,
-        )
-    with quiet_zarr():
-        return open_checked(path, space, schema, config_fingerprint)
+    if _is_sweep_store(path):
+        return "store"
+    looks = all((path / name / "zarr.json").exists() for name in ("done", "failed", "error"))
+    return "damaged" if looks and (path / LOG_GROUP).is_dir() else "other"
 
 
 def read_runs(path: Path) -> list[dict[str, Any]]:
@@ -420,9 +450,24 @@ def write_run(path: Path, record: Mapping[str, Any], index: int | None = None) -
     else:
         runs[index] = to_builtin(dict(record))
     group.attrs["runs"] = runs
-    with quiet_zarr():  # keep the consolidated copy of the records current
-        zarr.consolidate_metadata(str(path))
+    _update_consolidated_log(Path(path))
+    refresh_documents(path)
     return index
+
+
+def _update_consolidated_log(path: Path) -> None:
+    """Keep the consolidated copy of the run records current: only the ``_sweep`` entry
+    of the root document changes (the arrays' entries stay those verified at reopening,
+    whatever happened to the arrays' own documents since)."""
+    root, log = read_document(path / "zarr.json"), read_document(path / LOG_GROUP / "zarr.json")
+    entries = ((root or {}).get("consolidated_metadata") or {}).get("metadata")
+    if not isinstance(entries, dict) or log is None:
+        logger.warning("store %s: root metadata unreadable; a resume rebuilds it", path)
+        return
+    entries[LOG_GROUP] = {**log, "consolidated_metadata": _EMPTY_CONSOLIDATED}
+    tmp = path / f".zarr.json.{uuid.uuid4().hex[:8]}.tmp"
+    tmp.write_text(json.dumps(root, indent=2, allow_nan=True))
+    os.replace(tmp, path / "zarr.json")
 
 
 def store_path(store: str | os.PathLike[str]) -> Path:

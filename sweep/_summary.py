@@ -13,7 +13,8 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._integrity import IntegrityReport, verify_store
+from ._check import check_store
+from ._integrity import IntegrityReport
 from ._labels import with_label_indexes
 from ._store import ERROR, quiet_zarr, read_runs
 
@@ -89,11 +90,35 @@ class StoreSummary:
     errors: tuple[tuple[dict[str, Any], str], ...] = ()
     runs: tuple[dict[str, Any], ...] = field(default=(), repr=False)
     integrity: IntegrityReport | None = field(default=None, repr=False)
+    damage: tuple[str, ...] = ()
 
     @property
     def pending(self) -> int:
         """Jobs neither done nor failed."""
         return self.total - self.done - self.failed
+
+    def _integrity_lines(self) -> list[str]:
+        lines = []
+        chunks: set[str] = set()
+        if self.integrity is not None:
+            lines.append(f"integrity: {self.integrity.summary()}")
+            shown = self.integrity.bad_chunks[:_MAX_ERRORS]
+            lines += [f"  corrupt chunk {line}" for line in shown]
+            if len(self.integrity.bad_chunks) > len(shown):
+                lines.append(f"  ... and {len(self.integrity.bad_chunks) - len(shown)} more")
+            chunks = set(self.integrity.bad_chunks)
+        elif self.damage:
+            lines.append("integrity: data chunks not verified")
+        damage = [d for d in self.damage if d not in chunks]
+        lines += [f"  damaged {line}" for line in damage[:_MAX_ERRORS]]
+        if len(damage) > _MAX_ERRORS:
+            lines.append(f"  ... and {len(damage) - _MAX_ERRORS} more")
+        if damage or (self.integrity is not None and not self.integrity.ok):
+            lines.append(
+                "  (a resume, e.g. `gridnoise run` again, repairs the metadata and "
+                "recomputes those jobs)"
+            )
+        return lines
 
     def __str__(self) -> str:
         return self.format()
@@ -120,14 +145,7 @@ class StoreSummary:
         if variables:
             lines.append("variables:")
             lines += [f"  {name} ({', '.join(dims)})" for name, dims in self.variables.items()]
-        if self.integrity is not None:
-            lines.append(f"integrity: {self.integrity.summary()}")
-            shown = self.integrity.bad_chunks[:_MAX_ERRORS]
-            lines += [f"  corrupt chunk {line}" for line in shown]
-            if len(self.integrity.bad_chunks) > len(shown):
-                lines.append(f"  ... and {len(self.integrity.bad_chunks) - len(shown)} more")
-            if not self.integrity.ok:
-                lines.append("  (a resume, e.g. `gridnoise run` again, recomputes those jobs)")
+        lines += self._integrity_lines()
         if self.errors:
             lines.append(f"failures (first {len(self.errors)} of {self.failed}):")
             for labels, message in self.errors:
@@ -160,21 +178,26 @@ class StoreSummary:
 def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
     """Summarise a sweep store (for ``gridnoise show``); ``str()`` of it is a report.
 
-    Every chunk holding a finished job's data is read once and its checksum verified
-    (:func:`sweep._integrity.verify_store`); the summary names the corrupt chunks.
-
     Parameters
     ----------
     store : path
         A store written by :func:`sweep.run_sweep`.
+
+    Every chunk holding a finished job's data is read once and its checksum verified,
+    and the metadata, coordinates and masks are checked against the store's manifest
+    (:func:`sweep.check_store`); the summary names what is damaged.
 
     Returns
     -------
     StoreSummary
     """
     ds = open_store(store)
-    integrity = verify_store(store)
-    done, failed = integrity.done, integrity.failed  # damaged jobs count as pending
+    check = check_store(store)
+    integrity = check.integrity
+    if integrity is None:  # its chunks could not be verified: the damage says why
+        done, failed = np.asarray(ds["done"].values), np.asarray(ds["failed"].values)
+    else:
+        done, failed = integrity.done, integrity.failed  # damaged jobs count as pending
     dims = tuple(map(str, ds["done"].dims))
     axes = tuple(
         AxisSummary(
@@ -206,4 +229,5 @@ def summarize_store(store: str | os.PathLike[str]) -> StoreSummary:
         errors=tuple(errors),
         runs=tuple(read_runs(Path(os.fspath(store)))),
         integrity=integrity,
+        damage=check.problems,
     )
