@@ -24,28 +24,35 @@ class UserError(Exception):
     """A mistake in the user's input: reported in one line, exit code 2."""
 
 
-def _user_errors() -> tuple[type[BaseException], ...]:
-    """The exceptions that are the user's mistake (imported when one is caught)."""
-    from gridnoise.config import ConfigError
-    from gridnoise.grids import GridError
-    from gridnoise.inertia import InertiaFileError
-    from sweep import StoreLockedError, StoreMismatchError
+def _loaded_classes(*names: str) -> tuple[type[BaseException], ...]:
+    """The exception classes ``module:Class`` of the modules imported so far.
 
-    return (
-        UserError,
-        GridError,
-        InertiaFileError,
-        ConfigError,
-        StoreMismatchError,
-        StoreLockedError,
+    An exception of a module not imported yet cannot have been raised, so looking it up
+    in ``sys.modules`` spares the imports (dask's, for the sweep engine's errors) that
+    would otherwise delay a one-line message.
+    """
+    out: list[type[BaseException]] = []
+    for name in names:
+        module, _, cls = name.partition(":")
+        if module in sys.modules:
+            out.append(getattr(sys.modules[module], cls))
+    return tuple(out)
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """The exceptions that are the user's mistake (those of modules imported so far)."""
+    return (UserError,) + _loaded_classes(
+        "gridnoise.grids._model:GridError",
+        "gridnoise.inertia:InertiaFileError",
+        "gridnoise.config:ConfigError",
+        "sweep._errors:StoreMismatchError",
+        "sweep._errors:StoreLockedError",
     )
 
 
 def _engine_errors() -> tuple[type[BaseException], ...]:
     """The sweep engine's own failures (workers lost, ...): one line, not a traceback."""
-    from sweep import SweepError
-
-    return (SweepError,)
+    return _loaded_classes("sweep._errors:SweepError")
 
 
 def _cmd_grids(args: argparse.Namespace) -> int:
@@ -196,7 +203,38 @@ def _cmd_example(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load(args: argparse.Namespace):
+    """The config file with its overrides, parsed and validated: ``(cfg, text)``.
+
+    Read first, before the pipeline's imports (dask, xarray, zarr, pandapower, numba), so
+    that a mistake in the config is reported at once.
+    """
+    from gridnoise.overrides import load_effective
+
+    return load_effective(args.config, args.overrides)
+
+
+def _say_if_compiling(cfg, ctx, args: argparse.Namespace) -> None:
+    """One line when the local workers will compile the kernels first (a cold cache)."""
+    from gridnoise.dynamics import compile_seconds, kernels_cached
+    from gridnoise.jobs import kind_for
+
+    local = args.scheduler is None and (args.workers is not None or cfg.cluster is None)
+    schemes = kind_for(cfg).schemes(cfg, ctx)
+    if local and schemes and args.verbosity >= 0 and not kernels_cached(schemes):
+        print(
+            f"gridnoise: compiling kernels (first run only, about "
+            f"{compile_seconds(schemes):.0f} s)…",
+            flush=True,
+        )
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.scheduler is not None:
+        raise UserError("give either --workers or --scheduler, not both")
+    if args.workers is not None and args.workers < 1:
+        raise UserError(f"--workers: must be at least 1, got {args.workers}")
+    loaded = _load(args)
     from gridnoise.jobs import (
         fingerprint,
         kind_for,
@@ -208,12 +246,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     )
     from sweep import DifferentSweepError, TqdmProgress, run_sweep
 
-    if args.workers is not None and args.scheduler is not None:
-        raise UserError("give either --workers or --scheduler, not both")
-    if args.workers is not None and args.workers < 1:
-        raise UserError(f"--workers: must be at least 1, got {args.workers}")
     where = "scheduler" if args.scheduler else "local" if args.workers else "config"
-    prepared = prepare_sweep(args.config, args.overrides, placement=where)
+    prepared = prepare_sweep(args.config, args.overrides, placement=where, loaded=loaded)
     store = Path(args.output) if args.output else Path(f"{prepared.cfg.name}.zarr")
     _check_output(store)
     rule = None if args.overwrite else stored_placement_rule(store)
@@ -235,6 +269,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     short = [b.warning() for b in sample_budgets(cfg, ctx) if not b.enough]
     short += repeat_warnings(space)
     print(f"gridnoise: {space.size} jobs on {ctx.grid.name} ({ctx.grid.n_buses} buses) -> {store}")
+    _say_if_compiling(cfg, ctx, args)
     try:
         result = run_sweep(
             space,
@@ -339,10 +374,11 @@ def _check_scheduler(address: str, timeout: float = 5.0) -> None:
 
 
 def _cmd_config(args: argparse.Namespace) -> int:
+    loaded = _load(args)
     from gridnoise.jobs import prepare_sweep
     from gridnoise.overrides import dump_config
 
-    print(dump_config(prepare_sweep(args.config, args.overrides).cfg), end="")
+    print(dump_config(prepare_sweep(args.config, args.overrides, loaded=loaded).cfg), end="")
     return 0
 
 

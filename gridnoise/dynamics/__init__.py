@@ -8,6 +8,8 @@
 - :func:`step_response` — the wave after a step loss of power (paper Fig. 1);
 - :func:`rk4_stability_limit`, :func:`max_stable_dt`, :func:`default_timestep`,
   :func:`choose_scheme` — time scales, stability and the per-job scheme rule;
+- :func:`kernels_cached`, :func:`compile_seconds` — whether numba's cache holds a
+  scheme's kernels, and about how long compiling them takes;
 - :class:`SimulationError` — a run lost synchrony (or blew up).
 
 Schemes: classical RK4 (explicit, the paper's) and ROS34PW2 (linearly implicit
@@ -15,6 +17,7 @@ Rosenbrock-W, L-stable, for stiff grids); both hold the step average of the nois
 over each step.
 """
 
+from ._compiled import compile_seconds, kernels_cached
 from ._disturbance import ARRIVAL_FLOOR, StepResponse, step_count, step_response
 from ._errors import SimulationError
 from ._observe import ObservedState, PiecewiseForcing, SaveAt, Solution, integrate
@@ -53,8 +56,10 @@ __all__ = [
     "accuracy_timestep",
     "check_stable_dt",
     "choose_scheme",
+    "compile_seconds",
     "default_timestep",
     "integrate",
+    "kernels_cached",
     "max_stable_dt",
     "oscillation_timestep",
     "propagate",

@@ -20,9 +20,9 @@ class JobKind(Protocol):
 
     The pipeline (:func:`gridnoise.jobs.prepare_sweep`, ``gridnoise run``) calls these in
     order: :meth:`validate_for_grid`, :meth:`build_space`, :meth:`job_cost`,
-    :meth:`job_template`, :meth:`store_depends_on` and :meth:`store_attrs` in the client;
-    :meth:`run` (through ``run_job``, which sweep workers get pickled by reference) once
-    per job.
+    :meth:`job_template`, :meth:`store_depends_on`, :meth:`store_attrs` and :meth:`schemes`
+    in the client; :meth:`run` (through ``run_job``, which sweep workers get pickled by
+    reference) once per job.
     """
 
     def build_space(self, cfg: SweepConfig, ctx: JobContext) -> Any:
@@ -42,6 +42,9 @@ class JobKind(Protocol):
 
     def store_attrs(self, cfg: SweepConfig, ctx: JobContext) -> dict:
         """Dataset attributes that describe the kind (``job``, ``title``, ...)."""
+
+    def schemes(self, cfg: SweepConfig, ctx: JobContext) -> set:
+        """The integration schemes (:class:`gridnoise.options.Scheme`) the jobs will use."""
 
     def run(self, params: dict, seed: np.random.SeedSequence, *, config_text: str) -> xr.Dataset:
         """One job: ``params`` of one point of the space, its seed, the job config text."""

@@ -60,6 +60,7 @@ def prepare_sweep(
     *,
     placement: str = "config",
     placement_rule: int = PLACEMENT_RULE,
+    loaded: tuple[SweepConfig, str] | None = None,
 ) -> PreparedSweep:
     """Validate a config against its grid: ``(cfg, text, ctx, space, template, job_fn)``.
 
@@ -75,6 +76,10 @@ def prepare_sweep(
     are drawn: 1 for a store begun before that rule (its ``source_placement_rule``
     attribute missing).
 
+    ``loaded`` is what :func:`gridnoise.overrides.load_effective` returned for
+    ``config_path`` and ``overrides``, where the caller has read the config already (the
+    command line does, before its heavy imports); it is not parsed again.
+
     Raises
     ------
     gridnoise.config.ConfigError
@@ -82,7 +87,7 @@ def prepare_sweep(
     """
     from gridnoise.overrides import load_effective
 
-    cfg, text = load_effective(config_path, overrides)
+    cfg, text = loaded if loaded is not None else load_effective(config_path, overrides)
     kind = kind_for(cfg)
     ctx = build_context(job_config(cfg), placement_rule)
     kind.validate_for_grid(cfg, ctx)

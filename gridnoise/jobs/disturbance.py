@@ -59,6 +59,11 @@ def _resolve(cfg: SweepConfig, ctx: JobContext, label: str):
     return choose_scheme(ctx.system(label), dist.dt, dist.scheme)
 
 
+def schemes(cfg: SweepConfig, ctx: JobContext) -> set:
+    """The integration schemes the jobs use (one per inertia entry)."""
+    return {_resolve(cfg, ctx, entry.name)[0] for entry in cfg.inertia}
+
+
 def validate_for_grid(cfg: SweepConfig, ctx: JobContext) -> None:
     """The disturbed bus exists; every profile's step is stable and fits the times.
 

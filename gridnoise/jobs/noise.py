@@ -308,6 +308,21 @@ def _warn_unresolved_oscillations(cfg: SweepConfig, by_label: dict) -> None:
         )
 
 
+def schemes(cfg: SweepConfig, ctx: JobContext) -> set:
+    """The integration schemes the jobs use (:func:`gridnoise.dynamics.choose_scheme` per
+    inertia entry and ``tau0``, as each job resolves it); none without a simulation."""
+    from gridnoise.dynamics import choose_scheme
+
+    if not cfg.simulate:
+        return set()
+    sim, names = cfg.simulation, observables.requested(cfg)
+    return {
+        choose_scheme(ctx.system(entry.name), sim.dt, sim.scheme, tau0=t, observables=names)[0]
+        for entry in cfg.inertia
+        for t in cfg.noise.tau0
+    }
+
+
 def _uniform(m: np.ndarray, d: np.ndarray) -> bool:
     return bool(np.ptp(m) == 0 and np.ptp(d) == 0)
 

@@ -7,7 +7,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
 
 from ._base import (
     NoiseProcess,
@@ -257,6 +256,8 @@ class LevyNoise(NoiseProcess):
             inn_end += jump_end.reshape(shape)
             inn_avg += jump_avg.reshape(shape)
         rho = math.exp(-eps)
+        from scipy.signal import lfilter  # imported here: reading a config needs no scipy
+
         end, _ = lfilter([1.0], [1.0, -rho], inn_end, axis=0, zi=(rho * x0)[None, :])
         start = np.concatenate([x0[None, :], end[:-1]], axis=0)
         avg = start * (one_m_rho / eps) + inn_avg

@@ -7,8 +7,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.signal import lfilter
 
 from ._base import (
     NoiseProcess,
@@ -161,6 +159,8 @@ class LognormalNoise(NoiseProcess):
             c3, c4 = xi_cumulants(p[0], p[1])
             return [(c3 - k3) / (1.0 + abs(k3)), (c4 - k4) / (1.0 + abs(k4))]
 
+        from scipy.optimize import least_squares  # imported here: a config needs no scipy
+
         best = None
         for g0 in (0.05, 0.2, 0.5, 1.0, 1.5, 2.0):
             for b0 in (-0.9, -0.5, 0.0, 0.5, 0.9):
@@ -229,6 +229,8 @@ class LognormalNoise(NoiseProcess):
         xi = self.sample_xi((n_steps, x0.size), rng)
         rho = math.exp(-eps)
         innovations = self.sigma * math.sqrt(-math.expm1(-2.0 * eps)) * xi
+        from scipy.signal import lfilter  # imported here: reading a config needs no scipy
+
         end, _ = lfilter([1.0], [1.0, -rho], innovations, axis=0, zi=(rho * x0)[None, :])
         avg = np.concatenate([x0[None, :], end[:-1]], axis=0)
         return avg, end, end[-1].copy()
