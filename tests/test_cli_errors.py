@@ -13,7 +13,6 @@ import socket
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import pytest
@@ -436,17 +435,21 @@ COMMANDS = [
 
 @pytest.mark.parametrize("argv, message", [c[1:] for c in COMMANDS], ids=[c[0] for c in COMMANDS])
 def test_a_command_line_mistake_is_one_line_exit_2_and_writes_nothing(
-    inputs, capsys, argv, message
+    inputs, capsys, monkeypatch, argv, message
 ):
+    import sweep._driver
+
+    def connect(**kwargs):  # an unreachable scheduler fails fast, before dask's 30 s wait
+        raise AssertionError(f"the sweep tried to connect: {kwargs}")
+
+    monkeypatch.setattr(sweep._driver, "connect", connect)
     args = argv(inputs)
     before = _files(inputs)
-    t0 = time.perf_counter()
     rc = main(args)
     line = _one_error_line(capsys)
     assert rc == 2
     assert message in line
     assert _files(inputs) == before
-    assert time.perf_counter() - t0 < 20  # an unreachable scheduler fails fast, not after 30 s
 
 
 def test_grid_takes_m_and_d_in_the_label_spelling(capsys):

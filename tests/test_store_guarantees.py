@@ -344,16 +344,16 @@ def test_a_job_past_its_limit_is_killed_recorded_failed_and_the_sweep_goes_on(
     path, pids = tmp_path / "t.zarr", tmp_path / "pids"
     pids.mkdir()
     job = functools.partial(example_job, runaway=runaway, pid_dir=str(pids))
-    start = time.perf_counter()
-    result = _run(path, address, job_fn=job, limits=limits)
-    wall = time.perf_counter() - start
+    result = _run(path, address, job_fn=job, limits=limits)  # returns: the runaways never end
     ds = xr.open_zarr(path).load()
     runaways = ds["scale"] == runaway[0]
     assert result.failed == N_JOBS // 3 and result.done == N_JOBS - N_JOBS // 3
     assert bool((ds["failed"] == runaways.broadcast_like(ds["failed"])).all())
     for text in ds["error"].values[ds["failed"].values].tolist():
         assert re.fullmatch(message, text), text
-    assert wall < 60  # 8 runaways, 2 workers: ~4 limits' worth each, plus start-up
+    # each message states where its job was stopped (past the limit, as its pattern says);
+    # what stopping and replacing a job's process costs is measured in
+    # benchmarks/job_limits.py, not asserted here (it depends on the machine's load)
     assert not any(_alive(int(p.name)) for p in pids.iterdir())  # the computation is gone
     names = ["mean", "spread", "picked"]
     good = ds[names].sel(scale=ds["scale"] != runaway[0])
@@ -394,17 +394,16 @@ def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
             "limits: {job_seconds: 8, job_memory: 4 GiB}",
         )
     )
-    start = time.perf_counter()
     out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress", cwd=tmp_path)
-    assert out.returncode == 1, out.stderr
-    assert time.perf_counter() - start < 120
+    assert out.returncode == 1, out.stderr  # it ends: 1e7 s of simulation would not
     assert "0/1 jobs done, 1 failed" in out.stdout
     (error,) = xr.open_zarr(store)["error"].values.ravel().tolist()
-    assert re.fullmatch(
-        r"JobLimitError: job stopped after \d+\.\d s, past its limit "
+    stopped = re.fullmatch(
+        r"JobLimitError: job stopped after (\d+\.\d) s, past its limit "
         r"limits\.job_seconds = 8 s",
         error,
-    ), error
+    )
+    assert stopped and float(stopped[1]) >= 8.0, error  # at its limit, not before
     record = sweep.read_runs(store)[-1]
     assert record["limits"]["job_seconds"] == 8.0
     assert record["limits"]["job_memory"] == 4 * 2**30

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -45,28 +44,41 @@ def test_the_panel_bound_holds_on_case118(monkeypatch, operating_point, d):
     assert used <= bound <= 2.0 * used  # an upper bound, and not a loose one
 
 
+def _no_quadrature(monkeypatch) -> list:
+    """Record every panel rule built: a refusal "at once" is one before any quadrature."""
+    built: list = []
+    original = _exact.gauss_legendre_panels
+
+    def spy(breaks, n):
+        built.append(len(breaks) - 1)
+        return original(breaks, n)
+
+    monkeypatch.setattr(_exact, "gauss_legendre_panels", spy)
+    return built
+
+
 @pytest.mark.parametrize("d", [1e-12, 1e-6, 1e-4])
-def test_weak_uniform_damping_stops_at_once_with_the_reason(operating_point, d):
+def test_weak_uniform_damping_stops_at_once_with_the_reason(monkeypatch, operating_point, d):
     L = operating_point("case118").laplacian
-    start = time.perf_counter()
+    built = _no_quadrature(monkeypatch)
     with pytest.raises(
         QuadratureCostError,
         match=r"more than the 200000 allowed; the slowest "
         r"oscillating mode decays at .* 1/s \(quality factor up to",
     ):
         stationary_cumulants(L, 1.0, d, [0, 3], 0.2, levy_rates(0.2), tol=1e-6)
-    assert time.perf_counter() - start < 20.0
+    assert built == []  # refused while placing the panels, before evaluating any
 
 
-def test_weak_inhomogeneous_damping_stops_at_once_too():
+def test_weak_inhomogeneous_damping_stops_at_once_too(monkeypatch):
     """The general (state-space) route: no uniform bound, the quadrature guard decides."""
     L = 3000.0 * random_laplacian(3, 12)  # stiff lines: fast oscillations
     rng = np.random.default_rng(4)
     m, d = rng.uniform(0.5, 2.0, 12), rng.uniform(1e-3, 2e-3, 12)
-    start = time.perf_counter()
+    built = _no_quadrature(monkeypatch)
     with pytest.raises(QuadratureCostError, match="damping is too small"):
         stationary_cumulants(L, m, d, [0], 0.5, levy_rates(0.5), tol=1e-6)
-    assert time.perf_counter() - start < 20.0
+    assert built == []
 
 
 def test_the_bound_is_zero_without_oscillations():
