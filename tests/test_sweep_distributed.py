@@ -176,6 +176,30 @@ run_sweep(example_space(), functools.partial(example_job, sleep=0.2, log_dir=log
 """
 
 
+#: The same client, killed (SIGKILL) by itself in the flush after its eighth job: after
+#: the data chunks, before the masks -- the moment a signal from outside can also hit.
+CLIENT_DIES_BEFORE_MASKS = (
+    """
+import os, signal
+from sweep import _writer
+
+class _Die:
+    def __setitem__(self, key, value):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+_flush = _writer.StoreWriter.flush
+
+def flush(self):
+    if self.n_done >= 8:
+        self._arrays["failed"] = _Die()
+    _flush(self)
+
+_writer.StoreWriter.flush = flush
+"""
+    + CLIENT
+)
+
+
 def _flushed_done(store: Path) -> int:
     try:
         return int(np.asarray(zarr.open_array(str(store / "done"), mode="r")[...]).sum())
@@ -203,9 +227,17 @@ def test_a_client_killed_mid_sweep_leaves_a_resumable_store(address, reference, 
     done = ds["done"].values
     assert 8 <= done.sum() < N_JOBS
     assert bool(np.isfinite(ds["mean"].values[done]).all())
-    assert bool(np.isnan(ds["mean"].values[~done]).all())
     ref = xr.open_zarr(reference).load()
     np.testing.assert_array_equal(ds["mean"].values[done], ref["mean"].values[done])
+    # A flush writes the data chunks first and the masks last: a client killed between the
+    # two (SIGKILL: no exit flush) leaves the data of jobs not yet marked done, which the
+    # rerun below recomputes. What is promised is the converse: every job marked done has
+    # its data. A caught signal flushes data and masks, so no job is left half-recorded.
+    mean, expected = ds["mean"].values[~done], ref["mean"].values[~done]
+    written = ~np.isnan(mean)
+    if signum != signal.SIGKILL:
+        assert not written.any()
+    np.testing.assert_array_equal(mean[written], expected[written])  # the job's own values
     lock = store.with_name(store.name + ".lock")
     runs = read_runs(store)
     if signum == signal.SIGKILL:
@@ -218,4 +250,29 @@ def test_a_client_killed_mid_sweep_leaves_a_resumable_store(address, reference, 
     missing = sorted(map(tuple, np.argwhere(~done).tolist()))
     assert _executions(rerun_log) == missing
     assert result.ok and result.computed == len(missing) and result.skipped == done.sum()
+    assert_stores_equal(store, reference)
+
+
+def test_a_client_killed_between_data_and_masks_leaves_data_the_rerun_recomputes(
+    address, reference, tmp_path
+):
+    store, log_dir = tmp_path / "k.zarr", _log_dir(tmp_path, "log")
+    script = tmp_path / "client.py"
+    script.write_text(CLIENT_DIES_BEFORE_MASKS)
+    args = [sys.executable, str(script), address, str(store), str(log_dir), json.dumps(ATTRS)]
+    proc = subprocess.run(args, cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+
+    ds = xr.open_zarr(store).load()
+    done, ref = ds["done"].values, xr.open_zarr(reference).load()
+    written = ~np.isnan(ds["mean"].values[~done])
+    assert written.any()  # data on disk of jobs the masks do not mark done yet
+    np.testing.assert_array_equal(
+        ds["mean"].values[~done][written], ref["mean"].values[~done][written]
+    )
+    np.testing.assert_array_equal(ds["mean"].values[done], ref["mean"].values[done])
+    rerun_log = _log_dir(tmp_path, "rerun")
+    result = _run(store, functools.partial(example_job, log_dir=str(rerun_log)), scheduler=address)
+    assert _executions(rerun_log) == sorted(map(tuple, np.argwhere(~done).tolist()))
+    assert result.ok and result.computed == int((~done).sum())
     assert_stores_equal(store, reference)
