@@ -14,13 +14,11 @@ This module imports neither numba nor numpy.
 
 from __future__ import annotations
 
-import contextlib
 import os
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
-__all__ = ["compile_lock", "numba_cache_dir", "use_user_cache"]
+__all__ = ["numba_cache_dir", "use_user_cache"]
 
 ENV = "NUMBA_CACHE_DIR"
 
@@ -55,29 +53,3 @@ def use_user_cache() -> Path:
         if config is not None:
             config.reload_config()
     return folder
-
-
-@contextlib.contextmanager
-def compile_lock(name: str) -> Iterator[None]:
-    """Hold the file lock ``<cache>/<name>.lock`` (``flock``) for the block.
-
-    Processes that would compile the same kernels at once (the workers of one sweep,
-    on a cold cache) take turns: the first compiles and writes the cache, the others
-    then load it instead of compiling it again. Where the lock cannot be taken (no
-    ``fcntl``, an unwritable folder), the block runs unlocked.
-    """
-    try:
-        import fcntl
-
-        folder = numba_cache_dir()
-        folder.mkdir(parents=True, exist_ok=True)
-        handle = open(folder / f"{name}.lock", "a")  # noqa: SIM115 (closed below)
-    except (ImportError, OSError):
-        yield
-        return
-    try:
-        with contextlib.suppress(OSError):
-            fcntl.flock(handle, fcntl.LOCK_EX)
-        yield
-    finally:
-        handle.close()  # releases the lock

@@ -134,6 +134,14 @@ def _merge_rows(n, mean, m2, m3, m4):  # pragma: no cover - compiled
     return on, om, o2, o3, o4
 
 
+def _readonly(a: np.ndarray) -> np.ndarray:
+    """A read-only view of ``a``: the centre of :func:`_block_moments` always has the same
+    numba type (a read-only array), so the kernel compiles once, not once per flag."""
+    a = a.view()
+    a.flags.writeable = False
+    return a
+
+
 def _safe_divide(numerator: np.ndarray, denominator: np.ndarray) -> np.ndarray:
     """numerator/denominator, NaN where the denominator is not > 0 (no warning)."""
     numerator, denominator = np.broadcast_arrays(
@@ -231,11 +239,12 @@ class MomentAccumulator:
         view = np.ascontiguousarray(block).reshape(outer, n, -1)
         if centre is not None:
             c = np.broadcast_to(np.asarray(centre, dtype=np.float64), shape).reshape(outer, -1)
+            c = _readonly(np.ascontiguousarray(c))
             mean, m2, m3, m4 = (a.reshape(shape) for a in _block_moments(view, c, False))
             offset = (mean - np.broadcast_to(centre, shape)) ** 2
             if np.all(offset <= m2 / n):  # the centre was within σ: accurate, keep
                 return cls(float(n), mean, m2, m3, m4)
-        empty = np.zeros((0, 0))
+        empty = _readonly(np.zeros((0, 0)))
         mean, m2, m3, m4 = (a.reshape(shape) for a in _block_moments(view, empty, True))
         return cls(float(n), mean, m2, m3, m4)
 
@@ -321,9 +330,11 @@ class MomentAccumulator:
         axes = tuple(sorted({int(a) % self.mean.ndim for a in np.atleast_1d(axis)}))
         keep = [i for i in range(self.mean.ndim) if i not in axes]
         shape = tuple(self.shape[i] for i in keep)
-        rows = [
-            np.moveaxis(getattr(self, name), axes, list(range(len(axes)))).reshape(
-                -1, max(1, int(np.prod(shape, dtype=np.int64)))
+        rows = [  # C order always: one compiled specialisation of _merge_rows
+            np.ascontiguousarray(
+                np.moveaxis(getattr(self, name), axes, list(range(len(axes)))).reshape(
+                    -1, max(1, int(np.prod(shape, dtype=np.int64)))
+                )
             )
             for name in ("count", "mean", "m2", "m3", "m4")
         ]
