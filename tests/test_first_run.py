@@ -95,3 +95,19 @@ def test_the_first_run_says_it_compiles_and_the_second_does_not(tmp_path):
     assert said == ["gridnoise: compiling kernels (first run only, about 25 s)…"], first.stdout
     assert "compiling" not in second.stdout, second.stdout
     assert any((tmp_path / "cache").rglob("_rk4.rk4_block-*.nbi"))
+
+
+def test_the_moment_kernels_compile_once_whatever_the_centre_and_layout():
+    out = _python(
+        """
+        import numpy as np
+        from gridnoise.statistics._moments import MomentAccumulator, _block_moments, _merge_rows
+        x = np.random.default_rng(1).standard_normal((50, 4, 3))
+        a = MomentAccumulator.from_block(x, axis=0)  # two-pass
+        MomentAccumulator.from_block(x, axis=0, centre=a.mean)  # a writable centre
+        MomentAccumulator.from_block(x, axis=0, centre=np.zeros(3))  # broadcast, read-only
+        a.reduce(0), a.reduce(1), a.merge(a)  # C and (moved axes) F layouts
+        print(len(_block_moments.signatures), len(_merge_rows.signatures))
+        """
+    )
+    assert out.stdout.split() == ["1", "1"], out.stderr
