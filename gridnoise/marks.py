@@ -142,7 +142,11 @@ def noise_section(ds: xr.Dataset, a3: xr.DataArray, a4: xr.DataArray) -> list[st
         lines += [
             f"{MARK} some jobs' realised a3 or a4 is more than {NOISE_SIGMAS:g}σ from the "
             "target: their nodes' raw skewness and kurtosis show that realisation, not the "
-            "target's.",
+            "target's. The σ are the near-Gaussian errors; a noise with jumps (a4 > 0) "
+            "realises its a4 with a larger scatter, and short of the target more often than "
+            "above it (its rare large jumps), so on long records a mark on a4 alone, with a "
+            "realised a4 within a few per cent of the target, is what such a sample does, "
+            "not a fault of the noise.",
             "",
         ]
     return lines

@@ -344,7 +344,15 @@ def _agreement_table(ag: xr.Dataset) -> list[str]:
         "rms z",
         "flag",
     ]
-    marked = [f"{MARK} below 0.9 of the nodes within 2σ: simulation and theory disagree", ""]
+    marked = [
+        f"{MARK} below 0.9 of the nodes within 2σ: simulation and theory disagree, or one "
+        "job's sample does. The nodes of a job share its realisations, so their z move "
+        "together (most at long τ0, where the whole grid follows the noise): a row holds "
+        "about as many independent checks as jobs, and a job whose noise realised a variance "
+        "or a4 off the target (the realised-noise table) takes all its nodes along. A mean z "
+        "within about ±2/√jobs of 0 says the row agrees within its sample.",
+        "",
+    ]
     return (
         [
             "## Agreement of simulation with theory",
@@ -404,7 +412,13 @@ def _decay_table(decays: dict, m) -> list[str]:
         + table(head, rows)
         + [""]
         + (
-            [f"{MARK} not constrained: the interval is unbounded (ℓ = ∞: no decay found).", ""]
+            [
+                f"{MARK} not constrained: the interval is unbounded (ℓ = ∞: no decay found). "
+                "Where the theory's row is not constrained either, there is no decay to find "
+                "at that τ0 on this grid (the response is spread over it: the physics, not "
+                "too few samples); compare each simulation row with its theory row.",
+                "",
+            ]
             if any(row[-1] for row in rows)
             else []
         )

@@ -316,11 +316,14 @@ def schemes(cfg: SweepConfig, ctx: JobContext) -> set:
     if not cfg.simulate:
         return set()
     sim, names = cfg.simulation, observables.requested(cfg)
-    return {
-        choose_scheme(ctx.system(entry.name), sim.dt, sim.scheme, tau0=t, observables=names)[0]
-        for entry in cfg.inertia
-        for t in cfg.noise.tau0
-    }
+    found: set = set()
+    for entry in cfg.inertia:
+        system = ctx.system(entry.name)
+        for t in cfg.noise.tau0 if sim.dt is None else cfg.noise.tau0[:1]:  # a dt: one scheme
+            found.add(choose_scheme(system, sim.dt, sim.scheme, tau0=t, observables=names)[0])
+            if len(found) == 2:  # both: no need to look further (each look is an eigensolve)
+                return found
+    return found
 
 
 def _uniform(m: np.ndarray, d: np.ndarray) -> bool:
