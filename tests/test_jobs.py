@@ -55,6 +55,7 @@ def test_each_kind_module_has_every_function_of_the_protocol(kind):
         "job_template",
         "store_depends_on",
         "store_attrs",
+        "schemes",
         "run",
     }
     assert all(callable(getattr(kind, m)) for m in members)
@@ -125,3 +126,19 @@ def test_a_worker_parses_the_job_config_once_per_process(prepared):
     info = context.cache_info()
     assert (info.misses, info.hits) == (1, 1)
     assert np.all(np.isfinite(a.variance)) and np.all(np.isfinite(b.theory_variance))
+
+
+def test_each_kind_names_the_schemes_its_jobs_integrate_with(prepared, tmp_path):
+    from gridnoise.dynamics import Scheme
+
+    for name in ("noise", "disturbance"):  # homogeneous case118: RK4 is stable
+        p = prepared[name]
+        assert kind_for(p.cfg).schemes(p.cfg, p.ctx) == {Scheme.RK4}, name
+    stiff = tmp_path / "stiff.yaml"
+    stiff.write_text(NOISE.replace("realisations: 2,", "realisations: 2, scheme: stiff,"))
+    p = prepare_sweep(stiff)
+    assert noise.schemes(p.cfg, p.ctx) == {Scheme.ROS34PW2}
+    theory_only = tmp_path / "theory.yaml"
+    theory_only.write_text(NOISE.split("simulation:")[0] + "simulation: false\n")
+    p = prepare_sweep(theory_only)
+    assert noise.schemes(p.cfg, p.ctx) == set()
