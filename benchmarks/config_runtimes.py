@@ -132,13 +132,18 @@ def stated(text: str) -> float | None:
 
 
 def rewrite(path: Path, line: str) -> None:
-    """Replace the header's runtime line, or insert one after the first line."""
+    """Replace the header's runtime line, or add one after the header's first paragraph
+    (the comment lines before the first bare ``#`` or the first line of YAML)."""
     text = path.read_text(encoding="utf-8")
     if LINE.search(text):
         text = LINE.sub(line, text, count=1)
     else:
-        first, _, rest = text.partition("\n")
-        text = f"{first}\n{line}\n{rest}"
+        lines = text.splitlines(keepends=True)
+        end = next(
+            (k for k, s in enumerate(lines) if s.strip() == "#" or not s.startswith("#")),
+            len(lines),
+        )
+        text = "".join([*lines[:end], line + "\n", *lines[end:]])
     path.write_text(text, encoding="utf-8")
 
 
