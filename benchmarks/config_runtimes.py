@@ -16,7 +16,7 @@ Each config's header then carries one line
 ``~75 s``: the command's wall time; ``start-up``: that wall time less the jobs' own
 seconds (the run record's) shared among the workers; ``load``: the one-minute load
 average when the run began — on a shared machine other work inflates every figure, and
-the line says so. ``--check`` runs the configs and compares with their headers instead of
+the line says so (``busy`` above one runnable process per worker). ``--check`` runs the configs and compares with their headers instead of
 rewriting them: exit 1 if a measured time is more than ``--tolerance`` times (default 2)
 off the stated one, either way, or a header has no runtime line.
 """
@@ -119,9 +119,10 @@ def runtime_line(row: dict, workers: int) -> str:
     """The header's one line for a measurement."""
     model = cpu().split(",")[0]
     today = dt.date.today().isoformat()
+    busy = ": busy, expect less on a quiet machine" if row["load"] > workers else ""
     return (
         f"# runtime: {_rounded(row['wall'])} on {workers} cores ({model}, {today}, load "
-        f"{row['load']:.1f}), of which {_rounded(row['startup'])} start-up"
+        f"{row['load']:.1f}{busy}), of which {_rounded(row['startup'])} start-up"
     )
 
 

@@ -1,5 +1,6 @@
-# gridnoise quickstart: a small sweep on the IEEE 118-bus grid (24 jobs; 67 s on 2 cores,
-# measured on a quiet machine with a warm numba cache).
+# gridnoise quickstart: a small sweep on the IEEE 118-bus grid (24 jobs). The first run
+# also compiles the kernels, once (about 35 s of CPU; `gridnoise run` says so).
+# runtime: ~3.9 min on 2 cores (AMD EPYC, 2026-12-25, load 24.2: busy, expect less on a quiet machine), of which ~110 s start-up
 #
 #   gridnoise run configs/quickstart.yaml        # writes quickstart.zarr
 #   gridnoise show quickstart.zarr
