@@ -6,8 +6,8 @@ full-size paper ones (``benchmarks/paper_runtimes.py`` extrapolates those) and t
 example is run as a user runs it: ``python -m gridnoise run CONFIG`` into a fresh store,
 timed from the command's start to its exit, so the start-up (imports, the grid and its
 operating point, the theory's set-up, the dask cluster, the workers' imports and grid)
-is in. The kernels are compiled before timing (a first run into a throwaway store when
-numba's cache is cold): a user's first run adds that once, ``gridnoise run`` says so.
+is in. The kernels are compiled before timing (a first, untimed run into a throwaway
+store; ``--no-warm-up`` skips it): a user's first run adds that once, and says so.
 
 Each config's header then carries one line
 
@@ -72,10 +72,11 @@ def _gridnoise(config: Path, store: Path, workers: int) -> float:
     return wall
 
 
-def measure(name: str, workers: int, tmp: Path) -> dict:
-    """Run ``name`` (warming the kernels' cache first if it is cold); its figures."""
+def measure(name: str, workers: int, tmp: Path, warm_up: bool = True) -> dict:
+    """Run ``name`` after a first, untimed run (``warm_up``; always when numba's cache
+    lacks the block kernels): its figures."""
     config = CONFIGS / f"{name}.yaml"
-    if _cold(config):
+    if warm_up or _cold(config):  # a config's own first run compiles what it needs
         _gridnoise(config, tmp / f"{name}-warm-up.zarr", workers)
     load = os.getloadavg()[0]
     store = tmp / f"{name}.zarr"
@@ -154,6 +155,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--check", action="store_true", help="compare with the headers, rewrite none")
     p.add_argument("--tolerance", type=float, default=2.0, help="--check: allowed factor")
+    p.add_argument(
+        "--no-warm-up",
+        action="store_true",
+        help="time the first run (when the cache holds the config's kernels already)",
+    )
     args = p.parse_args(argv)
     names = args.only or small_configs()
     unknown = sorted(set(names) - set(small_configs()))
@@ -165,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     bad = 0
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            row = measure(name, args.workers, Path(tmp))
+            row = measure(name, args.workers, Path(tmp), warm_up=not args.no_warm_up)
             line = runtime_line(row, args.workers)
             path = CONFIGS / f"{name}.yaml"
             said = stated(path.read_text(encoding="utf-8"))
