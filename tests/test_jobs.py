@@ -55,6 +55,7 @@ def test_each_kind_module_has_every_function_of_the_protocol(kind):
         "job_template",
         "store_depends_on",
         "store_attrs",
+        "job_cost",
         "schemes",
         "run",
     }

@@ -395,7 +395,7 @@ def test_the_cli_records_a_job_past_limits_job_seconds_and_exits_1(tmp_path):
         )
     )
     out = _cli("run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress", cwd=tmp_path)
-    assert out.returncode == 1, out.stderr  # it ends: 1e7 s of simulation would not
+    assert out.returncode == 1, out.stderr  # the job failed: stopped at its limit, below
     assert "0/1 jobs done, 1 failed" in out.stdout
     (error,) = xr.open_zarr(store)["error"].values.ravel().tolist()
     stopped = re.fullmatch(
