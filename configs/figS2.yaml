@@ -1,7 +1,8 @@
-# Supplement Fig. S2 (about 15 s on 2 cores, 16 s measured): sample noise sequences for a
+# Supplement Fig. S2 (runtime below, start-up included): sample noise sequences for a
 # short and a long correlation time, with the paper's own construction of the feed-in
 # noise (Supplement eq:noise: the OU recursion driven by partially de-symmetrized
 # log-normal innovations).
+# runtime: ~93 s on 2 cores (AMD EPYC, 2026-12-25, load 7.8: busy, expect less on a quiet machine), of which ~45 s start-up
 #
 #   gridnoise run configs/figS2.yaml
 #   gridnoise report figS2.zarr -o figS2-report   # noise_series.png
