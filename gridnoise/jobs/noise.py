@@ -308,6 +308,24 @@ def _warn_unresolved_oscillations(cfg: SweepConfig, by_label: dict) -> None:
         )
 
 
+def schemes(cfg: SweepConfig, ctx: JobContext) -> set:
+    """The integration schemes the jobs use (:func:`gridnoise.dynamics.choose_scheme` per
+    inertia entry and ``tau0``, as each job resolves it); none without a simulation."""
+    from gridnoise.dynamics import choose_scheme
+
+    if not cfg.simulate:
+        return set()
+    sim, names = cfg.simulation, observables.requested(cfg)
+    found: set = set()
+    for entry in cfg.inertia:
+        system = ctx.system(entry.name)
+        for t in cfg.noise.tau0 if sim.dt is None else cfg.noise.tau0[:1]:  # a dt: one scheme
+            found.add(choose_scheme(system, sim.dt, sim.scheme, tau0=t, observables=names)[0])
+            if len(found) == 2:  # both: no need to look further (each look is an eigensolve)
+                return found
+    return found
+
+
 def _uniform(m: np.ndarray, d: np.ndarray) -> bool:
     return bool(np.ptp(m) == 0 and np.ptp(d) == 0)
 
