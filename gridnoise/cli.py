@@ -1,5 +1,7 @@
-"""The ``gridnoise`` command line: ``grids``, ``grid``, ``example``, ``run``, ``config``,
-``show``, ``export``, ``report``, ``verify``.
+"""The ``gridnoise`` command line: run sweeps of grid dynamics and read their stores.
+
+Commands: ``grids``, ``grid``, ``example``, ``run``, ``config``, ``show``, ``export``,
+``report``, ``verify``.
 
 User mistakes (bad names, unreadable files, invalid configs) print one line
 ``gridnoise: error: ...`` and exit with code 2, without a traceback.

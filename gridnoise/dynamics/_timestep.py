@@ -57,6 +57,15 @@ T_INTEREST = 0.1
 STEPS_PER_SCALE = 10
 #: Steps per noise correlation time τ0 in the accuracy rule.
 STEPS_PER_TAU = 20
+
+
+def largest_accuracy_step(tau0: float) -> float:
+    """The largest step (s) the accuracy rule gives at correlation time ``tau0`` (s), on
+    any grid: ``min(T_INTEREST / STEPS_PER_SCALE, tau0 / STEPS_PER_TAU)``; a grid's slow
+    relaxation can only make it shorter (:func:`accuracy_timestep`)."""
+    return min(T_INTEREST / STEPS_PER_SCALE, float(tau0) / STEPS_PER_TAU)
+
+
 #: Steps per shortest local oscillation period 2π √(m_i/κ_i) when frequency or flow
 #: statistics are requested (see :func:`oscillation_timestep`), per scheme.
 STEPS_PER_OSCILLATION = {Scheme.ROS34PW2: 32, Scheme.RK4: 4}

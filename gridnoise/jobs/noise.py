@@ -361,18 +361,18 @@ def job_cost(cfg: SweepConfig, ctx: JobContext) -> JobCost:
 
     Its steps are ``duration / dt`` at the given ``simulation.dt``, or at the largest step
     the accuracy rule can give, ``min(0.01 s, τ0 / 20)`` at the shortest τ0
-    (:func:`gridnoise.dynamics.accuracy_timestep`); its memory is the kernel's arrays
+    (:func:`gridnoise.dynamics.largest_accuracy_step`); its memory is the kernel's arrays
     for every realisation at once (state, stage buffers and moment sums: twelve (N, R)
     float64 planes for RK4, the lightest scheme; :class:`gridnoise.dynamics._simulate.
     _Kernel`), with the recorded noise and the histograms of the result. None of the
     theory is counted. Theory only (``simulation: false``): no integration.
     """
-    from gridnoise.dynamics._timestep import STEPS_PER_SCALE, STEPS_PER_TAU, T_INTEREST
+    from gridnoise.dynamics import largest_accuracy_step
 
     if not cfg.simulate:
         return JobCost()
     sim, n = cfg.simulation, ctx.grid.n_buses
-    dt = sim.dt or min(T_INTEREST / STEPS_PER_SCALE, min(cfg.noise.tau0) / STEPS_PER_TAU)
+    dt = sim.dt or largest_accuracy_step(min(cfg.noise.tau0))
     steps, r = sim.duration / dt, int(sim.realisations)
     dt_key = "simulation.dt" if sim.dt else "noise.tau0"
     # the result's parts that grow with keys: recorded noise, histograms (int64, float64)
