@@ -9,6 +9,7 @@ anything is written.
 from __future__ import annotations
 
 import enum
+import math
 import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -57,6 +58,10 @@ __all__ = [
     "load_config",
     "parse_config",
     "read_mapping",
+    "read_value",
+    "load_yaml",
+    "RefusedYAML",
+    "read_config_text",
     "parse_inertia_label",
     "TAU0_RANGE",
     "SIGMA_MAX",
@@ -72,9 +77,24 @@ class _Frozen(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
 
 
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+def _not_a_boolean(value):
+    """YAML's ``true``/``false`` are not the numbers 1 and 0 (plain pydantic reads them so)."""
+    if isinstance(value, bool):
+        raise ValueError(f"Input should be a number, not the boolean {str(value).lower()}")
+    return value
+
+
+#: Refuses ``true`` and ``false`` where a number is expected; last in an ``Annotated`` (after
+#: the ``Field`` constraints, which pydantic then checks in their usual order).
+_NOT_BOOL = BeforeValidator(_not_a_boolean)
+#: A real number: a float or an int (``sigma: 1``), or a string ``float()`` reads (YAML 1.1
+#: reads ``1e-3`` as a string); ``true`` and ``false`` are refused, not read as 1 and 0.
+Number = Annotated[float, _NOT_BOOL]
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False), _NOT_BOOL]
 #: An integer that YAML wrote as one: ``true`` and ``7.0`` are refused, not read as 1 and 7.
 Integer = StrictInt
+#: Largest seed: 128 bits, the entropy of ``numpy.random.SeedSequence()``.
+SEED_MAX = 2**128 - 1
 
 #: Correlation times τ0 (s) the numerics are checked over (the theory at σ = 1000 pu,
 #: a4 = 1000 on case118 from 1e-12 to 1e12 s; a simulation's τ0 is bounded further by
@@ -146,14 +166,14 @@ class InertiaConfig(_Frozen):
 
     profile: InertiaProfile
     label: str | None = None
-    m: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None
+    m: Annotated[float, Field(ge=0, allow_inf_nan=False), _NOT_BOOL] | None = None
     d: PositiveFloat | None = None
     H: PositiveFloat | None = None
-    fraction: Annotated[float, Field(ge=0, le=1)] | None = None
-    seed: Annotated[Integer, Field(ge=0)] | None = None
+    fraction: Annotated[float, Field(ge=0, le=1), _NOT_BOOL] | None = None
+    seed: Annotated[Integer, Field(ge=0, le=SEED_MAX)] | None = None
     path: Path | None = None
-    droop: Annotated[float, Field(ge=0, lt=1)] | None = None  # pu; 0: no primary control
-    m_v: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = None  # s
+    droop: Annotated[float, Field(ge=0, lt=1), _NOT_BOOL] | None = None  # pu; 0: no primary control
+    m_v: Annotated[float, Field(ge=0, allow_inf_nan=False), _NOT_BOOL] | None = None  # s
     d_v: PositiveFloat | None = None  # pu power per pu frequency
 
     @field_validator("m", "d")
@@ -261,8 +281,8 @@ class LevyNoiseConfig(_NoiseBase):
     """
 
     model: Literal["levy"]
-    skewness: float | list[float] = 0.0
-    kurtosis: float | list[float] = 0.0
+    skewness: Number | list[Number] = 0.0
+    kurtosis: Number | list[Number] = 0.0
 
     @model_validator(mode="after")
     def _reachable(self):
@@ -302,8 +322,8 @@ class LognormalNoiseConfig(_NoiseBase):
     """``noise: {model: lognormal, ...}`` — the paper's construction (Supplement eq:noise)."""
 
     model: Literal["lognormal"]
-    log_std: Annotated[float, Field(gt=0, le=3)] = 0.5
-    asymmetry: Annotated[float, Field(ge=-1, le=1)] = 0.0
+    log_std: Annotated[float, Field(gt=0, le=3), _NOT_BOOL] = 0.5
+    asymmetry: Annotated[float, Field(ge=-1, le=1), _NOT_BOOL] = 0.0
 
     def at(self, tau0: float) -> dict[str, float]:
         """Parameters of the process at correlation time ``tau0`` (s), without ``tau0``."""
@@ -324,7 +344,7 @@ class SourcesConfig(_Frozen):
     nodes: list[list[Integer]] | None = None
     #: ρ of the common-factor model δP_s = √ρ C + √(1−ρ) I_s (issue #13); a list sweeps
     #: it (axis ``correlation``). 0, the default, is independent sources (no axis).
-    correlation: float | list[float] = 0.0
+    correlation: Number | list[Number] = 0.0
     placement: Placement = Placement.uniform
     radius: Annotated[Integer, Field(ge=1)] | None = None  # hops, with placement: clustered
 
@@ -411,7 +431,7 @@ class SimulationConfig(_Frozen):
     scheme: SchemeSetting = Scheme.AUTO
     dt: PositiveFloat | None = None
     duration: PositiveFloat = 500.0
-    burn_in: Annotated[float, Field(ge=0)] = 20.0
+    burn_in: Annotated[float, Field(ge=0, allow_inf_nan=False), _NOT_BOOL] = 20.0
     realisations: Annotated[Integer, Field(ge=1, le=100_000)] = 16
     observe: list[Integer] = Field(default_factory=list)
     histogram_bins: Annotated[Integer, Field(ge=2, le=10_000)] = 60
@@ -431,6 +451,10 @@ class SimulationConfig(_Frozen):
             )
         for key in ("duration", "burn_in"):
             steps = getattr(self, key) / self.dt
+            if not math.isfinite(steps):
+                raise ValueError(
+                    f"{key}: {getattr(self, key):g} s is {steps} steps of dt = {self.dt:g} s"
+                )
             if abs(steps - round(steps)) > _STEP_TOL * max(1.0, steps):
                 lo, hi = np.floor(steps) * self.dt, np.ceil(steps) * self.dt
                 raise ValueError(
@@ -451,13 +475,13 @@ class DisturbanceConfig(_Frozen):
     """
 
     bus: Integer
-    delta_p: Annotated[float, Field(allow_inf_nan=False)]
-    at: Annotated[float, Field(ge=0, allow_inf_nan=False)] = 0.0
+    delta_p: Annotated[float, Field(allow_inf_nan=False), _NOT_BOOL]
+    at: Annotated[float, Field(ge=0, allow_inf_nan=False), _NOT_BOOL] = 0.0
     window: PositiveFloat = 0.5
     duration: PositiveFloat = 2.5
     dt: PositiveFloat | None = None
     scheme: SchemeSetting = Scheme.AUTO
-    arrival_fraction: Annotated[float, Field(gt=0, lt=1)] = 0.1
+    arrival_fraction: Annotated[float, Field(gt=0, lt=1), _NOT_BOOL] = 0.1
 
     @model_validator(mode="after")
     def _times(self):
@@ -576,6 +600,8 @@ def _parse_size(text: str) -> float | int | None:
     if m is None:
         return None
     value, unit = float(m.group(1)), m.group(2).lower()
+    if not math.isfinite(value * _SIZE_UNITS.get(unit, 1)):
+        return None  # '1e400 GB': no size
     if unit == "%":
         return value / 100 if 0 < value <= 100 else None
     if unit not in _SIZE_UNITS or value <= 0 or value * _SIZE_UNITS[unit] < 2**20:
@@ -587,7 +613,7 @@ class SweepConfig(_Frozen):
     """A whole sweep: the validated form of one YAML file."""
 
     name: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
-    seed: Annotated[Integer, Field(ge=0)]
+    seed: Annotated[Integer, Field(ge=0, le=SEED_MAX)]
     grid: GridConfig
     inertia: list[InertiaConfig]
     noise: (
@@ -744,16 +770,47 @@ def _format(exc: ValidationError) -> str:
     return f"{loc}: {msg}" if loc else msg
 
 
-class _DuplicateKey(yaml.YAMLError):
+#: Limits of a config, checked while its YAML is read, before anything is built from it:
+#: bytes of a file; nesting of mappings and lists (in the text, and once aliases are
+#: copied out); values once aliases are copied out; digits of an integer. Shipped configs
+#: use a few KB, 5 levels, some hundred values and 39 digits (a 128-bit seed).
+MAX_CONFIG_BYTES = 4 * 2**20
+MAX_DEPTH = 32
+MAX_VALUES = 2_000_000
+MAX_INT_DIGITS = 100
+
+
+class RefusedYAML(yaml.YAMLError):
+    """YAML text that the config reader refuses although it is YAML (past a limit, a key
+    given twice); the message starts with the line."""
+
+
+class _DuplicateKey(RefusedYAML):
     """A mapping key given twice."""
 
 
 class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe YAML loader that refuses a mapping key given twice (YAML itself keeps the last)."""
+    """A safe YAML loader that refuses a mapping key given twice (YAML itself keeps the last),
+    nesting deeper than :data:`MAX_DEPTH` (before the recursive composer meets Python's
+    recursion limit) and integers of more than :data:`MAX_INT_DIGITS` digits."""
+
+    _depth = 0
+
+    def compose_node(self, parent, index):
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                line = self.peek_event().start_mark.line + 1
+                raise RefusedYAML(f"line {line}: nested more than {MAX_DEPTH} deep")
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
 
     def construct_mapping(self, node, deep=False):
         seen: dict = {}
         for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # '<<: *base': the base merges below
+                continue
             key = self.construct_object(key_node, deep=True)
             line = key_node.start_mark.line + 1
             try:
@@ -765,20 +822,94 @@ class _UniqueKeyLoader(yaml.SafeLoader):
             seen[key] = line
         return super().construct_mapping(node, deep=deep)
 
+    def construct_bounded_int(self, node):
+        digits = sum(c.isdigit() for c in str(node.value))
+        if digits > MAX_INT_DIGITS:
+            raise RefusedYAML(
+                f"line {node.start_mark.line + 1}: an integer of {digits} digits "
+                f"(at most {MAX_INT_DIGITS})"
+            )
+        return self.construct_yaml_int(node)
 
-def read_mapping(text: str, source: str = "<config>") -> dict:
-    """The YAML mapping of a config's text, not yet validated.
 
-    A key given twice in one mapping is an error (plain YAML keeps the last).
+_UniqueKeyLoader.add_constructor("tag:yaml.org,2002:int", _UniqueKeyLoader.construct_bounded_int)
+
+
+def _check_expansion(root: yaml.Node) -> None:
+    """Refuse a node graph whose aliases copy out to more than :data:`MAX_VALUES` values or
+    :data:`MAX_DEPTH` levels, or that contains itself (iterative: no recursion limit)."""
+    done: dict[int, tuple[int, int]] = {}  # id -> (values, depth) once copied out
+    path: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, children_done = stack.pop()
+        kids = _children(node)
+        if not children_done:
+            if id(node) in done:
+                continue
+            path.add(id(node))
+            stack.append((node, True))
+            for kid in kids:
+                if id(kid) in path:
+                    raise RefusedYAML(
+                        f"line {kid.start_mark.line + 1}: an alias refers to a mapping or list "
+                        "that contains it"
+                    )
+                if id(kid) not in done:
+                    stack.append((kid, False))
+            continue
+        path.discard(id(node))
+        values = 1 + sum(done[id(k)][0] for k in kids)
+        depth = 1 + max((done[id(k)][1] for k in kids), default=0)
+        if values > MAX_VALUES or depth > MAX_DEPTH:
+            what = f"{values:,} values" if values > MAX_VALUES else f"{depth} levels"
+            limit = f"{MAX_VALUES:,}" if values > MAX_VALUES else f"{MAX_DEPTH}"
+            raise RefusedYAML(
+                f"line {node.start_mark.line + 1}: aliases copy out to {what} (at most {limit})"
+            )
+        done[id(node)] = (values, depth)
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    return []
+
+
+def load_yaml(text: str) -> Any:
+    """The YAML value of ``text`` with the config's limits (a key given twice in one
+    mapping, nesting past :data:`MAX_DEPTH`, more than :data:`MAX_VALUES` values once
+    aliases are copied out, integers of more than :data:`MAX_INT_DIGITS` digits).
+
+    Raises
+    ------
+    yaml.YAMLError
+        For text that is not YAML or is past a limit (the message names the line).
+    """
+    loader = _UniqueKeyLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_expansion(node)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
+def read_value(text: str, source: str = "<config>") -> Any:
+    """The YAML value of ``text`` (:func:`load_yaml`), not yet validated.
 
     Raises
     ------
     ConfigError
-        One line: the text is not YAML, not a mapping, or repeats a key.
+        One line: the text is not YAML, repeats a key, or is past a limit.
     """
     try:
-        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
-    except _DuplicateKey as exc:
+        return load_yaml(text)
+    except RefusedYAML as exc:
         raise ConfigError(f"{source}: {exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
@@ -786,6 +917,17 @@ def read_mapping(text: str, source: str = "<config>") -> dict:
         raise ConfigError(
             f"{source}:{where} not valid YAML ({getattr(exc, 'problem', exc)})"
         ) from None
+
+
+def read_mapping(text: str, source: str = "<config>") -> dict:
+    """The YAML mapping of a config's text, not yet validated (:func:`read_value`).
+
+    Raises
+    ------
+    ConfigError
+        One line: the text is not YAML, not a mapping, repeats a key, or is past a limit.
+    """
+    data = read_value(text, source)
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping of keys (name, seed, grid, ...)")
     return data
@@ -811,17 +953,36 @@ def parse_config(text: str, source: str = "<config>") -> SweepConfig:
 def load_config(path: str | Path) -> tuple[SweepConfig, str]:
     """Read and validate a YAML sweep file: ``(config, text)``."""
     p = Path(path)
+    text = read_config_text(p)
+    return parse_config(text, str(p)), text
+
+
+def read_config_text(path: str | Path) -> str:
+    """The text of a config file: UTF-8, at most :data:`MAX_CONFIG_BYTES`.
+
+    Raises
+    ------
+    ConfigError
+        One line: the file cannot be read, is larger, or is not UTF-8 text.
+    """
+    p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with p.open("rb") as f:
+            raw = f.read(MAX_CONFIG_BYTES + 1)  # a bounded read: /dev/zero, a huge file
     except OSError as exc:
-        raise ConfigError(f"{p}: cannot read config ({exc.strerror})") from None
-    except UnicodeDecodeError as exc:
-        line = p.read_bytes()[: exc.start].count(b"\n") + 1
+        raise ConfigError(f"{p}: cannot read config ({exc.strerror or exc})") from None
+    if len(raw) > MAX_CONFIG_BYTES:
         raise ConfigError(
-            f"{p}: line {line} not UTF-8 text (byte {exc.object[exc.start]:#04x}); "
+            f"{p}: larger than {MAX_CONFIG_BYTES // 2**20} MiB, not a config (configs are a few KB)"
+        )
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise ConfigError(
+            f"{p}: line {line} not UTF-8 text (byte {raw[exc.start]:#04x}); "
             "save the config as UTF-8"
         ) from None
-    return parse_config(text, str(p)), text
 
 
 def parse_inertia_label(text: str) -> InertiaConfig:

@@ -356,7 +356,8 @@ def file(grid: GridLike, path) -> tuple[np.ndarray, np.ndarray]:
     InertiaFileError
         (a ValueError) naming the file, and the line where there is one: unreadable
         file, missing or unknown columns, non-numeric or non-finite value, unknown,
-        duplicate or missing bus, ``m < 0`` or ``d <= 0``.
+        duplicate or missing bus, ``m < 0`` or ``d <= 0``, ``m`` or ``d`` above
+        :data:`MACHINE_MAX`.
     """
     path = Path(path)
     rows = _read_rows(path)
@@ -375,6 +376,12 @@ def file(grid: GridLike, path) -> tuple[np.ndarray, np.ndarray]:
             raise InertiaFileError(f"{where}: m = {m_i} < 0 at bus {bus}")
         if d_i <= 0:
             raise InertiaFileError(f"{where}: d = {d_i} <= 0 at bus {bus}")
+        for name, value, unit in (("m", m_i, "pu s^2"), ("d", d_i, "pu s")):
+            if value > MACHINE_MAX:
+                raise InertiaFileError(
+                    f"{where}: {name} = {value:g} {unit} at bus {bus} exceeds {MACHINE_MAX:g} "
+                    f"{unit}, far past any machine (the numerics are checked to there)"
+                )
         seen[bus] = line
         m[position[bus]], d[position[bus]] = m_i, d_i
     missing = bus_numbers[np.isnan(m)]

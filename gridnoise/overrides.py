@@ -24,7 +24,16 @@ from typing import Any
 
 import yaml
 
-from gridnoise.config import ConfigError, SweepConfig, load_config, parse_config, read_mapping
+from gridnoise.config import (
+    ConfigError,
+    RefusedYAML,
+    SweepConfig,
+    load_config,
+    load_yaml,
+    parse_config,
+    read_config_text,
+    read_mapping,
+)
 
 __all__ = ["apply_overrides", "dump_config", "load_effective", "parse_override"]
 
@@ -50,10 +59,13 @@ def parse_override(item: str) -> tuple[list[str], Any]:
             "e.g. noise.tau0=[1,2] or simulation.realisations=32"
         )
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = load_yaml(raw) if raw.strip() else None
+    except RefusedYAML as exc:  # past a limit, or a key given twice
+        raise ConfigError(f"override {key}: {exc}") from None
     except yaml.YAMLError as exc:
+        shown = raw if len(raw) <= 60 else raw[:57] + "..."
         raise ConfigError(
-            f"override {key}: value {raw!r} is not valid YAML ({getattr(exc, 'problem', exc)})"
+            f"override {key}: value {shown!r} is not valid YAML ({getattr(exc, 'problem', exc)})"
         ) from None
     return [p.strip() for p in parts], value
 
@@ -117,10 +129,7 @@ def load_effective(path: str | Path, overrides: Sequence[str] = ()) -> tuple[Swe
     p = Path(path)
     if not overrides:
         return load_config(p)
-    try:
-        text = p.read_text()
-    except OSError:
-        return load_config(p)  # raises the one-line error for an unreadable file
+    text = read_config_text(p)  # one line for an unreadable, huge or non-UTF-8 file
     effective = apply_overrides(text, overrides, str(p))
     return parse_config(effective, f"{p} with overrides"), effective
 

@@ -156,9 +156,48 @@ def check_jobqueue_spec(
             f"cluster: unknown keys {unknown} for kind {kind!r}; allowed: "
             f"{sorted(allowed | {'kind', 'jobs', 'adapt'})}"
         )
+    _check_values(spec)
     if "cores" in spec:
         spec.setdefault("processes", spec["cores"])
     return cls, spec, jobs, adapt
+
+
+#: Keys of a dask-jobqueue spec whose values must be lists of strings (a string would be
+#: read character by character).
+_LISTS_OF_TEXT = (
+    "job_extra_directives",
+    "job_directives_skip",
+    "job_script_prologue",
+    "worker_extra_args",
+)
+
+
+def _check_values(spec: Mapping[str, Any]) -> None:
+    """The values dask-jobqueue would fail on when the cluster starts, checked before:
+    ``cores`` and ``processes`` positive integers, ``memory`` a size with its unit (null:
+    dask-jobqueue's configured default)."""
+    for key in ("cores", "processes"):
+        value = spec.get(key)
+        if value is not None and (
+            isinstance(value, bool) or not isinstance(value, int) or value < 1
+        ):
+            raise ValueError(f"cluster.{key} must be a positive integer, got {value!r}")
+    if spec.get("memory") is not None:
+        value = spec["memory"]
+        try:
+            ok = isinstance(value, str) and dask.utils.parse_bytes(value) > 0
+        except (ValueError, TypeError, OverflowError):
+            ok = False
+        if not ok:
+            raise ValueError(
+                f"cluster.memory must be a size with its unit, e.g. '16 GB', got {value!r}"
+            )
+    for key in _LISTS_OF_TEXT:
+        value = spec.get(key)
+        if value is not None and not (
+            isinstance(value, list) and all(isinstance(v, str) for v in value)
+        ):
+            raise ValueError(f"cluster.{key} must be a list of strings, got {value!r}")
 
 
 def make_jobqueue_cluster(

@@ -194,6 +194,7 @@ def net_from_matpower_file(path: Path):
     missing = [k for k in ("bus", "gen", "branch") if getattr(frames, k, None) is None]
     if missing:
         raise GridError(f"case file {str(path)!r} lacks mpc.{', mpc.'.join(missing)}")
+    _check_file_tables(path, frames)
     _check_file_islands(path, frames)
     try:
         with warnings.catch_warnings():
@@ -219,6 +220,50 @@ def _empty_tables(path: Path) -> list[str]:
     except OSError:
         return []
     return [k for k in ("bus", "gen", "branch") if re.search(rf"mpc\.{k}\s*=\s*\[\s*\]", text)]
+
+
+def _check_file_tables(path: Path, frames) -> None:
+    """Refuse what pandapower's converter fails on, or reads as something else: a base
+    power that is not a positive number, bus numbers that are not positive integers
+    (``20.5`` was read as bus 20), no generator in service, no in-service generator at a
+    reference bus (``BUS_TYPE`` 3)."""
+    where = f"case file {str(path)!r}"
+    try:
+        base = float(frames.baseMVA)
+    except (TypeError, ValueError, AttributeError):
+        base = float("nan")
+    if not (np.isfinite(base) and base > 0):
+        raise GridError(
+            f"{where}: mpc.baseMVA = {getattr(frames, 'baseMVA', None)!r}; the base power "
+            "must be a positive number of MVA, e.g. 100"
+        )
+    numbers = {
+        ("bus", "BUS_I"): np.asarray(  # the column: the index is cast to integers
+            frames.bus["BUS_I"] if "BUS_I" in frames.bus else frames.bus.index, dtype=float
+        ),
+        ("gen", "GEN_BUS"): np.asarray(frames.gen["GEN_BUS"], dtype=float),
+        ("branch", "F_BUS"): np.asarray(frames.branch["F_BUS"], dtype=float),
+        ("branch", "T_BUS"): np.asarray(frames.branch["T_BUS"], dtype=float),
+    }
+    for (table, column), values in numbers.items():
+        bad = values[~(np.isfinite(values) & (values >= 1) & (values == np.round(values)))]
+        if bad.size:
+            raise GridError(
+                f"{where}: {column} = {bad[0]:g} in mpc.{table} is not a bus number "
+                "(a positive integer)"
+            )
+    on = np.asarray(frames.gen["GEN_STATUS"], dtype=float) > 0
+    if not on.any():
+        raise GridError(
+            f"{where}: no generator is in service (GEN_STATUS > 0 in mpc.gen); a grid needs one"
+        )
+    bus_type = np.asarray(frames.bus["BUS_TYPE"], dtype=float)
+    reference = set(numbers["bus", "BUS_I"][bus_type == 3])
+    if not reference & set(numbers["gen", "GEN_BUS"][on]):
+        raise GridError(
+            f"{where}: no in-service generator at a reference bus (BUS_TYPE 3 in mpc.bus): "
+            "give one generator's bus type 3"
+        )
 
 
 def _check_file_islands(path: Path, frames) -> None:
@@ -451,9 +496,12 @@ def grid_from_net(
     """
     from pandapower.converter.pypower.to_ppc import to_ppc
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        ppc = to_ppc(net, init="flat", calculate_voltage_angles=True)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ppc = to_ppc(net, init="flat", calculate_voltage_angles=True)
+    except UserWarning as exc:  # pandapower raises it, e.g. "No reference bus is available"
+        raise GridError(f"grid {name!r}: pandapower cannot model it: {exc}") from None
     bus, branch, gen = (np.real(ppc[k]) for k in ("bus", "branch", "gen"))
     base = float(ppc["baseMVA"])
     lookup = net._pd2ppc_lookups["bus"]
