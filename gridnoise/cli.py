@@ -11,6 +11,7 @@ import json
 import logging
 import math
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -99,6 +100,29 @@ def _cmd_grid(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse without abbreviated options (``--worker`` is not ``--workers``) and with
+    its errors in one line, ``gridnoise: error: ...`` (exit code 2), as every user mistake."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str):
+        self.exit(2, f"gridnoise: error: {message} (see {self.prog} --help)\n")
+
+
+class _Once(argparse.Action):
+    """An option that takes one value and may be given once (argparse keeps the last)."""
+
+    def __call__(self, parser, namespace, values, option_string=None) -> None:
+        seen = f"_given_{self.dest}"
+        if getattr(namespace, seen, None):
+            parser.error(f"{'/'.join(self.option_strings)} given twice")
+        setattr(namespace, seen, option_string)
+        setattr(namespace, self.dest, values)
+
+
 def _add_verbosity(p: argparse.ArgumentParser, suffix: str = "") -> None:
     """``-v``/``-q`` on the main parser and on every subcommand (``verbose_sub``: argparse
     parses a subcommand into a namespace of its own; :func:`main` adds both counts)."""
@@ -124,7 +148,7 @@ def _parser() -> argparse.ArgumentParser:
     from gridnoise import __version__
     from gridnoise.options import KronMode
 
-    p = argparse.ArgumentParser(prog="gridnoise", description=__doc__.splitlines()[0])
+    p = _Parser(prog="gridnoise", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"gridnoise {__version__}")
     _add_verbosity(p)
     sub = p.add_subparsers(dest="command", required=True)
@@ -136,12 +160,14 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("grid", help="shipped grid name or MATPOWER .m file")
     s.add_argument(
         "--kron",
+        action=_Once,
         default="negative",
         choices=[m.value for m in KronMode],
         help="Kron reduction (default: negative)",
     )
     s.add_argument(
         "--merge-below",
+        action=_Once,
         type=float,
         default=None,
         metavar="X",
@@ -149,6 +175,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     s.add_argument(
         "--inertia",
+        action=_Once,
         default="homogeneous",
         metavar="PROFILE",
         help="inertia profile for the time scales, spelled as in a store's inertia "
@@ -180,7 +207,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     prepared = prepare_sweep(args.config, args.overrides)
     cfg, ctx, space = prepared.cfg, prepared.ctx, prepared.space
     store = Path(args.output) if args.output else Path(f"{cfg.name}.zarr")
-    _check_output(store)
+    _check_output(store, "-o" if args.output else "name")
     if args.scheduler is not None:
         _check_scheduler(args.scheduler)
     attrs = store_attributes(prepared, args.overrides)
@@ -262,22 +289,59 @@ def _flat(tree, prefix: str = "") -> dict:
     return out
 
 
-def _check_output(store: Path) -> None:
-    """The store path can be written: a folder (or nothing yet) in a writable folder."""
+def _check_output(store: Path, key: str = "-o") -> None:
+    """The store path can be written: a folder (or nothing yet) in a writable folder, with a
+    name the file system takes and no folder where its lock file goes. ``key`` names what
+    gave the path (``-o``, or the config's ``name``) in the one-line error."""
+    try:
+        _check_output_path(store, key)
+    except OSError as exc:  # a name too long, a loop of symbolic links, ...
+        raise UserError(f"{key} {_shown(store)}: {exc.strerror or exc}") from None
+
+
+def _check_output_path(store: Path, key: str) -> None:
     import tempfile
 
-    if store.exists() and not store.is_dir():
-        raise UserError(f"-o {store}: a file is there, not a store folder")
+    from sweep import lock_path
+
     parent = store.absolute().parent
+    lock = lock_path(store)
+    longest = os.pathconf(parent if parent.is_dir() else "/", "PC_NAME_MAX")
+    if len(os.fsencode(lock.name)) > longest:
+        fix = "shorten it or give -o" if key == "name" else "shorten it"
+        raise UserError(
+            f"{key} {_shown(store)}: the store's name ({len(os.fsencode(store.name))} bytes, "
+            f"{len(os.fsencode(lock.name))} with its lock file's '.lock') is longer than the "
+            f"file system allows ({longest} bytes); {fix}"
+        )
+    if store.is_symlink() and not store.exists():
+        raise UserError(
+            f"{key} {_shown(store)}: a symbolic link to {os.readlink(store)}, which does not exist"
+        )
+    if store.exists() and not store.is_dir():
+        raise UserError(f"{key} {_shown(store)}: a file is there, not a store folder")
     if not parent.is_dir():
-        raise UserError(f"-o {store}: the folder {parent} does not exist")
+        raise UserError(f"{key} {_shown(store)}: the folder {parent} does not exist")
+    if lock.is_symlink() or (lock.exists() and not lock.is_file()):
+        raise UserError(
+            f"{key} {_shown(store)}: {lock.name}, where the store's lock file goes, is "
+            f"{'a folder' if lock.is_dir() else 'not a plain file'}; remove it"
+        )
     try:  # a real probe (root, read-only mounts): a temporary file, gone at once
         with tempfile.TemporaryFile(dir=parent):
             pass
     except OSError as exc:
-        raise UserError(f"-o {store}: cannot write in {parent} ({exc.strerror})") from None
+        raise UserError(
+            f"{key} {_shown(store)}: cannot write in {parent} ({exc.strerror})"
+        ) from None
     if store.is_dir() and not os.access(store, os.W_OK | os.X_OK):  # not touched before
-        raise UserError(f"-o {store}: cannot write in {store} (permission denied)")
+        raise UserError(f"{key} {_shown(store)}: cannot write in {store} (permission denied)")
+
+
+def _shown(path: Path, most: int = 100) -> str:
+    """A path for a one-line message: shortened in the middle past ``most`` characters."""
+    text = str(path)
+    return text if len(text) <= most else f"{text[: most // 2 - 2]}...{text[-(most // 2 - 1) :]}"
 
 
 def _check_scheduler(address: str, timeout: float = 5.0) -> None:
@@ -382,9 +446,12 @@ def _add_sweep_commands(sub) -> None:
         help="override config keys (dotted keys, YAML values), e.g. "
         "noise.tau0=[1,2] simulation.realisations=32 inertia.0.m=2",
     )
-    s.add_argument("-o", "--output", help="Zarr store (default: NAME.zarr from the config)")
+    s.add_argument(
+        "-o", "--output", action=_Once, help="Zarr store (default: NAME.zarr from the config)"
+    )
     s.add_argument(
         "--workers",
+        action=_Once,
         type=int,
         default=None,
         help="local worker processes (default: cores); with fewer jobs, one per job and "
@@ -392,6 +459,7 @@ def _add_sweep_commands(sub) -> None:
     )
     s.add_argument(
         "--scheduler",
+        action=_Once,
         default=None,
         metavar="ADDRESS",
         help="join an existing dask scheduler, e.g. tcp://10.0.0.5:8786",
@@ -411,15 +479,17 @@ def _add_sweep_commands(sub) -> None:
 
     s = sub.add_parser("report", help="write figures and a Markdown summary of a store")
     s.add_argument("store")
-    s.add_argument("-o", "--output", help="output folder (default: STORE-report)")
+    s.add_argument("-o", "--output", action=_Once, help="output folder (default: STORE-report)")
     s.add_argument(
         "--format",
+        action=_Once,
         choices=FIGURE_FORMATS,
         default="png",
         help="figure file format: png (raster), pdf or svg (vector); default png",
     )
     s.add_argument(
         "--dpi",
+        action=_Once,
         type=_positive_dpi,
         default=200,
         help="resolution of PNG figures in dots per inch (default 200)",
@@ -489,16 +559,24 @@ def _parse_args(argv: list[str] | None) -> argparse.Namespace:
     if extra and hasattr(args, "overrides") and not any(a.startswith("-") for a in extra):
         args.overrides = [*args.overrides, *extra]
     elif extra:
-        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        _subparser(parser, args.command).error(f"unrecognized arguments: {' '.join(extra)}")
     args.verbosity = args.verbose + args.verbose_sub - args.quiet - args.quiet_sub
     return args
 
 
+def _subparser(parser: argparse.ArgumentParser, command: str) -> argparse.ArgumentParser:
+    """The parser of one subcommand (its errors point to its own ``--help``)."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices[command]
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``gridnoise`` console script."""
-    args = _parse_args(argv)
-    _configure_logging(args.verbosity)
     try:
+        args = _parse_args(argv)
+        _configure_logging(args.verbosity)
         return int(args.func(args) or 0)
     except _user_errors() as exc:
         print(f"gridnoise: error: {exc}", file=sys.stderr)
@@ -506,6 +584,21 @@ def main(argv: list[str] | None = None) -> int:
     except _engine_errors() as exc:  # not the user's mistake (exit 1), but no traceback
         print(f"gridnoise: error: {exc}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print("gridnoise: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:
+        if argv is None:  # the program: a second Ctrl-C while it exits is no traceback
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        print(f"gridnoise: interrupted{_resume_hint(exc)}", file=sys.stderr)
         return 130
+
+
+def _resume_hint(exc: KeyboardInterrupt) -> str:
+    """What an interrupted sweep kept, and how to resume it."""
+    from sweep import SweepInterrupted
+
+    if not isinstance(exc, SweepInterrupted):
+        return ""
+    failed = f", {exc.failed} failed" if exc.failed else ""
+    return (
+        f": {exc.done} of {exc.total} jobs done{failed}, kept in {_shown(Path(exc.store))}; "
+        "run the same command again to resume"
+    )

@@ -29,10 +29,12 @@ from ._errors import (
     StoreLockedError,
     StoreMismatchError,
     SweepError,
+    SweepInterrupted,
     TemplateError,
 )
 from ._layout import ResultSchema, VariableSpec, choose_chunks, extract_result, make_schema
 from ._limits import JobLimits
+from ._lock import lock_path
 from ._progress import ProgressHook, TqdmProgress
 from ._space import Axis, Job, ParameterSpace, RandomAxis
 from ._store import read_runs
@@ -46,6 +48,7 @@ __all__ = [
     "AxisSummary",
     "Job",
     "JobLimits",
+    "lock_path",
     "JobFailed",
     "ParameterSpace",
     "ProgressHook",
@@ -55,6 +58,7 @@ __all__ = [
     "StoreMismatchError",
     "StoreSummary",
     "SweepError",
+    "SweepInterrupted",
     "SweepResult",
     "TemplateError",
     "TqdmProgress",

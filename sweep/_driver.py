@@ -9,14 +9,12 @@ import itertools
 import logging
 import os
 import queue
-import signal
 import socket
-import threading
 import time
 import uuid
 from collections import Counter, deque
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Mapping, Sequence
+from contextlib import ExitStack, nullcontext
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -26,8 +24,9 @@ import xarray as xr
 from distributed import Client, Future, KilledWorker
 
 from ._cluster import Placement, check_placement, connect, dashboard_link, default_workers
-from ._errors import SweepError
+from ._errors import SweepError, SweepInterrupted
 from ._integrity import IntegrityReport, verify_store
+from ._interrupt import Interrupts, children_ignore_sigint
 from ._layout import ResultSchema, bytes_per_job, choose_chunks, make_schema
 from ._limits import JobLimits
 from ._lock import StoreLock
@@ -109,23 +108,6 @@ class SweepResult:
         )
 
 
-@contextmanager
-def _sigterm_as_exit() -> Iterator[None]:
-    """Turn SIGTERM (batch systems' notice) into SystemExit, so results get flushed."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum: int, frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _infra_error(exc: BaseException) -> str:
     if isinstance(exc, KilledWorker):
         return (
@@ -154,13 +136,16 @@ class _Dispatcher:
         progress: ProgressHook | None,
         limits: JobLimits | None = None,
         placement: Placement | None = None,
+        interrupts: Interrupts | None = None,
     ) -> None:
         self.client, self.space, self.job_fn, self.schema = client, space, job_fn, schema
-        self.placement = placement
+        self.placement, self.interrupts = placement, interrupts
         self.writer, self.todo = writer, todo
         self.max_in_flight, self.batch_size, self.retries = max_in_flight, batch_size, retries
         self.flush_interval, self.progress, self.limits = flush_interval, progress, limits
-        self._queue: queue.SimpleQueue[Future] = queue.SimpleQueue()
+        self._queue: queue.SimpleQueue[Future | None] = queue.SimpleQueue()
+        if interrupts is not None:  # a signal wakes the loop (None: no future)
+            interrupts.on_signal(lambda: self._queue.put(None))
         self._inflight: dict[Future, list[int]] = {}
         self._next = map(int, todo)
         self._remaining = len(todo)
@@ -305,6 +290,8 @@ class _Dispatcher:
             if self.writer.has_complete_chunks or (due and self.writer.dirty):
                 self.writer.flush()
                 last_flush = time.monotonic()
+            if self.interrupts is not None:  # stop here: the results so far are recorded
+                self.interrupts.check()
 
 
 def _run_record(
@@ -350,6 +337,104 @@ def _run_record(
             limits=dataclasses.asdict(d.limits) if d.limits is not None else None,
         )
     return record
+
+
+def _dispatch(
+    space: ParameterSpace,
+    job_fn: Callable,
+    path: Path,
+    schema: ResultSchema,
+    writer: StoreWriter,
+    check: IntegrityReport,
+    todo: np.ndarray,
+    interrupts: Interrupts,
+    *,
+    started: str,
+    start: float,
+    workers: int | None,
+    scheduler: str | None,
+    cluster: Mapping[str, Any] | None,
+    client: Client | None,
+    progress: ProgressHook | None,
+    max_in_flight: int | None,
+    batch_size: int | None,
+    retries: int,
+    flush_interval: float,
+    limits: JobLimits | None,
+) -> tuple[_Dispatcher | None, str | None]:
+    """Start (or join) the workers and run ``todo``; the run record says how it ended."""
+    status, index, address, placement, dispatcher, link = (
+        "interrupted",
+        None,
+        None,
+        None,
+        None,
+        None,
+    )
+    n_workers, threads = workers, 1
+    local = scheduler is None and cluster is None and client is None
+    if local:
+        # fewer jobs than cores: a worker per job, the idle cores its threads
+        cores = default_workers() if workers is None else workers
+        n_workers, threads = local_layout(cores, len(todo))
+    try:
+        with ExitStack() as stack:
+            # the local workers and their job processes ignore a terminal's Ctrl-C
+            with children_ignore_sigint() if local else nullcontext():
+                live = stack.enter_context(
+                    connect(
+                        workers=n_workers,
+                        scheduler=scheduler,
+                        cluster=cluster,
+                        client=client,
+                        profile=limits is None,  # limited jobs run in children it cannot see
+                        job_threads=threads,
+                    )
+                )
+            interrupts.check()  # a signal while the workers started: stop before any job
+            link, address = dashboard_link(live), live.scheduler.address
+            placement = Placement(live)
+            placement.threads_per_job = threads
+            dashboard_logger.info("dask dashboard: %s", link or "unavailable (bokeh not installed)")
+            index = write_run(
+                path, _run_record("running", started, address, None, 0.0, writer, check, placement)
+            )
+            dispatcher = _Dispatcher(
+                live,
+                space,
+                job_fn,
+                schema,
+                writer,
+                todo,
+                max_in_flight=max_in_flight,
+                batch_size=batch_size,
+                retries=retries,
+                flush_interval=flush_interval,
+                progress=progress,
+                limits=limits,
+                placement=placement,
+                interrupts=interrupts,
+            )
+            dispatcher.run()
+            placement.observe()
+            status = "finished"
+    finally:
+        writer.flush()
+        if index is not None:
+            record = _run_record(
+                status,
+                started,
+                address,
+                dispatcher,
+                time.perf_counter() - start,
+                writer,
+                check,
+                placement,
+            )
+            write_run(path, record, index)
+        if progress is not None and hasattr(progress, "close"):
+            progress.close()
+    return dispatcher, link
 
 
 def run_sweep(
@@ -458,104 +543,69 @@ def run_sweep(
     path = store_path(store)
     schema = make_schema(template, space.dims, depends_on)
     chunks = choose_chunks(space.shape, bytes_per_job(schema), jobs_per_chunk)
-    with StoreLock(path), _sigterm_as_exit():
-        group = prepare_store(
-            path,
-            space,
-            schema,
-            template,
-            chunks,
-            attrs=attrs or {},
-            config_fingerprint=fingerprint,
-            overwrite=overwrite,
-        )
-        chunks = tuple(store_array(group, "done").chunks)
-        check = verify_store(path)
-        for rel in check.unreadable:  # their jobs are recomputed; zarr rewrites them whole
-            (path / rel).unlink(missing_ok=True)
-        writer = StoreWriter(
-            group, space.dims, space.shape, chunks, schema, masks=(check.done, check.failed)
-        )
-        todo = np.flatnonzero(~writer.done.ravel())
-        skipped = space.size - len(todo)
-        logger.info(
-            "sweep %s: %d jobs, %d already done, %d to run (%d of them damaged in the store)",
-            path,
-            space.size,
-            skipped,
-            len(todo),
-            check.n_damaged,
-        )
-        dispatcher, link = None, None
-        if not len(todo) and progress is not None:
-            progress(writer.n_done, 0, space.size)
-            if hasattr(progress, "close"):
-                progress.close()
-        if len(todo):
-            status, index, address, placement = "interrupted", None, None, None
-            n_workers, threads = workers, 1
-            if scheduler is None and cluster is None and client is None:
-                # fewer jobs than cores: a worker per job, the idle cores its threads
-                cores = default_workers() if workers is None else workers
-                n_workers, threads = local_layout(cores, len(todo))
-            try:
-                with connect(
-                    workers=n_workers,
+    writer: StoreWriter | None = None
+    try:
+        with StoreLock(path), Interrupts() as interrupts:
+            group = prepare_store(
+                path,
+                space,
+                schema,
+                template,
+                chunks,
+                attrs=attrs or {},
+                config_fingerprint=fingerprint,
+                overwrite=overwrite,
+            )
+            chunks = tuple(store_array(group, "done").chunks)
+            check = verify_store(path)
+            for rel in check.unreadable:  # their jobs are recomputed; zarr rewrites them whole
+                (path / rel).unlink(missing_ok=True)
+            writer = StoreWriter(
+                group, space.dims, space.shape, chunks, schema, masks=(check.done, check.failed)
+            )
+            todo = np.flatnonzero(~writer.done.ravel())
+            skipped = space.size - len(todo)
+            logger.info(
+                "sweep %s: %d jobs, %d already done, %d to run (%d of them damaged in the store)",
+                path,
+                space.size,
+                skipped,
+                len(todo),
+                check.n_damaged,
+            )
+            dispatcher, link = None, None
+            if not len(todo) and progress is not None:
+                progress(writer.n_done, 0, space.size)
+                if hasattr(progress, "close"):
+                    progress.close()
+            interrupts.check()  # a signal while the store was opened: stop before any worker
+            if len(todo):
+                dispatcher, link = _dispatch(
+                    space,
+                    job_fn,
+                    path,
+                    schema,
+                    writer,
+                    check,
+                    todo,
+                    interrupts,
+                    started=started,
+                    start=start,
+                    workers=workers,
                     scheduler=scheduler,
                     cluster=cluster,
                     client=client,
-                    profile=limits is None,  # limited jobs run in children it cannot see
-                    job_threads=threads,
-                ) as live:
-                    link, address = dashboard_link(live), live.scheduler.address
-                    placement = Placement(live)
-                    placement.threads_per_job = threads
-                    dashboard_logger.info(
-                        "dask dashboard: %s", link or "unavailable (bokeh not installed)"
-                    )
-                    index = write_run(
-                        path,
-                        _run_record(
-                            "running", started, address, None, 0.0, writer, check, placement
-                        ),
-                    )
-                    dispatcher = _Dispatcher(
-                        live,
-                        space,
-                        job_fn,
-                        schema,
-                        writer,
-                        todo,
-                        max_in_flight=max_in_flight,
-                        batch_size=batch_size,
-                        retries=retries,
-                        flush_interval=flush_interval,
-                        progress=progress,
-                        limits=limits,
-                        placement=placement,
-                    )
-                    dispatcher.run()
-                    placement.observe()
-                    status = "finished"
-            finally:
-                writer.flush()
-                if index is not None:
-                    write_run(
-                        path,
-                        _run_record(
-                            status,
-                            started,
-                            address,
-                            dispatcher,
-                            time.perf_counter() - start,
-                            writer,
-                            check,
-                            placement,
-                        ),
-                        index,
-                    )
-                if progress is not None and hasattr(progress, "close"):
-                    progress.close()
+                    progress=progress,
+                    max_in_flight=max_in_flight,
+                    batch_size=batch_size,
+                    retries=retries,
+                    flush_interval=flush_interval,
+                    limits=limits,
+                )
+    except KeyboardInterrupt:
+        if writer is None:
+            raise
+        raise SweepInterrupted(path, writer.n_done, writer.n_failed, space.size) from None
     result = SweepResult(
         store=path,
         total=space.size,

@@ -8,6 +8,7 @@ __all__ = [
     "StoreLockedError",
     "StoreMismatchError",
     "SweepError",
+    "SweepInterrupted",
     "TemplateError",
 ]
 
@@ -75,3 +76,26 @@ class JobFailed(SweepError):
         super().__init__(str(error))
         self.result = result
         self.error = error
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """A sweep stopped by SIGINT (Ctrl-C) once the results so far were written: the store
+    is resumable, a rerun computes the rest.
+
+    Attributes
+    ----------
+    store : str
+        The store's path.
+    done, failed, total : int
+        Jobs done and jobs failed in the store, and jobs in the space.
+    """
+
+    def __init__(self, store: str, done: int, failed: int, total: int) -> None:
+        self.store, self.done, self.failed, self.total = str(store), done, failed, total
+        super().__init__(
+            f"sweep {store} interrupted with {done} of {total} jobs done ({failed} failed), "
+            "all kept: rerun to resume"
+        )
+
+    def __reduce__(self):
+        return type(self), (self.store, self.done, self.failed, self.total)

@@ -50,6 +50,17 @@ ISOLATED = _case_file("isolated", _sub(_BUS50, _BUS50 + _BUS50.replace("\t50\t",
 ISLANDS = _case_file("islands", _sub(_BR["34"], "", _sub(_BR["51"], "", CASE5)))
 NO_GEN = _case_file("nogen", re.sub(r"mpc\.gen = \[.*?\];", "mpc.gen = [\n];", CASE5, flags=re.S))
 NAN_X = _case_file("nanx", _sub("\t30\t40\t0.01\t0.20", "\t30\t40\t0.01\tNaN", CASE5))
+BASE_0 = _case_file("base0", _sub("mpc.baseMVA = 100", "mpc.baseMVA = 0", CASE5))
+BASE_NAN = _case_file("basenan", _sub("mpc.baseMVA = 100", "mpc.baseMVA = NaN", CASE5))
+BASE_NEG = _case_file("baseneg", _sub("mpc.baseMVA = 100", "mpc.baseMVA = -100", CASE5))
+HALF_BUS = _case_file("halfbus", _sub("\t20\t1\t60", "\t20.5\t1\t60", CASE5))
+NO_SLACK = _case_file("noslack", _sub("\t10\t3\t0", "\t10\t2\t0", CASE5))
+GENS_OUT = _case_file(
+    "gensout", _sub("\t100\t1\t250", "\t100\t0\t250", _sub("\t100\t1\t150", "\t100\t0\t150", CASE5))
+)
+_ALIASES = "".join(  # each level ten aliases of the one before: 10^7 values from 7 lines
+    f"  {k}: &{k} [{', '.join([f'*{p}'] * 10)}]\n" for p, k in zip("abcdef", "bcdefg", strict=True)
+)
 
 
 def _grid(spec) -> callable:
@@ -237,6 +248,127 @@ CONFIGS = [
 ]
 
 
+CONFIGS += [
+    (
+        "burn-in infinite",
+        _sub("burn_in: 5.0", "burn_in: .inf"),
+        "simulation.burn_in: Input should be a finite number",
+    ),
+    (
+        "job memory overflowing",
+        GOOD + "limits: {job_memory: '1e400 GB'}\n",
+        "limits.job_memory: give a size with its unit",
+    ),
+    (
+        "cluster cores a word",
+        GOOD + "cluster: {kind: slurm, cores: two, memory: 1GB}\n",
+        "cluster.cores must be a positive integer, got 'two'",
+    ),
+    (
+        "cluster memory a number",
+        GOOD + "cluster: {kind: slurm, cores: 2, memory: 3}\n",
+        "cluster.memory must be a size with its unit",
+    ),
+    (
+        "flow lists nested 10,000 deep",
+        GOOD + "theory: " + "[" * 10_000 + "]" * 10_000 + "\n",
+        "line 9: nested more than 32 deep",
+    ),
+    (
+        "block mappings nested 40 deep",
+        GOOD
+        + "theory:\n"
+        + "".join(" " * (k + 1) + f"k{k}:\n" for k in range(40))
+        + " " * 41
+        + "1\n",
+        "line 40: nested more than 32 deep",
+    ),
+    (
+        "a 100,000-digit seed",
+        _sub("seed: 7", "seed: " + "9" * 100_000),
+        "line 2: an integer of 100000 digits (at most 100)",
+    ),
+    (
+        "a seed past 128 bits",
+        _sub("seed: 7", f"seed: {2**128}"),
+        "seed: Input should be less than or equal to 340282366920938463463374607431768211455",
+    ),
+    (
+        "aliases copied out to 10^7 values",
+        GOOD + "cluster:\n  a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\n" + _ALIASES,
+        "line 16: aliases copy out to 11,111,111 values (at most 2,000,000)",
+    ),
+    (
+        "an alias inside itself",
+        GOOD + "cluster: &c {kind: slurm, again: *c}\n",
+        "line 9: an alias refers to a mapping or list that contains it",
+    ),
+    (
+        "inertia true",
+        _sub("m: 1.0", "m: true"),
+        "inertia.0.m: Input should be a number, not the boolean true",
+    ),
+    (
+        "sigma true",
+        _sub("sigma: 0.05", "sigma: true"),
+        "noise.sigma: Input should be a number, not the boolean true",
+    ),
+    (
+        "kurtosis false",
+        _sub("kurtosis: 2.0", "kurtosis: false"),
+        "noise.kurtosis: Input should be a number, not the boolean false",
+    ),
+    (
+        "tau0 true in a list",
+        _sub("tau0: [0.5]", "tau0: [0.5, true]"),
+        "noise.tau0.1: Input should be a number, not the boolean true",
+    ),
+    (
+        "duplicate key in a list's mapping",
+        _sub("m: 1.0, d: 0.5", "m: 1.0, d: 0.5, m: 2.0"),
+        "line 5: m: key given twice (first on line 5)",
+    ),
+    (
+        "correlated components out of reach",
+        _sub(
+            "skewness: -0.5, kurtosis: 2.0",
+            "skewness: -1.0, kurtosis: 1.13",
+            _sub("placements: 1}", "placements: 1, correlation: 0.99}"),
+        ),
+        "sources.correlation: correlation 0.99 with skewness -1.0, kurtosis 1.13 needs "
+        "components with ã3 = -1.014, ã4 = 1.153, which no Lévy-driven OU process reaches",
+    ),
+    ("baseMVA 0", _grid(BASE_0), "base0.m': mpc.baseMVA = 0; the base power must be a positive"),
+    ("baseMVA NaN", _grid(BASE_NAN), "basenan.m': mpc.baseMVA = nan; the base power must be"),
+    ("baseMVA negative", _grid(BASE_NEG), "baseneg.m': mpc.baseMVA = -100; the base power must"),
+    (
+        "bus number not an integer",
+        _grid(HALF_BUS),
+        "halfbus.m': BUS_I = 20.5 in mpc.bus is not a bus number (a positive integer)",
+    ),
+    (
+        "no reference bus",
+        _grid(NO_SLACK),
+        "noslack.m': no in-service generator at a reference bus (BUS_TYPE 3 in mpc.bus)",
+    ),
+    (
+        "every generator out of service",
+        _grid(GENS_OUT),
+        "gensout.m': no generator is in service (GEN_STATUS > 0 in mpc.gen)",
+    ),
+    (
+        "inertia CSV m past any machine",
+        _inertia_csv("bus,m,d\n1,1e300,1\n"),
+        "machines.csv: line 2: m = 1e+300 pu s^2 at bus 1 exceeds 1e+12 pu s^2",
+    ),
+    (
+        "inertia CSV d past any machine",
+        _inertia_csv("bus,m,d\n1,1,1e300\n"),
+        "machines.csv: line 2: d = 1e+300 pu s at bus 1 exceeds 1e+12 pu s",
+    ),
+]
+
+
 def _files(root: Path) -> list[str]:
     return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
 
@@ -317,6 +449,35 @@ def _bad_csv_label(tmp: Path) -> str:
     path = tmp / "inputs" / "machines.csv"
     path.write_text("bus,m\n1,2\n")
     return f"file(path={path})"
+
+
+def _binary(tmp: Path) -> Path:
+    path = tmp / "inputs" / "binary.yaml"
+    path.write_bytes(bytes(range(256)) * 4)
+    return path
+
+
+def _huge(tmp: Path) -> Path:
+    path = tmp / "inputs" / "huge.yaml"
+    path.write_text(GOOD + "# padding\n" * 500_000)  # 5 MB
+    return path
+
+
+def _long_name(tmp: Path) -> Path:
+    path = tmp / "inputs" / "long.yaml"
+    path.write_text(_sub("name: clitest", "name: " + "n" * 300))
+    return path
+
+
+def _dangling(tmp: Path) -> Path:
+    link = tmp / "inputs" / "link.zarr"
+    link.symlink_to(tmp / "inputs" / "gone" / "x.zarr")
+    return link
+
+
+def _lock_folder(tmp: Path) -> Path:
+    (tmp / "inputs" / "held.zarr.lock").mkdir()
+    return tmp / "inputs" / "held.zarr"
 
 
 def _run(*extra, output=None):
@@ -431,17 +592,106 @@ COMMANDS = [
         "is a directory, not a MATPOWER .m file",
     ),
     ("grid NaN reactance", lambda tmp: ["grid", str(NAN_X(tmp))], "non-finite reactance"),
+    (
+        "non-UTF-8 config with an override",
+        lambda tmp: ["run", str(_non_utf8(tmp)), "seed=3", "-o", str(tmp / "out.zarr")],
+        "latin1.yaml: line 1 not UTF-8 text (byte 0xe9)",
+    ),
+    (
+        "binary config with an override",
+        lambda tmp: ["run", str(_binary(tmp)), "seed=3", "-o", str(tmp / "out.zarr")],
+        "binary.yaml: line 2 not UTF-8 text (byte 0x80)",
+    ),
+    (
+        "config larger than 4 MiB",
+        lambda tmp: ["run", str(_huge(tmp)), "-o", str(tmp / "out.zarr")],
+        "huge.yaml: larger than 4 MiB, not a config",
+    ),
+    (
+        "config an endless device",
+        lambda tmp: ["config", "/dev/zero"],
+        "/dev/zero: larger than 4 MiB",
+    ),
+    (
+        "override nested 10,000 deep",
+        _run("--workers", "1", "theory.x=" + "[" * 10_000 + "]" * 10_000),
+        "override theory.x: line 1: nested more than 32 deep",
+    ),
+    (
+        "override a 100,000-digit seed",
+        _run("--workers", "1", "seed=" + "9" * 100_000),
+        "override seed: line 1: an integer of 100000 digits (at most 100)",
+    ),
+    (
+        "override seed true",
+        _run("--workers", "1", "noise.sigma=true"),
+        "noise.sigma: Input should be a number, not the boolean true",
+    ),
+    (
+        "duplicate key in an override's value",
+        _run("--workers", "1", "theory={green_functions: true, green_functions: false}"),
+        "override theory: line 1: green_functions: key given twice (first on line 1)",
+    ),
+    (
+        "-o given twice",
+        _run("--workers", "1", "-o", "second.zarr"),
+        "-o/--output given twice (see gridnoise run --help)",
+    ),
+    (
+        "--workers given twice",
+        _run("--workers", "1", "--workers", "2"),
+        "--workers given twice",
+    ),
+    (
+        "an abbreviated option",
+        _run("--worker", "1"),
+        "unrecognized arguments: --worker 1 (see gridnoise run --help)",
+    ),
+    (
+        "an abbreviated option of report",
+        lambda tmp: ["report", str(tmp / "x.zarr"), "--form", "pdf"],
+        "unrecognized arguments: --form pdf",
+    ),
+    (
+        "an abbreviated option of the main parser",
+        lambda tmp: ["--verb", "grids"],
+        "unrecognized arguments: --verb",
+    ),
+    (
+        "-o longer than the file system allows",
+        _run("--workers", "1", output=lambda tmp: tmp / ("x" * 300 + ".zarr")),
+        "is longer than the file system allows",
+    ),
+    (
+        "name longer than the file system allows",
+        lambda tmp: ["run", str(_long_name(tmp)), "--workers", "1"],
+        "gridnoise: error: name nnnnnnnn",
+    ),
+    (
+        "-o a dangling symbolic link",
+        _run("--workers", "1", output=_dangling),
+        "link.zarr: a symbolic link to ",
+    ),
+    (
+        "-o whose lock file is a folder",
+        _run("--workers", "1", output=_lock_folder),
+        "held.zarr.lock, where the store's lock file goes, is a folder; remove it",
+    ),
 ]
 
 
 @pytest.mark.parametrize("argv, message", [c[1:] for c in COMMANDS], ids=[c[0] for c in COMMANDS])
 def test_a_command_line_mistake_is_one_line_exit_2_and_writes_nothing(
-    inputs, capsys, argv, message
+    inputs, capsys, monkeypatch, argv, message
 ):
+    monkeypatch.chdir(inputs)  # a store named from the config would be made here
     args = argv(inputs)
     before = _files(inputs)
     t0 = time.perf_counter()
-    rc = main(args)
+    try:
+        rc = main(args)
+    except SystemExit as exc:  # argparse's mistakes: exit code 2, as the console script's
+        rc = exc.code
     line = _one_error_line(capsys)
     assert rc == 2
     assert message in line
