@@ -5,7 +5,10 @@ with the failed jobs recorded in the store, or exit 2 with one line ``gridnoise:
 and no store. Never a traceback, never a hang, never a partial store from a refused
 config. The configs are drawn by hypothesis around a small valid sweep on the five-bus
 case file tests/data/case5_traps.m (shipped case118 in the slow variant): each key
-either valid or broken in one of the ways users break it; the runs join one real dask
+either valid or broken in one of the ways users break it. A second generator takes a
+valid config to the edges of what the reader takes: nesting (in the file and in
+overrides), huge numbers, booleans where numbers go, odd encodings, alias bombs, keys
+given twice at every depth. The runs join one real dask
 scheduler with one worker process started for the module (``--scheduler``), and a few
 go through the console script in a subprocess.
 """
@@ -305,8 +308,9 @@ def _alarm(signum, frame):
     raise Hang(f"a case ran past {CASE_SECONDS} s")
 
 
-def run_case(config: bytes, scheduler: str) -> None:
-    """Run one config through the CLI and check that its outcome is one of the three."""
+def run_case(config: bytes, scheduler: str, overrides: tuple[str, ...] = ()) -> None:
+    """Run one config (and ``KEY=VALUE`` overrides) through the CLI and check that its
+    outcome is one of the three."""
     with tempfile.TemporaryDirectory() as tmp:
         path, store = Path(tmp) / "c.yaml", Path(tmp) / "out.zarr"
         path.write_bytes(config)
@@ -323,7 +327,8 @@ def run_case(config: bytes, scheduler: str) -> None:
         try:
             with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
                 rc = main(
-                    ["run", str(path), "-o", str(store), "--scheduler", scheduler, "--no-progress"]
+                    ["run", str(path), *overrides, "-o", str(store), "--scheduler", scheduler]
+                    + ["--no-progress"]
                 )
         except Hang:
             pytest.fail(f"hang on\n{config.decode(errors='replace')}")
@@ -376,6 +381,127 @@ FAILING = (
 ).encode()
 
 
+# --- inputs at the edges: nesting, huge numbers, booleans, encodings, aliases ------------
+
+#: A valid, quick (theory only) config, as a mapping; NUMBER marks where a number goes.
+_EDGE_BASE = {
+    "name": "edge",
+    "seed": 1,
+    "grid": {"file": str(CASE5)},
+    "inertia": [{"profile": "homogeneous", "m": 1.0, "d": 0.5}],
+    "noise": {"model": "levy", "sigma": 0.02, "skewness": -0.5, "kurtosis": 2.0, "tau0": [0.5]},
+    "sources": {"n_sources": [1, 2]},
+    "simulation": False,
+}
+#: Where a number is expected: (path into _EDGE_BASE, a valid value).
+_NUMBERS = [
+    (("seed",), "1"),
+    (("inertia", 0, "m"), "1"),
+    (("inertia", 0, "d"), "0.5"),
+    (("noise", "sigma"), "1"),  # an int where a float goes: valid
+    (("noise", "tau0", 0), "0.5"),
+    (("noise", "kurtosis"), "2"),
+    (("sources", "n_sources", 0), "1"),
+]
+_HUGE = [
+    "9" * 20,
+    "9" * 400,
+    "-" + "9" * 400,
+    "9" * 5000,
+    "9" * 100_000,
+    "1.0e400",
+    "-1.0e400",
+    "1e400",
+    ".inf",
+    "-.inf",
+    ".nan",
+    "1.7976931348623157e308",
+    "5.0e-324",
+    "0x7fffffffffffffffffff",
+    "1" + "0" * 300 + ".5",
+]
+_BOOLEANS = ["true", "false", "True", "yes", "no", "on", "off", "y"]
+
+
+def _set_raw(path: tuple, raw: str) -> bytes:
+    """The base config's YAML with the value at ``path`` written as the token ``raw``."""
+    data = yaml.safe_load(yaml.safe_dump(_EDGE_BASE))
+    node = data
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = "@RAW@"
+    return yaml.safe_dump(data, sort_keys=False).replace("'@RAW@'", raw).encode()
+
+
+def _nested(depth: int, block: bool) -> str:
+    if not block:
+        return "[" * depth + "1" + "]" * depth
+    return (
+        "\n" + "".join(" " * (k + 2) + f"k{k}:\n" for k in range(depth)) + " " * (depth + 2) + "1"
+    )
+
+
+def _aliases(levels: int, fan: int) -> str:
+    lines = [f"  l0: &l0 [{', '.join(['1'] * fan)}]"]
+    lines += [f"  l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * fan)}]" for k in range(1, levels)]
+    return "cluster:\n" + "\n".join(lines) + "\n"
+
+
+@st.composite
+def edge_configs(draw) -> tuple[bytes, tuple[str, ...]]:
+    """A config at an edge of what the reader takes, and overrides: ``(bytes, overrides)``."""
+    base = yaml.safe_dump(_EDGE_BASE, sort_keys=False)
+    kind = draw(
+        st.sampled_from(["deep", "deep override", "huge", "huge override", "boolean"])
+        | st.sampled_from(["boolean override", "encoding", "aliases", "duplicate"])
+    )
+    if kind == "deep":
+        depth, block = draw(st.sampled_from([3, 31, 33, 200, 10_000])), draw(st.booleans())
+        key = draw(st.sampled_from(["theory", "colour", "cluster"]))
+        return (
+            base + f"{key}: " + _nested(min(depth, 200) if block else depth, block) + "\n"
+        ).encode(), ()
+    if kind == "deep override":
+        depth = draw(st.sampled_from([31, 33, 10_000]))
+        return base.encode(), ("theory.x=" + _nested(depth, block=False),)
+    path, _ = draw(st.sampled_from(_NUMBERS))
+    if kind in ("huge", "boolean"):
+        return _set_raw(path, draw(st.sampled_from(_HUGE if kind == "huge" else _BOOLEANS))), ()
+    if kind in ("huge override", "boolean override"):
+        raw = draw(st.sampled_from(_HUGE if kind == "huge override" else _BOOLEANS))
+        return base.encode(), (".".join(map(str, path)) + "=" + raw,)
+    if kind == "aliases":
+        if draw(st.booleans()):
+            return (base + "cluster: &c {kind: slurm, again: *c}\n").encode(), ()
+        levels, fan = draw(st.sampled_from([(2, 3), (5, 10), (7, 10), (40, 1)]))
+        return (base + _aliases(levels, fan)).encode(), ()
+    if kind == "duplicate":  # a key given twice, at every depth and in every style
+        flow = yaml.safe_dump(_EDGE_BASE, sort_keys=False, default_flow_style=True)
+        texts = [
+            base + "seed: 2\n",
+            base.replace("  sigma: 0.02\n", "  sigma: 0.02\n  sigma: 0.03\n"),
+            base.replace("  m: 1.0\n", "  m: 1.0\n  m: 2.0\n"),
+            flow.replace("sigma: 0.02", "sigma: 0.02, sigma: 0.03"),
+            flow.replace("m: 1.0", "m: 1.0, m: 1.0"),
+        ]
+        if draw(st.booleans()):
+            return base.encode(), ("noise={model: levy, model: levy, sigma: 0.02, tau0: 1}",)
+        return draw(st.sampled_from(texts)).encode(), ()
+    encoding = draw(
+        st.sampled_from(["utf-8-sig", "utf-16", "utf-32", "latin-1", "nul", "crlf", "cr", "cut"])
+    )
+    overrides = draw(st.sampled_from([(), ("seed=2",)]))
+    if encoding in ("utf-8-sig", "utf-16", "utf-32"):
+        return base.encode(encoding), overrides
+    if encoding == "latin-1":
+        return ("# gr\u00fc\u00dfe\n" + base).encode("latin-1"), overrides
+    if encoding == "nul":
+        return base.encode().replace(b"\n", b"\n\x00", 1), overrides
+    if encoding in ("crlf", "cr"):
+        return base.replace("\n", "\r\n" if encoding == "crlf" else "\r").encode(), overrides
+    return base.encode() + "# \u20ac".encode()[:-1], overrides  # a character cut in half
+
+
 # --- the tests --------------------------------------------------------------------------
 
 FAST = settings(
@@ -395,6 +521,21 @@ def test_every_generated_config_is_run_or_refused_in_one_line(scheduler, inputs)
     @example(config=FAILING)  # exit 1: every realisation desynchronises
     def case(config):
         run_case(config, scheduler)
+
+    case()
+
+
+def test_configs_at_the_edges_of_the_reader_are_run_or_refused_in_one_line(scheduler):
+    """Default suite: 40 fixed-seed cases of deep nesting (in the file and in overrides),
+    huge numbers, booleans where numbers go, odd encodings, alias bombs, repeated keys."""
+
+    @settings(FAST, max_examples=40)
+    @given(case=edge_configs())
+    @example(case=(_set_raw(("noise", "sigma"), "9" * 100_000), ()))
+    @example(case=(_set_raw(("inertia", 0, "m"), "true"), ()))
+    @example(case=(yaml.safe_dump(_EDGE_BASE).encode("utf-16"), ("seed=2",)))
+    def case(case):
+        run_case(case[0], scheduler, case[1])
 
     case()
 
