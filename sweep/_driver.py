@@ -363,14 +363,9 @@ def _dispatch(
     limits: JobLimits | None,
 ) -> tuple[_Dispatcher | None, str | None]:
     """Start (or join) the workers and run ``todo``; the run record says how it ended."""
-    status, index, address, placement, dispatcher, link = (
-        "interrupted",
-        None,
-        None,
-        None,
-        None,
-        None,
-    )
+    status, index, address, link = "interrupted", None, None, None
+    placement: Placement | None = None
+    dispatcher: _Dispatcher | None = None
     n_workers, threads = workers, 1
     local = scheduler is None and cluster is None and client is None
     if local:
