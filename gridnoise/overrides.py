@@ -29,9 +29,12 @@ from pydantic_core import to_jsonable_python
 from gridnoise.config import (
     OBSERVABLE_DEFAULTS,
     ConfigError,
+    RefusedYAML,
     SweepConfig,
     load_config,
+    load_yaml,
     parse_config,
+    read_config_text,
     read_mapping,
 )
 
@@ -59,10 +62,13 @@ def parse_override(item: str) -> tuple[list[str], Any]:
             "e.g. noise.tau0=[1,2] or simulation.realisations=32"
         )
     try:
-        value = yaml.safe_load(raw) if raw.strip() else None
+        value = load_yaml(raw) if raw.strip() else None
+    except RefusedYAML as exc:  # past a limit, or a key given twice
+        raise ConfigError(f"override {key}: {exc}") from None
     except yaml.YAMLError as exc:
+        shown = raw if len(raw) <= 60 else raw[:57] + "..."
         raise ConfigError(
-            f"override {key}: value {raw!r} is not valid YAML ({getattr(exc, 'problem', exc)})"
+            f"override {key}: value {shown!r} is not valid YAML ({getattr(exc, 'problem', exc)})"
         ) from None
     return [p.strip() for p in parts], value
 
@@ -164,10 +170,7 @@ def load_effective(path: str | Path, overrides: Sequence[str] = ()) -> tuple[Swe
     p = Path(path)
     if not overrides:
         return load_config(p)
-    try:
-        text = p.read_text()
-    except OSError:
-        return load_config(p)  # raises the one-line error for an unreadable file
+    text = read_config_text(p)  # one line for an unreadable, huge or non-UTF-8 file
     effective = apply_overrides(text, overrides, str(p))
     return parse_config(effective, f"{p} with overrides", base=p.absolute().parent), effective
 

@@ -39,10 +39,12 @@ from ._errors import (
     StoreLockedError,
     StoreMismatchError,
     SweepError,
+    SweepInterrupted,
     TemplateError,
 )
 from ._layout import ResultSchema, VariableSpec, choose_chunks, extract_result, make_schema
 from ._limits import JobLimits
+from ._lock import lock_path
 from ._planning import MAX_DRAWS, MAX_JOBS, SpaceTooLargeError, check_plannable
 from ._progress import ProgressHook, TqdmProgress
 from ._space import Axis, Job, ParameterSpace, RandomAxis
@@ -60,6 +62,7 @@ __all__ = [
     "InputChangedError",
     "Job",
     "JobLimits",
+    "lock_path",
     "JobFailed",
     "ParameterSpace",
     "ProgressHook",
@@ -72,6 +75,7 @@ __all__ = [
     "StoreMismatchError",
     "StoreSummary",
     "SweepError",
+    "SweepInterrupted",
     "SweepResult",
     "TemplateError",
     "TqdmProgress",
