@@ -34,8 +34,7 @@ extensions = [
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
-# _pending/: user docs of changes not yet folded into these pages
-exclude_patterns = ["_build", "_pending"]
+exclude_patterns = ["_build"]
 
 myst_enable_extensions = ["colon_fence", "dollarmath"]
 # ```mermaid fences (drawn by GitHub) are shown as their source here: no JavaScript, no network
