@@ -17,6 +17,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +43,7 @@ from gridnoise.figures import (
     correlated_berry_esseen_table,
     distance_decay_figure,
     disturbance_figures,
+    disturbance_recipes,
     extra_figures,
     fmt,
     slug,
@@ -78,6 +80,8 @@ class _Report:
     notes: list[str] = field(default_factory=list)
     #: The whole store where it has a ``correlation`` axis (``ds`` is then its least ρ).
     full: xr.Dataset | None = None
+    #: Receives ``{file name: thunk}`` of every figure drawn, where asked for.
+    recipes: dict[str, Callable[[], Figure | None]] | None = None
 
     @classmethod
     def of(cls, ds: xr.Dataset, failures: list[str] | None) -> _Report:
@@ -115,6 +119,8 @@ class _Report:
         fig = self.attempt(what, fn)
         if fig is not None:
             self.figures[name] = fig
+            if self.recipes is not None:
+                self.recipes[name] = fn
         elif len(self.notes) == failed:
             logger.warning("report: %s skipped: no data to draw", what)
             self.notes.append(f"{what}: skipped, no data to draw")
@@ -158,11 +164,12 @@ def _decay_section(r: _Report) -> list[str]:
             r.figure(
                 f"distance_decay_{slug(inertia)}.png",
                 f"distance-decay figure ({inertia})",
-                lambda i=inertia: distance_decay_figure(
+                partial(
+                    distance_decay_figure,
                     r.ds,
                     decays.get(("simulation", "hops")),
                     decays[("theory", "hops")],
-                    i,
+                    inertia,
                     r.m,
                     scales,
                     r.has_sim,
@@ -202,7 +209,7 @@ def _berry_esseen_section(r: _Report) -> list[str]:
             r.figure(
                 f"berry_esseen_correlated_{slug(inertia)}.png",
                 f"correlated Berry–Esseen figure ({inertia})",
-                lambda i=inertia: correlated_berry_esseen_figure(be, i),
+                partial(correlated_berry_esseen_figure, be, inertia),
             )
         correlated = correlated_berry_esseen_table(be)
         rho = float(be.correlation.min())
@@ -212,7 +219,7 @@ def _berry_esseen_section(r: _Report) -> list[str]:
         r.figure(
             f"berry_esseen_{slug(inertia)}.png",
             f"Berry–Esseen figure ({inertia})",
-            lambda i=inertia: berry_esseen_figure(be, i),
+            partial(berry_esseen_figure, be, inertia),
         )
     return _berry_esseen_table(bes) + correlated
 
@@ -223,7 +230,7 @@ def _figures_section(r: _Report) -> list[str]:
         r.figure(
             "theory_vs_simulation.png",
             "theory-vs-simulation figure",
-            lambda: theory_vs_simulation_figure(r.ds, r.m),
+            partial(theory_vs_simulation_figure, r.ds, r.m),
         )
     for file_name, what, thunk in extra_figures(r.ds):
         r.figure(file_name, f"{what} figure", thunk)
@@ -241,7 +248,9 @@ _SECTIONS: tuple[Callable[[_Report], list[str]], ...] = (
 )
 
 
-def build_report(store_or_ds, failures: list[str] | None = None) -> tuple[dict[str, Figure], str]:
+def build_report(
+    store_or_ds, failures: list[str] | None = None, recipes: dict | None = None
+) -> tuple[dict[str, Figure], str]:
     """The report's figures and Markdown summary, without writing anything.
 
     Parameters
@@ -251,6 +260,10 @@ def build_report(store_or_ds, failures: list[str] | None = None) -> tuple[dict[s
     failures : list, optional
         Receives one ``"<section> failed: <error>"`` line per section or figure that
         raised (each is also noted in the summary; the rest of the report goes on).
+    recipes : dict, optional
+        Receives ``{file name: thunk}`` for every figure: a ``functools.partial`` of a
+        :mod:`gridnoise.figures` function (:meth:`gridnoise.figures.FigureRecipe.of`),
+        to draw the figure again from its data.
 
     Returns
     -------
@@ -261,8 +274,9 @@ def build_report(store_or_ds, failures: list[str] | None = None) -> tuple[dict[s
     """
     ds = _analysis_dataset(store_or_ds)
     if "max_rocof" in ds:
-        return _disturbance_report(ds)
+        return _disturbance_report(ds, recipes)
     report = _Report.of(ds, failures)
+    report.recipes = recipes
     sections = [line for section in _SECTIONS for line in section(report)]
     name = ds.attrs.get("name") or _name_from_config(ds) or "store"
     lines = [f"# gridnoise report: {name}", ""] + sections
@@ -484,10 +498,12 @@ def _berry_esseen_table(bes: dict[str, xr.Dataset]) -> list[str]:
 # ------------------------------------------------------------ disturbance stores
 
 
-def _disturbance_report(ds: xr.Dataset) -> tuple[dict[str, Figure], str]:
+def _disturbance_report(ds: xr.Dataset, recipes: dict | None) -> tuple[dict[str, Figure], str]:
     """Figures and summary of a disturbance store (paper Fig. 1)."""
     ds = ds.load()
     figures, sections = disturbance_figures(ds)
+    if recipes is not None:
+        recipes.update(disturbance_recipes(ds))
     rows = [
         ["grid", str(ds.attrs.get("grid", "—"))],
         ["inertia", ", ".join(str(v) for v in ds.inertia.values)],
@@ -521,6 +537,7 @@ def write_report(
     *,
     format: str = "png",
     dpi: float = DEFAULT_DPI,
+    recipes: dict | None = None,
 ) -> list[Path]:
     """Write the report of a sweep store: figures and ``summary.md``.
 
@@ -539,6 +556,8 @@ def write_report(
     dpi : float
         Resolution of PNG figures (dots per inch, > 0); in PDF and SVG it only sets the
         resolution of rasterised artists (none in the report's figures).
+    recipes : dict, optional
+        Receives the figures' thunks by file name (see :func:`build_report`).
 
     Returns
     -------
@@ -570,7 +589,7 @@ def write_report(
     written = []
     # text sizes are fixed when the artists are made, font embedding when they are saved
     with rc_context(FIGURE_STYLE):
-        figures, summary = build_report(store_or_ds, failures)
+        figures, summary = build_report(store_or_ds, failures, recipes)
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         for name, fig in figures.items():

@@ -2,11 +2,16 @@
 
 ``python -m gridnoise.docs`` runs each shipped config of :data:`FIGURES` into a store under
 a work folder (``gridnoise run``; a finished store there is resumed, not recomputed),
-writes its report (``gridnoise report``) and copies the report's figure to
-``docs/figures/<name>``. Every figure carries the fingerprint of the config that made it
-and the gridnoise version (:mod:`gridnoise.provenance`); :func:`check_figures` lists the
-committed figures whose fingerprint no longer matches their config (the test suite runs
-it), so a changed config cannot leave a stale picture in the README.
+writes its report (:func:`gridnoise.report.write_report`) and draws the report's figure to
+``docs/figures/<name>``. Every figure carries the fingerprint of the config that made it,
+the gridnoise version, the digest of what it draws (:func:`gridnoise.figures.figure_digest`:
+its artists' data and style) and the data it was drawn from
+(:class:`gridnoise.figures.FigureRecipe`: the figure function and its arguments, trimmed
+to the variables it draws; see :mod:`gridnoise.provenance`). :func:`check_figures` lists
+the committed figures whose fingerprint no longer matches their config, or that today's
+figure code, given the data they carry, draws differently (another style, another
+layout, other labels): no sweep runs. The test suite runs it, so neither a changed config
+nor a changed figure style can leave a stale picture in the README.
 
     python -m gridnoise.docs --list              # the table, with each figure's state
     python -m gridnoise.docs --only fig3 figS2   # regenerate some (names or configs)
@@ -26,6 +31,7 @@ __all__ = [
     "DocFigure",
     "check_figures",
     "config_fingerprint",
+    "drawn_state",
     "figure_state",
     "repository_root",
     "select",
@@ -134,19 +140,53 @@ def config_fingerprint(config: str, root: str | os.PathLike | None = None) -> st
 
 
 def figure_state(fig: DocFigure, root: str | os.PathLike | None = None) -> str:
-    """``"fresh"``, or what is wrong: ``"missing"``, ``"no metadata"``, ``"stale (...)"``."""
+    """``"fresh"``, or what is wrong: ``"missing"``, ``"no metadata"``, ``"stale (...)"``.
+
+    A figure is fresh when it was drawn from its config as it is now (the fingerprint)
+    and when the figure function of today, given the data the file carries, draws what
+    the file's digest says it drew (:func:`drawn_state`): no sweep runs.
+    """
     from gridnoise.provenance import FINGERPRINT, read_figure_metadata
 
     root = Path(root) if root is not None else repository_root()
     path = root / "docs" / "figures" / fig.name
     if not path.is_file():
         return "missing"
-    stamped = read_figure_metadata(path).get(FINGERPRINT)
+    meta = read_figure_metadata(path)
+    stamped = meta.get(FINGERPRINT)
     if not stamped:
         return f"no metadata (no {FINGERPRINT})"
     now = config_fingerprint(fig.config, root)
     if stamped != now:
         return f"stale (drawn from {stamped}, configs/{fig.config}.yaml is now {now})"
+    return drawn_state(meta)
+
+
+def drawn_state(meta: dict[str, str]) -> str:
+    """``"fresh"`` when today's code draws, from the data a figure file carries, what its
+    digest says was drawn; else what is wrong (``"no digest ..."``, ``"stale (...)"``).
+
+    Parameters
+    ----------
+    meta : dict
+        :func:`gridnoise.provenance.read_figure_metadata` of the file.
+    """
+    from gridnoise.figures import FigureRecipe
+    from gridnoise.provenance import DATA, DIGEST
+
+    if not meta.get(DIGEST) or not meta.get(DATA):
+        missing = " and ".join(k for k in (DIGEST, DATA) if not meta.get(k))
+        return f"no digest of what is drawn (no {missing}: drawn before they were stored)"
+    try:
+        recipe = FigureRecipe.decode(meta[DATA])
+        now = recipe.digest()
+    except Exception as err:  # the data no longer draws: as stale as a changed style
+        return f"stale (its data no longer draws: {type(err).__name__}: {err})"
+    if now != meta[DIGEST]:
+        return (
+            f"stale (drawn differently: {recipe.function} now draws digest {str(now)[:16]} "
+            f"from the data the file carries, the file was drawn as {meta[DIGEST][:16]})"
+        )
     return "fresh"
 
 
@@ -154,7 +194,9 @@ def check_figures(root: str | os.PathLike | None = None) -> list[str]:
     """One line per problem with ``docs/figures/``; empty when every figure is fresh.
 
     Problems: a figure of :data:`FIGURES` without the fingerprint or drawn from another
-    version of its config; a figure file in ``docs/figures/`` not in the table. A figure
+    version of its config, without the digest and data of what it draws, or drawn
+    differently from what today's code draws from its data; a figure file in
+    ``docs/figures/`` not in the table. A figure
     of the table not yet drawn is no problem here (``--list`` shows it as ``missing``).
     """
     root = Path(root) if root is not None else repository_root()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import shutil
 import subprocess
 import sys
@@ -16,10 +17,16 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m gridnoise.docs",
         description="regenerate docs/figures/ from the shipped configs (gridnoise run, "
-        "then gridnoise report); each figure carries its config's fingerprint",
+        "then gridnoise report); each figure carries its config's fingerprint, the digest "
+        "of what it draws and its data, which --check draws again",
     )
     p.add_argument("--list", action="store_true", help="list the figures and their state")
-    p.add_argument("--check", action="store_true", help="exit 1 if a figure is stale")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 if a figure is stale: drawn from another config, or drawn differently "
+        "from what today's code draws from the data it carries (no sweep runs)",
+    )
     p.add_argument(
         "--only", nargs="+", metavar="NAME", help="figures to regenerate (e.g. fig3 figS1-above)"
     )
@@ -45,6 +52,8 @@ def _gridnoise(*args: str) -> int:
 
 
 def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str]) -> int:
+    from gridnoise.report import write_report
+
     work.mkdir(parents=True, exist_ok=True)
     failed = []
     for config in dict.fromkeys(f.config for f in chosen):
@@ -57,19 +66,54 @@ def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str
         ran = time.perf_counter() - start  # the whole gridnoise run (0 jobs if resumed)
         if report.exists():
             shutil.rmtree(report)
-        if _gridnoise("report", str(store), "-o", str(report)) not in (0,):
-            failed.append(f"{config}: gridnoise report failed")
+        recipes: dict = {}
+        errors: list[str] = []
+        write_report(store, report, errors, recipes=recipes)
+        if errors:
+            failed += [f"{config}: gridnoise report: {e}" for e in errors]
             continue
         for fig in (f for f in chosen if f.config == config):
-            hits = sorted(report.glob(fig.report_file))
+            hits = sorted(n for n in recipes if fnmatch.fnmatchcase(n, fig.report_file))
             if len(hits) != 1:
-                failed.append(f"{fig.name}: {len(hits)} report files match {fig.report_file}")
+                failed.append(f"{fig.name}: {len(hits)} report figures match {fig.report_file}")
                 continue
-            shutil.copyfile(hits[0], root / "docs" / "figures" / fig.name)
-            print(f"{fig.name} <- {cfg.relative_to(root)} (gridnoise run: {ran:.0f} s)")
+            t0 = time.perf_counter()
+            size = draw_doc_figure(recipes[hits[0]], store, root / "docs" / "figures" / fig.name)
+            print(
+                f"{fig.name} <- {cfg.relative_to(root)} (gridnoise run: {ran:.0f} s; "
+                f"drawn with its data, {size / 1e3:.0f} kB, in {time.perf_counter() - t0:.0f} s)"
+            )
     for line in failed:
         print(f"gridnoise.docs: {line}", file=sys.stderr)
     return 1 if failed else 0
+
+
+def draw_doc_figure(thunk, store: Path, path: Path) -> int:
+    """Draw a report figure's thunk to ``path`` (PNG) carrying its digest and data.
+
+    The data are the figure function's arguments trimmed to what it draws
+    (:meth:`~gridnoise.figures.FigureRecipe.trimmed`); the digest is checked to come out
+    the same when drawn from the stored text, as ``--check`` will. Returns the file size
+    (bytes).
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from gridnoise.figures import FigureRecipe, drawing_style, figure_digest
+    from gridnoise.provenance import figure_metadata
+    from gridnoise.report import DEFAULT_DPI
+
+    recipe = FigureRecipe.of(thunk).trimmed()
+    data = recipe.encode()
+    stored = FigureRecipe.decode(data)
+    with drawing_style():
+        fig = stored.draw()
+        digest = figure_digest(fig)
+        if digest != recipe.digest():
+            raise RuntimeError(f"{path.name}: the stored data draw another figure")
+        FigureCanvasAgg(fig)
+        meta = figure_metadata(store, "png", digest=digest, data=data)
+        fig.savefig(path, format="png", dpi=DEFAULT_DPI, metadata=meta)
+    return path.stat().st_size
 
 
 def main(argv: list[str] | None = None) -> int:

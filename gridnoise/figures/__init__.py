@@ -21,6 +21,11 @@
 - :func:`flow_map_figure`, :func:`frequency_exceedance_figure` — line flows' skewness and
   kurtosis on the map, frequency exceedance against τ0 and M (``observables:``, issue 12).
 
+What a figure draws can be checked without its store: :func:`figure_digest` hashes its
+artists' data and style, :class:`FigureRecipe` holds the function and the data it drew
+from (stored in the PNG files of ``docs/figures/`` by ``python -m gridnoise.docs``), drawn
+again in :func:`drawing_style`.
+
 :func:`extra_figures` selects the paper figures a noise store holds. :func:`fmt`, :func:`slug` and :func:`table` format numbers,
 file names and Markdown tables for the report's summary. The style of every figure is
 :data:`FIGURE_STYLE` (matplotlib rc settings: legends of at least 9 pt, TrueType text in
@@ -46,40 +51,54 @@ from ._common import (
     FIGURE_STYLE,
     INERTIA_PALETTE,
     TAU_PALETTE,
+    PlainLogLocator,
     draw_map,
     fmt,
     has_map,
+    hop_ticks,
     inertia_colours,
     slug,
     table,
     tau_colours,
 )
-from ._decay import distance_decay_figure
+from ._decay import decay_length_text, distance_decay_figure
+from ._digest import SIGNIFICANT_DIGITS, figure_digest, figure_digest_lines
 from ._distributions import distribution_figure, normalized_density, suggest_observers
 from ._green import green_ratio_figure, green_ratios, short_tau_prefactors
 from ._nodes import node_panels
 from ._noise import noise_series_figure
 from ._observables import flow_map_figure, frequency_exceedance_figure
-from ._rocof import arrival_figure, disturbance_figures, rocof_maps
+from ._recipe import FigureRecipe, drawing_style
+from ._rocof import HZ_PER_S, arrival_figure, disturbance_figures, disturbance_recipes, rocof_maps
 
 __all__ = [
     "FIGURE_STYLE",
+    "HZ_PER_S",
     "INERTIA_PALETTE",
+    "SIGNIFICANT_DIGITS",
     "TAU_PALETTE",
+    "FigureRecipe",
+    "PlainLogLocator",
     "arrival_figure",
     "berry_esseen_figure",
     "correlated_berry_esseen_figure",
     "correlated_berry_esseen_table",
+    "decay_length_text",
     "distance_decay_figure",
     "disturbance_figures",
+    "disturbance_recipes",
     "distribution_figure",
     "draw_map",
+    "drawing_style",
     "extra_figures",
+    "figure_digest",
+    "figure_digest_lines",
     "fmt",
     "flow_map_figure",
     "frequency_exceedance_figure",
     "green_ratio_figure",
     "green_ratios",
+    "hop_ticks",
     "inertia_colours",
     "node_panels",
     "noise_series_figure",

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 from matplotlib.figure import Figure
 
 from ._common import (
+    LEGEND_FONTSIZE,
     STATISTIC_NAMES,
     fmt,
     log_axes,
@@ -30,7 +33,9 @@ def berry_esseen_figure(be, inertia) -> Figure:
     be : xarray.Dataset
         :func:`gridnoise.analysis.berry_esseen` of a store (all nodes).
     inertia : str
-        The inertia label drawn; the −1/2 and −1 reference slopes are dotted.
+        The inertia label drawn; the −1/2 and −1 reference slopes are dotted and
+        labelled where they are drawn (∝ M^−1/2 beside the skewness, ∝ M^−1 beside the
+        excess kurtosis; ∝ P^… against the participation number).
     """
     fig = Figure(figsize=(12.0, 7.0), layout="constrained")
     colours = tau_colours(be.tau0.values)
@@ -68,13 +73,7 @@ def berry_esseen_figure(be, inertia) -> Figure:
                 x0, x1 = xs.min(), xs.max()
                 y0 = np.nanmax(be[yname].sel(statistic=stat, inertia=inertia).values)
                 if np.isfinite(y0) and y0 > 0:
-                    ax.plot(
-                        [x0, x1],
-                        [y0, y0 * (x1 / x0) ** ref],
-                        ":",
-                        color="k",
-                        label=f"slope {ref:g}",
-                    )
+                    _reference_slope(ax, x0, x1, y0, ref, "M" if row == 0 else "P")
             log_axes(ax, m if row == 0 else None)
             ax.set_xlabel(xlabel)
             ax.set_ylabel(f"|{STATISTIC_NAMES[stat]}|")
@@ -82,6 +81,34 @@ def berry_esseen_figure(be, inertia) -> Figure:
                 outside_legend(ax)
     fig.suptitle(f"Berry–Esseen convergence, inertia: {inertia}")
     return fig
+
+
+def _slope_text(ref: float) -> str:
+    """``−1/2``, ``−1``: a reference exponent as a fraction (mathtext)."""
+    frac = Fraction(ref).limit_denominator(8)
+    sign = "-" if frac < 0 else ""
+    num, den = abs(frac.numerator), frac.denominator
+    return f"{sign}{num}" if den == 1 else f"{sign}{num}/{den}"
+
+
+def _reference_slope(ax, x0, x1, y0, ref: float, var: str) -> None:
+    """The dotted reference line y ∝ x^ref from (x0, y0), labelled at its right end.
+
+    The label sits on the line itself (not in the legend), so each panel names the slope
+    it draws: ∝ M^−1/2 beside the skewness, ∝ M^−1 beside the excess kurtosis.
+    """
+    y1 = y0 * (x1 / x0) ** ref
+    ax.plot([x0, x1], [y0, y1], ":", color="k")
+    ax.annotate(
+        f"$\\propto {var}^{{{_slope_text(ref)}}}$",
+        xy=(x1, y1),
+        xytext=(-4, 6),
+        textcoords="offset points",
+        ha="right",
+        va="bottom",
+        fontsize=LEGEND_FONTSIZE + 1,
+        bbox=dict(boxstyle="round,pad=0.15", facecolor="white", edgecolor="none", alpha=0.8),
+    )
 
 
 #: Colours of the source correlations ρ, in increasing order (independent sources first).

@@ -7,7 +7,7 @@ import re
 import numpy as np
 import xarray as xr
 from matplotlib.collections import LineCollection
-from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+from matplotlib.ticker import FuncFormatter, Locator, LogLocator, MaxNLocator, NullFormatter
 
 from gridnoise.contract import JOB_DIMS, MAP_VARIABLES
 
@@ -18,7 +18,9 @@ __all__ = [
     "LEGEND_FONTSIZE",
     "STATISTIC_LABELS",
     "TAU0",
+    "PlainLogLocator",
     "hop_summary",
+    "hop_ticks",
     "inertia_colours",
     "outside_legend",
     "tau_label",
@@ -225,14 +227,48 @@ def hop_summary(ax, hops, values, colour, *, label=None, offset=0.0, width=0.35)
     return art
 
 
+class PlainLogLocator(Locator):
+    """Log-axis ticks at 1, 2, 5 × 10^k, thinned to 1, 3 × 10^k, then 10^k, to fit.
+
+    The first set of :data:`SUBS` whose ticks inside the view fit the axis' tick space
+    (:meth:`matplotlib.axis.Axis.get_tick_space`, from its length and label size) is
+    used, so a short axis spanning several decades gets no overlapping labels; with
+    decades alone still too many, every n-th decade (:class:`matplotlib.ticker.LogLocator`).
+    """
+
+    #: Mantissas of the ticks, densest first.
+    SUBS = ((1.0, 2.0, 5.0), (1.0, 3.0), (1.0,))
+
+    def __call__(self):
+        vmin, vmax = self.axis.get_view_interval()
+        return self.tick_values(vmin, vmax)
+
+    def tick_values(self, vmin, vmax):
+        space = max(int(self.axis.get_tick_space()), 2) if self.axis is not None else 9
+        lo, hi = sorted((vmin, vmax))
+        ticks = np.array([])
+        for subs in self.SUBS:
+            loc = LogLocator(subs=subs, numticks=space)
+            loc.set_axis(self.axis)
+            ticks = loc.tick_values(vmin, vmax)
+            if np.count_nonzero((ticks >= lo) & (ticks <= hi)) <= space:
+                break
+        return ticks
+
+
 def log_axes(ax, xticks=None) -> None:
-    """Log–log axes labelled with plain numbers at 1, 2, 5 × 10^k (or at `xticks`)."""
+    """Log–log axes labelled with plain numbers (:class:`PlainLogLocator`, or at `xticks`)."""
     ax.set_xscale("log")
     ax.set_yscale("log")
     plain = FuncFormatter(lambda v, _: f"{v:g}")
     for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        axis.set_major_locator(PlainLogLocator())
         axis.set_major_formatter(plain)
         axis.set_minor_formatter(NullFormatter())
     if xticks is not None:
         ax.set_xticks(xticks)
+
+
+def hop_ticks(axis) -> None:
+    """Integer ticks on an axis of hop counts (never a tick at 0.25 hops): 1, 2, 5 × 10^k apart."""
+    axis.set_major_locator(MaxNLocator(integer=True, steps=[1, 2, 5, 10]))

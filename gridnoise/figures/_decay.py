@@ -5,9 +5,18 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ._common import STATISTIC_NAMES, fmt, hop_summary, outside_legend, tau_colours, tau_label
+from ._common import (
+    LEGEND_FONTSIZE,
+    STATISTIC_NAMES,
+    fmt,
+    hop_summary,
+    hop_ticks,
+    outside_legend,
+    tau_colours,
+    tau_label,
+)
 
-__all__ = ["distance_decay_figure"]
+__all__ = ["decay_length_text", "distance_decay_figure"]
 
 
 def _node_values(ds, stat, inertia, m, scale, theory=False):
@@ -39,6 +48,9 @@ def distance_decay_figure(ds, dd_sim, dd_theory, inertia, m, scales, has_sim) ->
         ``{statistic: |a_p|}`` dividing a statistic (the injected a3, a4), where known.
     has_sim : bool
         Whether the store holds simulated values (with error bars).
+
+    Each panel's title states its fitted decay lengths with their 95 % intervals, or that
+    they are not constrained (:func:`decay_length_text`).
     """
     stats = list(dd_theory.statistic.values)
     taus = dd_theory.tau0.values
@@ -64,21 +76,19 @@ def distance_decay_figure(ds, dd_sim, dd_theory, inertia, m, scales, has_sim) ->
                     col,
                     label="simulation (nodes per hop)",
                 )
+            lengths = []
             for dd, color, style, label in (
                 (dd_sim, col, "-", "simulation"),
                 (dd_theory, "black", "--", "theory"),
             ):
                 if dd is not None:
-                    _fit(
-                        ax,
-                        dd.sel(statistic=stat, inertia=inertia, tau0=tau, n_sources=m),
-                        color,
-                        style,
-                        label,
-                    )
+                    c = dd.sel(statistic=stat, inertia=inertia, tau0=tau, n_sources=m)
+                    _fit(ax, c, color, style, label)
+                    lengths.append(f"{label}: {decay_length_text(c)}")
+            ax.set_title("\n".join([tau_label(tau), *lengths]), fontsize=LEGEND_FONTSIZE)
             norm = f" / $|a_{3 if stat == 'skewness' else 4}|$" if stat in scales else ""
-            ax.set_title(tau_label(tau))
             ax.set_xlabel("hops to the nearest source")
+            hop_ticks(ax.xaxis)
             ax.set_ylabel(f"|{STATISTIC_NAMES[stat]}|{norm}")
             if j == len(taus) - 1:
                 outside_legend(ax)
@@ -110,5 +120,21 @@ def _fit(ax, c, color, style, label) -> None:
         style,
         color=color,
         lw=1.6,
-        label=f"{label} fit, ℓ = {fmt(ell, 2)} hops",
+        label=f"{label} fit A exp(−r/ℓ) + c",
     )
+
+
+def decay_length_text(c) -> str:
+    """``ℓ = 14.8 hops [12.0, 19.1]`` (95 % interval), or ``ℓ not constrained``.
+
+    A decay length whose value or interval is not finite (a flat fit, ℓ = ∞) is not
+    constrained by the data (:func:`gridnoise.marks.fit_flag`, as in the report's table).
+    """
+    from gridnoise.marks import fit_flag
+
+    ell, lo, hi = (
+        float(c[n]) for n in ("decay_length", "decay_length_ci_low", "decay_length_ci_high")
+    )
+    if fit_flag(ell, lo, hi):
+        return "ℓ not constrained"
+    return f"ℓ = {fmt(ell, 3)} hops [{fmt(lo, 3)}, {fmt(hi, 3)}]"

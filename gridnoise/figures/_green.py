@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-from ._common import TAU0, fmt, hop_summary, outside_legend
+from ._common import TAU0, fmt, hop_summary, hop_ticks, outside_legend
 
 __all__ = ["green_ratio_figure", "green_ratios", "short_tau_prefactors"]
 
@@ -120,6 +120,7 @@ def green_ratio_figure(ds: xr.Dataset) -> Figure:
             )
         ax.set_yscale("log")
         ax.set_xlabel("hops to the source")
+        hop_ticks(ax.xaxis)
         ax.set_ylabel(label)
     outside_legend(axes[-1])
     axes[0].set_title(

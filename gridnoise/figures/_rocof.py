@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import xarray as xr
 from matplotlib.colors import LogNorm
@@ -15,23 +17,32 @@ from ._common import (
     fmt,
     has_map,
     hop_summary,
+    hop_ticks,
     inertia_colours,
     outside_legend,
     slug,
     table,
 )
 
-__all__ = ["rocof_maps", "arrival_figure", "disturbance_figures"]
+__all__ = ["HZ_PER_S", "arrival_figure", "disturbance_figures", "disturbance_recipes", "rocof_maps"]
 
 
 def _bus_position(ds: xr.Dataset) -> int:
     return int(np.flatnonzero(ds.node.values == int(ds.attrs["disturbance_bus"]))[0])
 
 
+#: Hz/s per rad/s²: the RoCoF in the field's unit, d f / d t = (d²θ/dt²) / 2π.
+HZ_PER_S = 1.0 / (2.0 * np.pi)
+
+
 def rocof_maps(ds: xr.Dataset, inertia) -> Figure:
-    """One map per window, buses coloured by their largest |RoCoF| (log scale)."""
+    """One map per window, buses coloured by their largest |RoCoF| (Hz/s, log scale).
+
+    The store holds the RoCoF as d²θ/dt² (rad/s², ``max_rocof``); the maps show it as the
+    rate of change of frequency in Hz/s, (d²θ/dt²)/2π (:data:`HZ_PER_S`).
+    """
     sub = ds.sel(inertia=inertia)
-    rocof = sub.max_rocof.values  # (window, node)
+    rocof = sub.max_rocof.values * HZ_PER_S  # (window, node), Hz/s
     windows = ds.window.values
     width = float(ds.attrs.get("window", windows[1] - windows[0] if len(windows) > 1 else 1.0))
     positive = rocof[np.isfinite(rocof) & (rocof > 0)]
@@ -55,7 +66,7 @@ def rocof_maps(ds: xr.Dataset, inertia) -> Figure:
         ax.set_title(f"{fmt(w)}–{fmt(w + width)} s")
     if sc is not None:
         fig.colorbar(
-            sc, ax=list(axes), shrink=0.85, label=r"max |RoCoF| = max $|\ddot\theta|$ (rad/s$^2$)"
+            sc, ax=list(axes), shrink=0.85, label=r"max |RoCoF| = max $|\ddot\theta|/2\pi$ (Hz/s)"
         )
     axes[0].legend(fontsize=9, loc="lower left")
     fig.suptitle(
@@ -92,6 +103,7 @@ def arrival_figure(ds: xr.Dataset) -> Figure:
         ]
         ax.plot(levels + offset, mean, "-", lw=1.2, color=col, label=f"{inertia}, mean per hop")
     ax.set_xlabel("hops from the disturbed bus")
+    hop_ticks(ax.xaxis)
     ax.set_ylabel("arrival time after the step (s)")
     frac = ds.attrs.get("arrival_fraction", 0.1)
     ax.set_title(f"Arrival: |RoCoF| first reaches {fmt(frac)} of the node's maximum")
@@ -116,8 +128,8 @@ def _summary(ds: xr.Dataset) -> list[str]:
         rows.append(
             [
                 str(inertia),
-                fmt(sub.rocof_at_step.values[bus]),
-                fmt(_nanmax(sub.max_rocof.values)),
+                fmt(sub.rocof_at_step.values[bus] * HZ_PER_S),
+                fmt(_nanmax(sub.max_rocof.values) * HZ_PER_S),
                 fmt(_nanmax(sub.max_frequency_deviation.values)),
                 fmt(_nanmax(t)),
                 f"{np.isfinite(t).sum()} of {t.size}",
@@ -126,8 +138,8 @@ def _summary(ds: xr.Dataset) -> list[str]:
         )
     head = [
         "inertia",
-        "RoCoF at the bus at t = at⁺ (rad/s²)",
-        "largest RoCoF magnitude (rad/s²)",
+        "RoCoF at the bus at t = at⁺ (Hz/s)",
+        "largest RoCoF magnitude (Hz/s)",
         "largest frequency deviation (Hz)",
         "latest arrival (s)",
         "nodes reached",
@@ -140,7 +152,8 @@ def _summary(ds: xr.Dataset) -> list[str]:
             "",
             f"{fmt(ds.attrs['delta_p_mw'])} MW = {fmt(dp)} pu (base {fmt(ds.attrs['base_mva'])} MVA) "
             f"lost at bus {ds.attrs['disturbance_bus']} at t = {fmt(ds.attrs.get('disturbance_at', 0))} s. "
-            "Newton's law at the first instant: RoCoF = −ΔP/m at an inertial disturbed bus.",
+            "Newton's law at the first instant: RoCoF = −ΔP/(2π m) at an inertial disturbed bus "
+            "(RoCoF in Hz/s, (d²θ/dt²)/2π).",
             "",
         ]
         + table(head, rows)
@@ -148,11 +161,17 @@ def _summary(ds: xr.Dataset) -> list[str]:
     )
 
 
-def disturbance_figures(ds: xr.Dataset) -> tuple[dict, list[str]]:
-    """``({file name: Figure}, summary lines)`` of a disturbance store."""
-    figures = {}
+def disturbance_recipes(ds: xr.Dataset) -> dict[str, partial]:
+    """``{file name: thunk}`` of a disturbance store's figures (each a ``partial``)."""
+    thunks = {}
     if has_map(ds):
         for inertia in ds.inertia.values:
-            figures[f"rocof_maps_{slug(inertia)}.png"] = rocof_maps(ds, inertia)
-    figures["arrival_time.png"] = arrival_figure(ds)
+            thunks[f"rocof_maps_{slug(inertia)}.png"] = partial(rocof_maps, ds, inertia)
+    thunks["arrival_time.png"] = partial(arrival_figure, ds)
+    return thunks
+
+
+def disturbance_figures(ds: xr.Dataset) -> tuple[dict, list[str]]:
+    """``({file name: Figure}, summary lines)`` of a disturbance store."""
+    figures = {name: thunk() for name, thunk in disturbance_recipes(ds).items()}
     return figures, _summary(ds)
