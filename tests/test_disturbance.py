@@ -128,7 +128,17 @@ def test_disturbance_sweep_store_and_report(tmp_path, capsys):
         assert (out / n).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = (out / "summary.md").read_text(encoding="utf-8")
     assert "200 MW = 2 pu (base 100 MVA) lost at bus 69" in text
-    assert "| homogeneous(m=1.0,d=0.5) | -2 |" in text
+    # the RoCoF in Hz/s, the field's unit: (d²θ/dt²)/2π, −2 rad/s² at the bus
+    assert "| RoCoF at the bus at t = at⁺ (Hz/s) | largest RoCoF magnitude (Hz/s) |" in text
+    assert "| homogeneous(m=1.0,d=0.5) | -0.318 |" in text
+    from gridnoise.analysis import as_variables
+    from gridnoise.figures import rocof_maps
+
+    fig = rocof_maps(as_variables(ds.load()), "homogeneous(m=1.0,d=0.5)")
+    (bar,) = [ax for ax in fig.get_axes() if ax.get_ylabel()]
+    assert bar.get_ylabel().endswith("(Hz/s)")
+    drawn = np.nanmax(fig.get_axes()[0].collections[1].get_array())
+    assert drawn == pytest.approx(float(hom.max_rocof.isel(window=0).max()) / (2 * np.pi))
 
 
 BAD = [

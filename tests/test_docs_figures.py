@@ -1,6 +1,7 @@
 """docs/figures/: every committed figure carries the fingerprint of the config that drew
-it, and the check fails on a figure drawn from another version of its config or drawn
-without the metadata (the staleness test; no sweep runs here)."""
+it, the digest of what it draws and its data, and the check fails on a figure drawn from
+another version of its config, drawn in another style or from other data than it
+carries, or drawn without the metadata (the staleness tests; no sweep runs here)."""
 
 from __future__ import annotations
 
@@ -17,8 +18,16 @@ from PIL import Image
 from PIL.PngImagePlugin import PngInfo
 
 from gridnoise import __version__
-from gridnoise.docs import FIGURES, check_figures, config_fingerprint, repository_root, select
-from gridnoise.provenance import CONFIG, FINGERPRINT, VERSION, figure_metadata
+from gridnoise.docs import (
+    FIGURES,
+    check_figures,
+    config_fingerprint,
+    repository_root,
+    save_doc_figure,
+    select,
+)
+from gridnoise.figures import FIGURE_STYLE, FigureRecipe
+from gridnoise.provenance import CONFIG, DATA, DIGEST, FINGERPRINT, VERSION, figure_metadata
 from gridnoise.provenance import read_figure_metadata as read
 
 ROOT = repository_root()
@@ -32,6 +41,7 @@ def test_every_committed_figure_carries_its_configs_current_fingerprint():
         meta = read(ROOT / "docs" / "figures" / fig.name)
         assert meta[FINGERPRINT] == config_fingerprint(fig.config), fig.name
         assert meta[CONFIG] == fig.config and meta[VERSION], fig.name
+        assert len(meta[DIGEST]) == 64 and FigureRecipe.decode(meta[DATA]).function, fig.name
 
 
 @pytest.fixture
@@ -81,6 +91,63 @@ def test_a_result_shaping_config_change_makes_the_figure_stale_and_a_comment_doe
     cfg.write_text(text.replace("seed: 20226", "seed: 20227"))
     (line,) = check_figures(checkout)
     assert "stale" in line and "configs/figS2.yaml is now" in line
+
+
+def _stamp(meta: dict[str, str]) -> dict[str, str]:
+    """The provenance of a committed figure without its digest and data."""
+    return {k: v for k, v in meta.items() if k in (FINGERPRINT, VERSION, CONFIG)}
+
+
+def test_a_figure_drawn_in_another_style_fails_the_check(checkout, monkeypatch):
+    """A PNG drawn by the docs tool from the same data while the style was another (larger
+    axis labels) is stale once the style is today's again; drawn in today's style, fresh."""
+    png = checkout / "docs" / "figures" / "figS2-noise-series.png"
+    meta = read(png)
+    recipe = FigureRecipe.decode(meta[DATA])
+    with monkeypatch.context() as m:
+        m.setitem(FIGURE_STYLE, "axes.labelsize", 12)
+        save_doc_figure(recipe, png, _stamp(meta))
+        assert check_figures(checkout) == []  # fresh while that is the style
+    assert read(png)[DIGEST] != meta[DIGEST]
+    (line,) = check_figures(checkout)
+    assert line.startswith(
+        "docs/figures/figS2-noise-series.png: stale (drawn differently: noise_series_figure "
+        "now draws digest "
+    )
+    save_doc_figure(recipe, png, _stamp(meta))
+    assert check_figures(checkout) == []
+
+
+def test_a_figure_carrying_other_data_than_it_was_drawn_from_fails_the_check(checkout):
+    png = checkout / "docs" / "figures" / "figS2-noise-series.png"
+    meta = read(png)
+    recipe = FigureRecipe.decode(meta[DATA])
+    ds = recipe.args[0].copy()
+    ds["noise_series"] = ds.noise_series * 1.001
+    other = FigureRecipe(recipe.function, (ds, *recipe.args[1:]), recipe.kwargs)
+    _restamp(png, {**meta, DATA: other.encode()})
+    (line,) = check_figures(checkout)
+    assert "stale (drawn differently" in line
+
+
+def test_a_figure_without_the_digest_of_what_it_draws_fails_the_check(checkout):
+    png = checkout / "docs" / "figures" / "figS2-noise-series.png"
+    _restamp(png, _stamp(read(png)))
+    (line,) = check_figures(checkout)
+    assert line == (
+        "docs/figures/figS2-noise-series.png: no digest of what is drawn (no "
+        "gridnoise-figure-digest and gridnoise-figure-data: drawn before they were stored)"
+    )
+
+
+def test_a_figure_whose_data_no_longer_draw_fails_the_check(checkout):
+    png = checkout / "docs" / "figures" / "figS2-noise-series.png"
+    meta = read(png)
+    recipe = FigureRecipe.decode(meta[DATA])
+    broken = FigureRecipe(recipe.function, (recipe.args[0].drop_vars("noise_series"),))
+    _restamp(png, {**meta, DATA: broken.encode()})
+    (line,) = check_figures(checkout)
+    assert line.startswith("docs/figures/figS2-noise-series.png: stale (its data no longer draw")
 
 
 def test_a_figure_file_not_in_the_table_fails_the_check(checkout):

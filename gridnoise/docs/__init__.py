@@ -34,6 +34,7 @@ __all__ = [
     "drawn_state",
     "figure_state",
     "repository_root",
+    "save_doc_figure",
     "select",
 ]
 
@@ -182,6 +183,8 @@ def drawn_state(meta: dict[str, str]) -> str:
         now = recipe.digest()
     except Exception as err:  # the data no longer draws: as stale as a changed style
         return f"stale (its data no longer draws: {type(err).__name__}: {err})"
+    if now is None:
+        return f"stale (its data no longer draws a figure: {recipe.function} drew none)"
     if now != meta[DIGEST]:
         return (
             f"stale (drawn differently: {recipe.function} now draws digest {str(now)[:16]} "
@@ -210,6 +213,49 @@ def check_figures(root: str | os.PathLike | None = None) -> list[str]:
         if path.suffix.lower() in (".png", ".pdf", ".svg") and path.name not in known:
             problems.append(f"docs/figures/{path.name}: not in gridnoise.docs.FIGURES")
     return problems
+
+
+def save_doc_figure(recipe, path: str | os.PathLike, metadata: dict[str, str]) -> int:
+    """Draw ``recipe`` to the PNG file ``path`` carrying its digest and data.
+
+    Parameters
+    ----------
+    recipe : gridnoise.figures.FigureRecipe
+        The figure function and its data (trimmed, :meth:`FigureRecipe.trimmed`).
+    path : str or os.PathLike
+        The PNG file written.
+    metadata : dict
+        :func:`gridnoise.provenance.figure_metadata` of the store (``png``); the digest
+        (:data:`~gridnoise.provenance.DIGEST`) and the data
+        (:data:`~gridnoise.provenance.DATA`) are added.
+
+    Returns
+    -------
+    int
+        The file's size (bytes).
+
+    Raises
+    ------
+    RuntimeError
+        If the figure drawn from the stored text differs from the recipe's (data that do
+        not survive the round trip): ``--check`` would call it stale.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from gridnoise.figures import FigureRecipe, drawing_style, figure_digest
+    from gridnoise.provenance import DATA, DIGEST
+    from gridnoise.report import DEFAULT_DPI
+
+    data = recipe.encode()
+    with drawing_style():
+        fig = FigureRecipe.decode(data).draw()
+        digest = figure_digest(fig)
+        if digest != recipe.digest():
+            raise RuntimeError(f"{Path(path).name}: the stored data draw another figure")
+        FigureCanvasAgg(fig)
+        meta = {**metadata, DIGEST: digest, DATA: data}
+        fig.savefig(path, format="png", dpi=DEFAULT_DPI, metadata=meta)
+    return Path(path).stat().st_size
 
 
 def select(names: list[str] | None) -> list[DocFigure]:

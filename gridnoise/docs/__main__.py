@@ -10,7 +10,15 @@ import sys
 import time
 from pathlib import Path
 
-from gridnoise.docs import FIGURES, DocFigure, check_figures, figure_state, repository_root, select
+from gridnoise.docs import (
+    FIGURES,
+    DocFigure,
+    check_figures,
+    figure_state,
+    repository_root,
+    save_doc_figure,
+    select,
+)
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -52,6 +60,8 @@ def _gridnoise(*args: str) -> int:
 
 
 def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str]) -> int:
+    from gridnoise.figures import FigureRecipe
+    from gridnoise.provenance import figure_metadata
     from gridnoise.report import write_report
 
     work.mkdir(parents=True, exist_ok=True)
@@ -78,7 +88,9 @@ def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str
                 failed.append(f"{fig.name}: {len(hits)} report figures match {fig.report_file}")
                 continue
             t0 = time.perf_counter()
-            size = draw_doc_figure(recipes[hits[0]], store, root / "docs" / "figures" / fig.name)
+            recipe = FigureRecipe.of(recipes[hits[0]]).trimmed()
+            path = root / "docs" / "figures" / fig.name
+            size = save_doc_figure(recipe, path, figure_metadata(store, "png"))
             print(
                 f"{fig.name} <- {cfg.relative_to(root)} (gridnoise run: {ran:.0f} s; "
                 f"drawn with its data, {size / 1e3:.0f} kB, in {time.perf_counter() - t0:.0f} s)"
@@ -86,34 +98,6 @@ def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str
     for line in failed:
         print(f"gridnoise.docs: {line}", file=sys.stderr)
     return 1 if failed else 0
-
-
-def draw_doc_figure(thunk, store: Path, path: Path) -> int:
-    """Draw a report figure's thunk to ``path`` (PNG) carrying its digest and data.
-
-    The data are the figure function's arguments trimmed to what it draws
-    (:meth:`~gridnoise.figures.FigureRecipe.trimmed`); the digest is checked to come out
-    the same when drawn from the stored text, as ``--check`` will. Returns the file size
-    (bytes).
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    from gridnoise.figures import FigureRecipe, drawing_style, figure_digest
-    from gridnoise.provenance import figure_metadata
-    from gridnoise.report import DEFAULT_DPI
-
-    recipe = FigureRecipe.of(thunk).trimmed()
-    data = recipe.encode()
-    stored = FigureRecipe.decode(data)
-    with drawing_style():
-        fig = stored.draw()
-        digest = figure_digest(fig)
-        if digest != recipe.digest():
-            raise RuntimeError(f"{path.name}: the stored data draw another figure")
-        FigureCanvasAgg(fig)
-        meta = figure_metadata(store, "png", digest=digest, data=data)
-        fig.savefig(path, format="png", dpi=DEFAULT_DPI, metadata=meta)
-    return path.stat().st_size
 
 
 def main(argv: list[str] | None = None) -> int:

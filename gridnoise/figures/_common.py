@@ -234,6 +234,7 @@ class PlainLogLocator(Locator):
     (:meth:`matplotlib.axis.Axis.get_tick_space`, from its length and label size) is
     used, so a short axis spanning several decades gets no overlapping labels; with
     decades alone still too many, every n-th decade (:class:`matplotlib.ticker.LogLocator`).
+    A view narrower than 1-2-5 can label twice gets ticks at every mantissa 1…9 that fit.
     """
 
     #: Mantissas of the ticks, densest first.
@@ -245,15 +246,28 @@ class PlainLogLocator(Locator):
 
     def tick_values(self, vmin, vmax):
         space = max(int(self.axis.get_tick_space()), 2) if self.axis is not None else 9
-        lo, hi = sorted((vmin, vmax))
-        ticks = np.array([])
+        lo, hi = sorted((float(vmin), float(vmax)))
+        if lo <= 0.0 and self.axis is not None:
+            lo = float(self.axis.get_minpos())
+        if not (0.0 < lo < np.inf and hi < np.inf):
+            return np.array([])
+        decades = 10.0 ** np.arange(np.floor(np.log10(lo)) - 1, np.ceil(np.log10(hi)) + 2)
+
+        def at(subs):
+            ticks = np.sort(np.outer(decades, subs).ravel())
+            return ticks, np.count_nonzero((ticks >= lo) & (ticks <= hi))
+
+        ticks, n = at(self.SUBS[0])
+        if n < 2:  # less than a decade: every mantissa, where they fit
+            dense, n_dense = at(np.arange(1.0, 10.0))
+            return dense if n_dense <= space else ticks
         for subs in self.SUBS:
-            loc = LogLocator(subs=subs, numticks=space)
-            loc.set_axis(self.axis)
-            ticks = loc.tick_values(vmin, vmax)
-            if np.count_nonzero((ticks >= lo) & (ticks <= hi)) <= space:
-                break
-        return ticks
+            ticks, n = at(subs)
+            if n <= space:
+                return ticks
+        decade_ticks = LogLocator(subs=(1.0,), numticks=space)
+        decade_ticks.set_axis(self.axis)
+        return decade_ticks.tick_values(lo, hi)
 
 
 def log_axes(ax, xticks=None) -> None:
