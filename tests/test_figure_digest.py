@@ -88,6 +88,9 @@ def test_the_digest_does_not_see_the_last_bits_of_the_numbers(values, monkeypatc
         nudged = np.where(steps <= -k, np.nextafter(nudged, -np.inf), nudged)
     assert np.count_nonzero(nudged != values) > 0.7 * values.size
     assert figure_digest(_figure(nudged)) == figure_digest(_figure(values))
+    zero, noise = values.copy(), values.copy()  # a difference of equal terms: 0 or ±1e-17
+    zero[7], noise[7] = 0.0, -2.2e-17
+    assert figure_digest(_figure(noise)) == figure_digest(_figure(zero))
     monkeypatch.setattr(digest_module, "SIGNIFICANT_DIGITS", 17)
     assert figure_digest(_figure(nudged)) != figure_digest(_figure(values))
 

@@ -10,9 +10,10 @@ FreeType version or the renderer, so the same figure gives the same digest on ev
 machine.
 
 Numbers enter the digest rounded to :data:`SIGNIFICANT_DIGITS` significant digits
-(decimal, correctly rounded), so that the last bits of a value computed while the figure
-is built (a logarithm, a sum in another order on another CPU) do not change it; a change
-of the data a figure shows or of its style does.
+(decimal, correctly rounded), and values below 1e-12 of the largest in their array as
+zero, so that the last bits of a value computed while the figure is built (a logarithm,
+a sum in another order on another CPU) do not change it; a change of the data a figure
+shows or of its style does.
 """
 
 from __future__ import annotations
@@ -33,6 +34,11 @@ __all__ = ["SIGNIFICANT_DIGITS", "figure_digest", "figure_digest_lines"]
 #: figure shows (its values are statistics with errors of 1e-3 and more) and make a flip
 #: of the last rounded digit by a few-ulp difference a 1e-8-per-value event.
 SIGNIFICANT_DIGITS = 8
+
+#: Values of an array below this fraction of its largest magnitude enter the digest as 0:
+#: what is mathematically zero comes out of a computation as ±1e-17 or so, in bits
+#: that differ between CPUs.
+_NEGLIGIBLE = 1e-12
 
 #: Getters read from every artist that has them: ``name: getter``.
 _GETTERS = (
@@ -239,7 +245,11 @@ def _text(value) -> str:
         return repr(value)
     if arr.ndim == 0:
         return f"{float(arr) + 0.0:.{SIGNIFICANT_DIGITS}g}"
-    flat = np.char.mod(f"%.{SIGNIFICANT_DIGITS}g", arr.ravel() + 0.0)
+    flat = arr.ravel() + 0.0
+    finite = np.abs(flat[np.isfinite(flat)])
+    if finite.size:  # round-off about zero (a difference of equal terms) is zero
+        flat = np.where(np.abs(flat) < _NEGLIGIBLE * finite.max(), 0.0, flat)
+    flat = np.char.mod(f"%.{SIGNIFICANT_DIGITS}g", flat)
     return f"{list(arr.shape)}(" + ",".join(flat.tolist()) + ")"
 
 
