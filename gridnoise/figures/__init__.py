@@ -19,7 +19,7 @@
 - :func:`noise_series_figure` — Fig. S2: sample noise sequences
   (``simulation: {record_noise: K}``);
 - :func:`flow_map_figure`, :func:`frequency_exceedance_figure` — line flows' skewness and
-  kurtosis on the map, frequency exceedance against τ0 and M (``observables:``).
+  kurtosis on the map, frequency exceedance against τ0 and M (``observables:``, issue 12).
 
 What a figure draws can be checked without its store: :func:`figure_digest` hashes its
 artists' data and style, :class:`FigureRecipe` holds the function and the data it drew
@@ -146,7 +146,7 @@ def extra_figures(ds: xr.Dataset) -> list[tuple[str, str, Callable[[], Figure | 
         out.append(("green_ratios.png", "Green's function ratios", partial(green_ratio_figure, ds)))
     if "noise_series" in ds:
         out.append(("noise_series.png", "noise series", partial(noise_series_figure, ds)))
-    for inertia in ds.inertia.values:  # frequency and line-flow observables
+    for inertia in ds.inertia.values:  # issue 12: frequency and flow observables
         if "flow_skewness" in ds and has_map(ds):
             out.append(
                 (

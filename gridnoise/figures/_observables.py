@@ -1,4 +1,4 @@
-"""Figures of the frequency and line-flow observables.
+"""Figures of the frequency and line-flow observables (issue 12).
 
 - :func:`flow_map_figure` — the grid's lines coloured by flow skewness and excess kurtosis
   (needs the map variables of ``report: {map: true}``);
