@@ -11,7 +11,7 @@ to the variables it draws; see :mod:`gridnoise.provenance`). :func:`check_figure
 the committed figures whose fingerprint no longer matches their config, or that today's
 figure code, given the data they carry, draws differently (another style, another
 layout, other labels): no sweep runs. The test suite runs it, so neither a changed config
-nor a changed figure style can leave a stale picture in the README.
+nor a changed figure style can leave a stale picture in the documentation.
 
     python -m gridnoise.docs --list              # the table, with each figure's state
     python -m gridnoise.docs --only fig3 figS2   # regenerate some (names or configs)
