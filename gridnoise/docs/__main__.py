@@ -3,23 +3,38 @@
 from __future__ import annotations
 
 import argparse
+import fnmatch
 import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-from gridnoise.docs import FIGURES, DocFigure, check_figures, figure_state, repository_root, select
+from gridnoise.docs import (
+    FIGURES,
+    DocFigure,
+    check_figures,
+    figure_state,
+    repository_root,
+    save_doc_figure,
+    select,
+)
 
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="python -m gridnoise.docs",
         description="regenerate docs/figures/ from the shipped configs (gridnoise run, "
-        "then gridnoise report); each figure carries its config's fingerprint",
+        "then gridnoise report); each figure carries its config's fingerprint, the digest "
+        "of what it draws and its data, which --check draws again",
     )
     p.add_argument("--list", action="store_true", help="list the figures and their state")
-    p.add_argument("--check", action="store_true", help="exit 1 if a figure is stale")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="exit 1 if a figure is stale: drawn from another config, or drawn differently "
+        "from what today's code draws from the data it carries (no sweep runs)",
+    )
     p.add_argument(
         "--only", nargs="+", metavar="NAME", help="figures to regenerate (e.g. fig3 figS1-above)"
     )
@@ -45,6 +60,10 @@ def _gridnoise(*args: str) -> int:
 
 
 def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str]) -> int:
+    from gridnoise.figures import FigureRecipe
+    from gridnoise.provenance import figure_metadata
+    from gridnoise.report import write_report
+
     work.mkdir(parents=True, exist_ok=True)
     failed = []
     for config in dict.fromkeys(f.config for f in chosen):
@@ -57,16 +76,25 @@ def _regenerate(chosen: list[DocFigure], root: Path, work: Path, extra: list[str
         ran = time.perf_counter() - start  # the whole gridnoise run (0 jobs if resumed)
         if report.exists():
             shutil.rmtree(report)
-        if _gridnoise("report", str(store), "-o", str(report)) not in (0,):
-            failed.append(f"{config}: gridnoise report failed")
+        recipes: dict = {}
+        errors: list[str] = []
+        write_report(store, report, errors, recipes=recipes)
+        if errors:
+            failed += [f"{config}: gridnoise report: {e}" for e in errors]
             continue
         for fig in (f for f in chosen if f.config == config):
-            hits = sorted(report.glob(fig.report_file))
+            hits = sorted(n for n in recipes if fnmatch.fnmatchcase(n, fig.report_file))
             if len(hits) != 1:
-                failed.append(f"{fig.name}: {len(hits)} report files match {fig.report_file}")
+                failed.append(f"{fig.name}: {len(hits)} report figures match {fig.report_file}")
                 continue
-            shutil.copyfile(hits[0], root / "docs" / "figures" / fig.name)
-            print(f"{fig.name} <- {cfg.relative_to(root)} (gridnoise run: {ran:.0f} s)")
+            t0 = time.perf_counter()
+            recipe = FigureRecipe.of(recipes[hits[0]]).trimmed()
+            path = root / "docs" / "figures" / fig.name
+            size = save_doc_figure(recipe, path, figure_metadata(store, "png"))
+            print(
+                f"{fig.name} <- {cfg.relative_to(root)} (gridnoise run: {ran:.0f} s; "
+                f"drawn with its data, {size / 1e3:.0f} kB, in {time.perf_counter() - t0:.0f} s)"
+            )
     for line in failed:
         print(f"gridnoise.docs: {line}", file=sys.stderr)
     return 1 if failed else 0
