@@ -7,9 +7,9 @@
 # standardized skewness and kurtosis decay with hop distance (p-particle Green's
 # functions; the report fits a finite decay length with its CI); long τ0: they stay at
 # the noise's a3, a4 (up to the sign of G1) over the whole grid. 64 jobs, about 40 s on
-# 2 cores. Measured (seed 17, 16 placements): short-τ0 decay length of |skewness| 9.3 hops
-# (95% CI 5.3 … 35) for m = 0, 3.4 hops (2.8 … 4.5) for m = 1; of the excess kurtosis
-# 7.0 (5.5 … 9.8) and 5.1 (4.5 … 6.0) hops; long τ0: no decay (fitted length ∞).
+# 2 cores. Measured (seed 17, 16 placements drawn without repeats): short-τ0 decay length of
+# |skewness| 7.9 hops (95% CI 4.8 … 22) for m = 0, 3.4 hops (2.8 … 4.3) for m = 1; of the
+# excess kurtosis 6.5 (5.1 … 8.9) and 5.0 (4.5 … 5.7) hops; long τ0: no decay (fitted length ∞).
 name: distance-decay-theory
 seed: 17
 grid: {case: case300}

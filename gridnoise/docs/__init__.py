@@ -105,19 +105,19 @@ FIGURES: tuple[DocFigure, ...] = (
         "correlated-sources-small-berry-esseen.png",
         "correlated-sources-small",
         "berry_esseen_correlated_*.png",
-        "Sec. III E under correlated sources (issue 13)",
+        "Sec. III E under correlated sources",
     ),
     DocFigure(
         "renewables-berry-esseen-droop.png",
         "renewables",
         "berry_esseen_realistic.png",
-        "sources at renewable buses, primary control (issue 13)",
+        "sources at renewable buses, primary control",
     ),
     DocFigure(
         "renewables-berry-esseen-no-droop.png",
         "renewables",
         "berry_esseen_no-droop.png",
-        "sources at renewable buses, no primary control (issue 13)",
+        "sources at renewable buses, no primary control",
     ),
 )
 
