@@ -1,4 +1,4 @@
-# Supplement Fig. S2 (runtime below, start-up included): sample noise sequences for a
+# Supplement Fig. S2 (runtime measured on 2 cores below, start-up included): sample noise sequences for a
 # short and a long correlation time, with the paper's own construction of the feed-in
 # noise (Supplement eq:noise: the OU recursion driven by partially de-symmetrized
 # log-normal innovations).
