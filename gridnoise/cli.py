@@ -768,6 +768,10 @@ def main(argv: list[str] | None = None) -> int:
             signal.signal(signal.SIGINT, signal.SIG_IGN)
         print(f"gridnoise: interrupted{_resume_hint(exc)}", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into a reader that closed (`| head`): no traceback
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # the interpreter's last flush goes nowhere
+        return 0
 
 
 def _resume_hint(exc: KeyboardInterrupt) -> str:

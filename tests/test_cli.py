@@ -216,3 +216,17 @@ def test_run_show_resume_and_refuse_other_config(tmp_path, capsys):
     assert rc == 2 and "gridnoise: error:" in out.err
     assert main(["show", str(tmp_path / "out.zarr")]) == 0
     assert "1 done, 0 failed" in capsys.readouterr().out
+
+
+def test_output_piped_into_a_reader_that_closes_early_is_no_traceback(tmp_path):
+    """``gridnoise example | head -1``: the reader closes the pipe; the command ends quietly."""
+    proc = subprocess.run(
+        f"{sys.executable} -m gridnoise example | head -1",
+        shell=True,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=120,
+    )
+    assert proc.stdout.count("\n") == 1
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
