@@ -219,14 +219,14 @@ def test_run_show_resume_and_refuse_other_config(tmp_path, capsys):
 
 
 def test_output_piped_into_a_reader_that_closes_early_is_no_traceback(tmp_path):
-    """``gridnoise example | head -1``: the reader closes the pipe; the command ends quietly."""
+    """``gridnoise example | true``: the reader is gone before the first line is written
+    (the interpreter's start-up alone outlasts it); the command ends quietly, exit 0."""
     proc = subprocess.run(
-        f"{sys.executable} -m gridnoise example | head -1",
-        shell=True,
+        ["bash", "-c", f"set -o pipefail; {sys.executable} -m gridnoise example | true"],
         capture_output=True,
         text=True,
         cwd=tmp_path,
         timeout=120,
     )
-    assert proc.stdout.count("\n") == 1
     assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
+    assert proc.returncode == 0
