@@ -10,7 +10,7 @@ and :data:`CONFIG`; PDF and SVG files, whose metadata keys are fixed, carry them
 any of the three, so a committed figure can be checked against its config
 (``python -m gridnoise.docs --check``). ``python -m gridnoise.docs`` adds :data:`DIGEST`
 (:func:`gridnoise.figures.figure_digest` of the figure as drawn) and :data:`DATA` (the
-figure's function and data, :class:`gridnoise.figures.FigureRecipe`), so that the check
+figure's function and data, :class:`gridnoise.recipes.FigureRecipe`), so that the check
 draws the figure again with today's code and finds one drawn in another style.
 """
 
@@ -41,7 +41,7 @@ CONFIG = "gridnoise-config"
 #: Metadata key of the digest of what the figure draws (:func:`gridnoise.figures.figure_digest`).
 DIGEST = "gridnoise-figure-digest"
 #: Metadata key (PNG only) of the data the figure was drawn from
-#: (:meth:`gridnoise.figures.FigureRecipe.encode`).
+#: (:meth:`gridnoise.recipes.FigureRecipe.encode`).
 DATA = "gridnoise-figure-data"
 _KEYS = (FINGERPRINT, VERSION, CONFIG, DIGEST, DATA)
 
@@ -81,7 +81,7 @@ def figure_metadata(
     digest : str, optional
         The digest of what the figure draws, stored under :data:`DIGEST`.
     data : str, optional
-        The figure's data (:meth:`gridnoise.figures.FigureRecipe.encode`), stored under
+        The figure's data (:meth:`gridnoise.recipes.FigureRecipe.encode`), stored under
         :data:`DATA` (PNG only).
 
     Returns

@@ -262,7 +262,7 @@ def build_report(
         raised (each is also noted in the summary; the rest of the report goes on).
     recipes : dict, optional
         Receives ``{file name: thunk}`` for every figure: a ``functools.partial`` of a
-        :mod:`gridnoise.figures` function (:meth:`gridnoise.figures.FigureRecipe.of`),
+        :mod:`gridnoise.figures` function (:meth:`gridnoise.recipes.FigureRecipe.of`),
         to draw the figure again from its data.
 
     Returns

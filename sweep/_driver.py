@@ -283,13 +283,14 @@ class _Dispatcher:
                     finished.append(self._queue.get_nowait())
                 except queue.Empty:
                     break
-            finished = [f for f in finished if f in self._inflight]
+            # None: a signal woke the loop (the dispatcher's check below acts on it)
+            ready = [f for f in finished if f is not None and f in self._inflight]
             if self.placement is not None:
                 self.placement.observe()
-            if finished:
-                flats = [self._inflight.pop(f) for f in finished]
+            if ready:
+                flats = [self._inflight.pop(f) for f in ready]
                 self._submit()  # refill first: keep the workers busy
-                self._collect(finished, flats)
+                self._collect(ready, flats)
                 self._report()
             due = time.monotonic() - last_flush >= self.flush_interval
             if self.writer.has_complete_chunks or (due and self.writer.dirty):

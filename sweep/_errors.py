@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 __all__ = [
     "DifferentSweepError",
     "InputChangedError",
@@ -120,7 +122,7 @@ class SweepInterrupted(KeyboardInterrupt):
         Jobs done and jobs failed in the store, and jobs in the space.
     """
 
-    def __init__(self, store: str, done: int, failed: int, total: int) -> None:
+    def __init__(self, store: str | os.PathLike[str], done: int, failed: int, total: int) -> None:
         self.store, self.done, self.failed, self.total = str(store), done, failed, total
         super().__init__(
             f"sweep {store} interrupted with {done} of {total} jobs done ({failed} failed), "

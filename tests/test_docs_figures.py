@@ -26,9 +26,10 @@ from gridnoise.docs import (
     save_doc_figure,
     select,
 )
-from gridnoise.figures import FIGURE_STYLE, FigureRecipe
+from gridnoise.figures import FIGURE_STYLE
 from gridnoise.provenance import CONFIG, DATA, DIGEST, FINGERPRINT, VERSION, figure_metadata
 from gridnoise.provenance import read_figure_metadata as read
+from gridnoise.recipes import FigureRecipe
 
 ROOT = repository_root()
 

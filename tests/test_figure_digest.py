@@ -15,13 +15,8 @@ from matplotlib.ticker import MaxNLocator
 
 import gridnoise.figures._digest as digest_module
 from gridnoise.analysis import synthetic_dataset
-from gridnoise.figures import (
-    FIGURE_STYLE,
-    FigureRecipe,
-    drawing_style,
-    figure_digest,
-    figure_digest_lines,
-)
+from gridnoise.figures import FIGURE_STYLE, figure_digest, figure_digest_lines
+from gridnoise.recipes import FigureRecipe, drawing_style
 from gridnoise.report import build_report
 
 

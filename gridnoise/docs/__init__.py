@@ -6,7 +6,7 @@ writes its report (:func:`gridnoise.report.write_report`) and draws the report's
 ``docs/figures/<name>``. Every figure carries the fingerprint of the config that made it,
 the gridnoise version, the digest of what it draws (:func:`gridnoise.figures.figure_digest`:
 its artists' data and style) and the data it was drawn from
-(:class:`gridnoise.figures.FigureRecipe`: the figure function and its arguments, trimmed
+(:class:`gridnoise.recipes.FigureRecipe`: the figure function and its arguments, trimmed
 to the variables it draws; see :mod:`gridnoise.provenance`). :func:`check_figures` lists
 the committed figures whose fingerprint no longer matches their config, or that today's
 figure code, given the data they carry, draws differently (another style, another
@@ -172,8 +172,8 @@ def drawn_state(meta: dict[str, str]) -> str:
     meta : dict
         :func:`gridnoise.provenance.read_figure_metadata` of the file.
     """
-    from gridnoise.figures import FigureRecipe
     from gridnoise.provenance import DATA, DIGEST
+    from gridnoise.recipes import FigureRecipe
 
     if not meta.get(DIGEST) or not meta.get(DATA):
         missing = " and ".join(k for k in (DIGEST, DATA) if not meta.get(k))
@@ -220,7 +220,7 @@ def save_doc_figure(recipe, path: str | os.PathLike, metadata: dict[str, str]) -
 
     Parameters
     ----------
-    recipe : gridnoise.figures.FigureRecipe
+    recipe : gridnoise.recipes.FigureRecipe
         The figure function and its data (trimmed, :meth:`FigureRecipe.trimmed`).
     path : str or os.PathLike
         The PNG file written.
@@ -242,13 +242,16 @@ def save_doc_figure(recipe, path: str | os.PathLike, metadata: dict[str, str]) -
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    from gridnoise.figures import FigureRecipe, drawing_style, figure_digest
+    from gridnoise.figures import figure_digest
     from gridnoise.provenance import DATA, DIGEST
+    from gridnoise.recipes import FigureRecipe, drawing_style
     from gridnoise.report import DEFAULT_DPI
 
     data = recipe.encode()
     with drawing_style():
         fig = FigureRecipe.decode(data).draw()
+        if fig is None:
+            raise RuntimeError(f"{Path(path).name}: the stored data draw no figure")
         digest = figure_digest(fig)
         if digest != recipe.digest():
             raise RuntimeError(f"{Path(path).name}: the stored data draw another figure")

@@ -22,9 +22,9 @@
   kurtosis on the map, frequency exceedance against τ0 and M (``observables:``).
 
 What a figure draws can be checked without its store: :func:`figure_digest` hashes its
-artists' data and style, :class:`FigureRecipe` holds the function and the data it drew
+artists' data and style, :class:`gridnoise.recipes.FigureRecipe` holds the function and the data it drew
 from (stored in the PNG files of ``docs/figures/`` by ``python -m gridnoise.docs``), drawn
-again in :func:`drawing_style`.
+again in :func:`gridnoise.recipes.drawing_style`.
 
 :func:`extra_figures` selects the paper figures a noise store holds. :func:`fmt`, :func:`slug` and :func:`table` format numbers,
 file names and Markdown tables for the report's summary. The style of every figure is
@@ -68,7 +68,6 @@ from ._green import green_ratio_figure, green_ratios, short_tau_prefactors
 from ._nodes import node_panels
 from ._noise import noise_series_figure
 from ._observables import flow_map_figure, frequency_exceedance_figure
-from ._recipe import FigureRecipe, drawing_style
 from ._rocof import HZ_PER_S, arrival_figure, disturbance_figures, disturbance_recipes, rocof_maps
 
 __all__ = [
@@ -77,7 +76,6 @@ __all__ = [
     "INERTIA_PALETTE",
     "SIGNIFICANT_DIGITS",
     "TAU_PALETTE",
-    "FigureRecipe",
     "PlainLogLocator",
     "arrival_figure",
     "berry_esseen_figure",
@@ -89,7 +87,6 @@ __all__ = [
     "disturbance_recipes",
     "distribution_figure",
     "draw_map",
-    "drawing_style",
     "extra_figures",
     "figure_digest",
     "figure_digest_lines",

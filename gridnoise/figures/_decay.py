@@ -128,13 +128,12 @@ def decay_length_text(c) -> str:
     """``ℓ = 14.8 hops [12.0, 19.1]`` (95 % interval), or ``ℓ not constrained``.
 
     A decay length whose value or interval is not finite (a flat fit, ℓ = ∞) is not
-    constrained by the data (:func:`gridnoise.marks.fit_flag`, as in the report's table).
+    constrained by the data: the rule of :func:`gridnoise.marks.fit_flag`, the report's
+    table's flag (not imported: the marks format their tables with this package).
     """
-    from gridnoise.marks import fit_flag
-
     ell, lo, hi = (
         float(c[n]) for n in ("decay_length", "decay_length_ci_low", "decay_length_ci_high")
     )
-    if fit_flag(ell, lo, hi):
+    if not np.all(np.isfinite([ell, lo, hi])):
         return "ℓ not constrained"
     return f"ℓ = {fmt(ell, 3)} hops [{fmt(lo, 3)}, {fmt(hi, 3)}]"

@@ -41,7 +41,7 @@ def drawing_style() -> Iterator[None]:
     """matplotlib's default settings with :data:`~gridnoise.figures.FIGURE_STYLE` on top."""
     import matplotlib as mpl
 
-    from ._common import FIGURE_STYLE
+    from gridnoise.figures import FIGURE_STYLE
 
     with mpl.rc_context():
         mpl.rcdefaults()
@@ -95,7 +95,7 @@ class FigureRecipe:
     def digest(self) -> str | None:
         """:func:`~gridnoise.figures.figure_digest` of :meth:`draw` in :func:`drawing_style`
         (None where the function draws nothing)."""
-        from ._digest import figure_digest
+        from gridnoise.figures import figure_digest
 
         with drawing_style():
             fig = self.draw()
