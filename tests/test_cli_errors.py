@@ -16,6 +16,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from cli_helpers import files_under, one_error_line
 from test_cli import GOOD  # a small valid sweep on case118
 
 from gridnoise.cli import main
@@ -368,19 +369,6 @@ CONFIGS += [
 ]
 
 
-def _files(root: Path) -> list[str]:
-    return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
-
-
-def _one_error_line(capsys) -> str:
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("gridnoise: error: "), err
-    assert "Traceback" not in err
-    return lines[0]
-
-
 @pytest.fixture
 def inputs(tmp_path) -> Path:
     (tmp_path / "inputs").mkdir()
@@ -391,12 +379,12 @@ def inputs(tmp_path) -> Path:
 def test_a_config_mistake_is_one_line_exit_2_and_writes_nothing(inputs, capsys, text, message):
     cfg = inputs / "inputs" / "c.yaml"
     cfg.write_text(text(inputs) if callable(text) else text)
-    before = _files(inputs)
+    before = files_under(inputs)
     rc = main(["run", str(cfg), "-o", str(inputs / "out.zarr"), "--workers", "1", "--no-progress"])
-    line = _one_error_line(capsys)
+    line = one_error_line(capsys)
     assert rc == 2
     assert message.format(tmp=inputs) in line
-    assert _files(inputs) == before
+    assert files_under(inputs) == before
 
 
 def _readonly_folder(tmp: Path) -> Path:
@@ -691,15 +679,15 @@ def test_a_command_line_mistake_is_one_line_exit_2_and_writes_nothing(
     monkeypatch.setattr(sweep._driver, "connect", connect)
     monkeypatch.chdir(inputs)  # a store named from the config would be made here
     args = argv(inputs)
-    before = _files(inputs)
+    before = files_under(inputs)
     try:
         rc = main(args)
     except SystemExit as exc:  # argparse's mistakes: exit code 2, as the console script's
         rc = exc.code
-    line = _one_error_line(capsys)
+    line = one_error_line(capsys)
     assert rc == 2
     assert message in line
-    assert _files(inputs) == before
+    assert files_under(inputs) == before
 
 
 def test_grid_takes_m_and_d_in_the_label_spelling(capsys):
@@ -731,7 +719,7 @@ def test_a_locked_store_is_one_line_naming_the_holder(inputs, capsys):
         assert holder.stdout.readline().strip() == "held"
         cfg = _good(inputs)
         rc = main(["run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress"])
-        line = _one_error_line(capsys)
+        line = one_error_line(capsys)
         assert rc == 2
         assert f"pid {holder.pid}" in line
         assert not store.exists()
@@ -751,7 +739,7 @@ def test_report_on_a_store_without_a_finished_job_is_one_line(tmp_path, capsys):
     assert rc == 1, capsys.readouterr()
     assert "1 failed" in capsys.readouterr().out
     rc = main(["report", str(store), "-o", str(tmp_path / "rep")])
-    line = _one_error_line(capsys)
+    line = one_error_line(capsys)
     assert rc == 2
     assert "failed.zarr: no job has finished (1 failed, 0 not run): nothing to report" in line
     assert not (tmp_path / "rep").exists()  # nothing half-written: no empty figures or tables
@@ -759,7 +747,7 @@ def test_report_on_a_store_without_a_finished_job_is_one_line(tmp_path, capsys):
     # the same store from another config: a short line naming the keys, and the CLI's flag
     cfg.write_text(SIGMA_FAILS.replace("seed: 7", "seed: 8"))
     rc = main(["run", str(cfg), "-o", str(store), "--workers", "1", "--no-progress"])
-    line = _one_error_line(capsys)
+    line = one_error_line(capsys)
     assert rc == 2
     assert (
         "failed.zarr holds a sweep of another config (seed: 7 -> 8); rerun with --overwrite" in line

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 import xarray as xr
+from cli_helpers import files_under, one_error_line
 
 from gridnoise.cli import main
 from gridnoise.jobs import prepare_sweep, worker_memory
@@ -113,19 +114,6 @@ CASES = [
 ]
 
 
-def _files(root: Path) -> list[str]:
-    return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
-
-
-def _one_error_line(capsys) -> str:
-    err = capsys.readouterr().err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert lines[0].startswith("gridnoise: error: "), err
-    assert "Traceback" not in err
-    return lines[0]
-
-
 def _config(tmp_path: Path, config) -> Path:
     if isinstance(config, Path):
         return config
@@ -142,20 +130,20 @@ def test_a_cost_no_run_can_pay_is_refused_in_one_line_before_a_store(
 ):
     path = _config(tmp_path, config)
     store = tmp_path / "out.zarr"
-    before = _files(tmp_path)
+    before = files_under(tmp_path)
     rc = main(["run", str(path), *overrides, "-o", str(store), "--workers", "1", "--no-progress"])
-    line = _one_error_line(capsys)
+    line = one_error_line(capsys)
     assert rc == 2
     assert message in line, line
     assert not store.exists()
-    assert _files(tmp_path) == before
+    assert files_under(tmp_path) == before
 
 
 def test_config_refuses_the_same_costs_as_run(capsys):
     """``gridnoise config`` validates as ``run`` does: the bounds are part of validation."""
     rc = main(["config", str(QUICKSTART), "sources.placements=100000000"])
     assert rc == 2
-    assert "sweep.MAX_JOBS" in _one_error_line(capsys)
+    assert "sweep.MAX_JOBS" in one_error_line(capsys)
 
 
 def test_a_space_past_the_planning_limits_is_refused_at_once(tmp_path, capsys):

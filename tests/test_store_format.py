@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+from cli_helpers import one_error_line
 
 from gridnoise.cli import main
 from sweep import open_store
@@ -334,27 +335,21 @@ def test_export_keeps_64_bit_bus_numbers(six, tmp_path):
         assert nc["node"][:].tolist() == big.node.values.tolist()
 
 
-def _one_error_line(capsys) -> str:
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("gridnoise: error: "), err
-    return err[0]
-
-
 def test_export_refuses_user_mistakes_in_one_line(six, tmp_path, capsys):
     out = tmp_path / "six.nc"
     out.write_text("mine")
     assert main(["export", str(six[1]), str(out)]) == 2
-    assert "exists: pass --overwrite" in _one_error_line(capsys) and out.read_text() == "mine"
+    assert "exists: pass --overwrite" in one_error_line(capsys) and out.read_text() == "mine"
     (tmp_path / "plain").mkdir()
     (tmp_path / "plain" / "zarr.json").write_text(json.dumps({"attributes": {}}))
     assert main(["export", str(tmp_path / "plain"), str(tmp_path / "a.nc")]) == 2
-    assert "not a sweep store" in _one_error_line(capsys)
+    assert "not a sweep store" in one_error_line(capsys)
     assert main(["export", str(six[1]), str(tmp_path / "none" / "a.nc")]) == 2
-    assert "does not exist" in _one_error_line(capsys)
+    assert "does not exist" in one_error_line(capsys)
     assert main(["export", str(six[1]), "/sys/a.nc"]) == 2  # read-only, even for root
-    assert "cannot write in /sys" in _one_error_line(capsys)
+    assert "cannot write in /sys" in one_error_line(capsys)
     assert main(["export", str(six[1]), str(tmp_path)]) == 2
-    assert "a folder is there" in _one_error_line(capsys)
+    assert "a folder is there" in one_error_line(capsys)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plain", "six.nc"]
     assert main(["export", str(six[1]), str(out), "--overwrite"]) == 0
     assert out.read_bytes()[:4] == b"\x89HDF"  # NetCDF-4 is HDF5
@@ -367,7 +362,7 @@ def test_an_export_that_fails_writing_leaves_nothing(six, tmp_path, capsys, monk
 
     monkeypatch.setattr(xr.Dataset, "to_netcdf", full_disk)
     assert main(["export", str(six[1]), str(tmp_path / "six.nc")]) == 2
-    assert "No space left on device" in _one_error_line(capsys)
+    assert "No space left on device" in one_error_line(capsys)
     assert list(tmp_path.iterdir()) == []
 
 
